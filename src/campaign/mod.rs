@@ -1,0 +1,1 @@
+//! Monte Carlo campaigns (spec, sampling, runner, output). PLACEHOLDER: being written.

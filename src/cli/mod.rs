@@ -1,0 +1,88 @@
+//! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
+//! the value and the rule; nothing is written before the inputs are accepted.
+
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{InputError, EXIT_BAD_INPUT};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "airdrop",
+    version,
+    about = "Monte Carlo dispersion campaigns of cargo airdrops"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate one run (phase 1, then phase 2) and print its summary.
+    Simulate(simulate::SimulateArgs),
+}
+
+/// Run the CLI; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Simulate(a) => simulate::simulate(&a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(CliError::Input(e)) => {
+            eprintln!("error: {e}");
+            EXIT_BAD_INPUT
+        }
+        Err(CliError::Io(e)) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+/// Errors a subcommand can end with.
+#[derive(Debug)]
+pub enum CliError {
+    /// Bad input: exit code 2.
+    Input(InputError),
+    /// I/O or other runtime failure: exit code 1.
+    Io(String),
+}
+
+impl From<InputError> for CliError {
+    fn from(e: InputError) -> Self {
+        CliError::Input(e)
+    }
+}
+
+/// Load a scenario file, or the built-in default, and apply `--set` assignments in order.
+pub fn load_scenario(
+    file: Option<&std::path::Path>,
+    sets: &[String],
+) -> Result<crate::scenario::Scenario, InputError> {
+    use crate::scenario::{paths, Scenario};
+    let mut s = match file {
+        None => Scenario::heavy_cargo(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                InputError::new(p.display().to_string(), "", format!("cannot be read: {e}"))
+            })?;
+            Scenario::from_toml_str(&text, &p.display().to_string())?
+        }
+    };
+    for a in sets {
+        let (path, value) = paths::split_assignment(a)?;
+        s = paths::set_from_str(&s, path, value)?;
+    }
+    Ok(s)
+}

@@ -1,0 +1,65 @@
+//! `airdrop simulate`: one deterministic run.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{load_scenario, CliError};
+use crate::model::Model;
+use crate::run::{run, RunTrace, Workspace};
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Scenario TOML file (default: the built-in heavy-cargo scenario).
+    pub scenario: Option<PathBuf>,
+    /// Override a scenario field by dotted path, e.g. --set bay.friction=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Run seed (random wind).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the time history of both phases to this Parquet file.
+    #[arg(long, value_name = "FILE.parquet")]
+    pub trace: Option<PathBuf>,
+    /// Keep every N-th step in the trace (events are always kept).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub trace_every: usize,
+}
+
+pub fn simulate(a: &SimulateArgs) -> Result<(), CliError> {
+    let scenario = load_scenario(a.scenario.as_deref(), &a.set)?;
+    let model = Model::build(&scenario)?;
+    if a.trace_every == 0 {
+        return Err(crate::error::InputError::new("--trace-every", 0, "must be >= 1").into());
+    }
+    let mut ws = Workspace::default();
+    let mut trace = a.trace.as_ref().map(|_| RunTrace::new(a.trace_every));
+    let summary = run(&model, a.seed, &mut ws, trace.as_mut());
+    if let (Some(path), Some(trace)) = (&a.trace, &trace) {
+        let names: Vec<String> = scenario
+            .payload
+            .danger_points
+            .iter()
+            .map(|d| d.name.clone())
+            .collect();
+        let md = vec![
+            ("airdrop.scenario".to_string(), scenario.to_toml_string()),
+            ("airdrop.seed".to_string(), a.seed.to_string()),
+            (
+                "airdrop.engine_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+        ];
+        crate::output::trace::write_trace(path, trace, &names, &md)
+            .map_err(|e| CliError::Io(format!("writing trace {}: {e}", path.display())))?;
+    }
+    if a.json {
+        println!("{}", summary.to_json());
+    } else {
+        print!("{}", summary.to_text());
+    }
+    Ok(())
+}

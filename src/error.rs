@@ -1,0 +1,110 @@
+//! Input errors: every refusal names the field, the value and the rule, and maps to exit code 2.
+
+use std::fmt;
+
+/// Exit code for bad input (usage, unknown keys, non-physical values).
+pub const EXIT_BAD_INPUT: i32 = 2;
+
+/// A refused input. `path` is the dotted path of the field (or the file), `value` what was
+/// given, `rule` what it must satisfy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    pub path: String,
+    pub value: String,
+    pub rule: String,
+}
+
+impl InputError {
+    pub fn new(path: impl Into<String>, value: impl fmt::Display, rule: impl Into<String>) -> Self {
+        InputError {
+            path: path.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+
+    /// A TOML parse or schema error (unknown key, missing key, wrong type). The toml crate's
+    /// message already names the key and shows the offending line.
+    pub fn parse(origin: &str, e: &toml::de::Error) -> Self {
+        InputError {
+            path: origin.to_string(),
+            value: String::new(),
+            rule: e.to_string().trim_end().to_string(),
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.value.is_empty() {
+            write!(f, "invalid input in {}: {}", self.path, self.rule)
+        } else {
+            write!(
+                f,
+                "invalid input: {} = {}: {}",
+                self.path, self.value, self.rule
+            )
+        }
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// Checks used by model builders; each returns an [`InputError`] naming `path`.
+pub mod check {
+    use super::InputError;
+
+    pub fn finite(path: &str, v: f64) -> Result<f64, InputError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(InputError::new(path, v, "must be a finite number"))
+        }
+    }
+    pub fn positive(path: &str, v: f64) -> Result<f64, InputError> {
+        finite(path, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(InputError::new(path, v, "must be > 0"))
+        }
+    }
+    pub fn non_negative(path: &str, v: f64) -> Result<f64, InputError> {
+        finite(path, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(InputError::new(path, v, "must be >= 0"))
+        }
+    }
+    /// Closed interval [lo, hi].
+    pub fn within(path: &str, v: f64, lo: f64, hi: f64) -> Result<f64, InputError> {
+        finite(path, v)?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(InputError::new(
+                path,
+                v,
+                format!("must lie in [{lo}, {hi}]"),
+            ))
+        }
+    }
+    /// Open interval (lo, hi).
+    pub fn open(path: &str, v: f64, lo: f64, hi: f64) -> Result<f64, InputError> {
+        finite(path, v)?;
+        if v > lo && v < hi {
+            Ok(v)
+        } else {
+            Err(InputError::new(
+                path,
+                v,
+                format!("must lie in ({lo}, {hi})"),
+            ))
+        }
+    }
+    /// A value that is required in this configuration.
+    pub fn required<T: Copy>(path: &str, v: Option<T>, why: &str) -> Result<T, InputError> {
+        v.ok_or_else(|| InputError::new(path, "(missing)", format!("is required {why}")))
+    }
+}

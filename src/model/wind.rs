@@ -1,0 +1,154 @@
+//! Wind (both phases): a steady directional 1-cosine gust over a height band plus a seeded random
+//! wind drawn at knots in time. The planar model keeps the horizontal component along the flight
+//! path only (x forward in the ground frame); the cross-track component leaves the plane.
+//!
+//! Direction convention (aerospace/meteorological): the angle the wind comes *from*, measured
+//! from the flight direction. 0 deg is a headwind (the air moves aft, w_x = -A), 180 deg a
+//! tailwind. A headwind adds to the extraction chute's airspeed.
+
+use crate::rng;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindField {
+    /// Gust plateau speed, m/s.
+    pub gust_max_mps: f64,
+    /// cos of the gust's from-direction.
+    gust_dir_cos: f64,
+    /// Top H of the gust band, m above ground.
+    pub band_top_m: f64,
+    /// Bound of the random amplitude, m/s.
+    pub random_max_mps: f64,
+    /// Knot spacing of the random wind, s.
+    pub knot_spacing_s: f64,
+    /// Seed of the random wind's knots.
+    seed: u64,
+}
+
+impl WindField {
+    pub fn new(
+        gust_max_mps: f64,
+        gust_direction_deg: f64,
+        band_top_m: f64,
+        random_max_mps: f64,
+        knot_spacing_s: f64,
+        run_seed: u64,
+    ) -> Self {
+        WindField {
+            gust_max_mps,
+            gust_dir_cos: gust_direction_deg.to_radians().cos(),
+            band_top_m,
+            random_max_mps,
+            knot_spacing_s,
+            seed: rng::derive_seed(run_seed, rng::stream::WIND),
+        }
+    }
+
+    /// No wind at all.
+    pub fn calm() -> Self {
+        WindField::new(0.0, 0.0, 1.0, 0.0, 1.0, 0)
+    }
+
+    /// Gust speed (magnitude) at height `h_m` above ground: the NASA 1-cosine shape, continuous.
+    pub fn gust_speed(&self, h_m: f64) -> f64 {
+        let big_h = self.band_top_m;
+        let q = big_h / 4.0;
+        let v = self.gust_max_mps;
+        if h_m <= q || h_m > big_h {
+            0.0
+        } else if h_m <= 2.0 * q {
+            0.5 * v * (1.0 - (std::f64::consts::PI * (h_m - q) / q).cos())
+        } else if h_m <= 3.0 * q {
+            v
+        } else {
+            0.5 * v * (1.0 + (std::f64::consts::PI * (h_m - 3.0 * q) / q).cos())
+        }
+    }
+
+    /// x-component (ground frame, forward positive) of the random wind's knot `k`.
+    fn knot(&self, k: u64) -> f64 {
+        let mut s = rng::derive_seed(self.seed, k);
+        let amplitude = self.random_max_mps * rng::unit_f64(rng::splitmix64(&mut s));
+        let from = std::f64::consts::TAU * rng::unit_f64(rng::splitmix64(&mut s));
+        -amplitude * from.cos()
+    }
+
+    /// x-component of the random wind at time `t_s` since the start of extraction: knots at
+    /// k * spacing, joined by a cubic with zero end slopes (C1, never beyond the knot values,
+    /// so the bound holds everywhere and RK4's stages see a smooth field).
+    pub fn random_x(&self, t_s: f64) -> f64 {
+        if self.random_max_mps == 0.0 {
+            return 0.0;
+        }
+        let s = (t_s.max(0.0)) / self.knot_spacing_s;
+        let k = s.floor();
+        let f = s - k;
+        let w = f * f * (3.0 - 2.0 * f);
+        let (a, b) = (self.knot(k as u64), self.knot(k as u64 + 1));
+        a + (b - a) * w
+    }
+
+    /// Wind velocity x-component (ground frame, forward positive) at time `t_s` since the start
+    /// of extraction and height `h_m` above ground. The vertical component is zero.
+    pub fn velocity_x(&self, t_s: f64, h_m: f64) -> f64 {
+        -self.gust_speed(h_m) * self.gust_dir_cos + self.random_x(t_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gust_shape_is_continuous_and_hits_the_plateau() {
+        let w = WindField::new(10.0, 0.0, 600.0, 0.0, 1.0, 1);
+        assert_eq!(w.gust_speed(100.0), 0.0);
+        assert_eq!(w.gust_speed(150.0), 0.0);
+        assert!((w.gust_speed(225.0) - 5.0).abs() < 1e-12); // half way up the rise
+        assert!((w.gust_speed(300.0) - 10.0).abs() < 1e-12);
+        assert_eq!(w.gust_speed(400.0), 10.0);
+        assert!((w.gust_speed(525.0) - 5.0).abs() < 1e-12);
+        assert!(w.gust_speed(600.0).abs() < 1e-12); // the seed's release height: zero
+                                                    // Continuity at each breakpoint.
+        for h in [150.0, 300.0, 450.0, 600.0] {
+            let d = (w.gust_speed(h + 1e-9) - w.gust_speed(h - 1e-9)).abs();
+            assert!(d < 1e-6, "jump {d} at {h}");
+        }
+    }
+
+    #[test]
+    fn headwind_blows_aft() {
+        let w = WindField::new(10.0, 0.0, 1200.0, 0.0, 1.0, 1);
+        assert!((w.velocity_x(0.0, 600.0) + 10.0).abs() < 1e-12);
+        let w = WindField::new(10.0, 180.0, 1200.0, 0.0, 1.0, 1);
+        assert!((w.velocity_x(0.0, 600.0) - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn random_wind_is_bounded_deterministic_and_seeded() {
+        let a = WindField::new(0.0, 0.0, 600.0, 1.0, 0.5, 42);
+        let b = WindField::new(0.0, 0.0, 600.0, 1.0, 0.5, 42);
+        let c = WindField::new(0.0, 0.0, 600.0, 1.0, 0.5, 43);
+        let mut differs = false;
+        for i in 0..2000 {
+            let t = i as f64 * 0.01;
+            let v = a.random_x(t);
+            assert!(v.abs() < 1.0);
+            assert_eq!(v.to_bits(), b.random_x(t).to_bits());
+            differs |= v != c.random_x(t);
+        }
+        assert!(differs);
+    }
+
+    #[test]
+    fn random_wind_passes_through_knots_and_is_c1() {
+        let a = WindField::new(0.0, 0.0, 600.0, 1.0, 0.5, 9);
+        for k in 0..10u64 {
+            let t = k as f64 * 0.5;
+            assert!((a.random_x(t) - a.knot(k)).abs() < 1e-15);
+            // zero slope at knots: one-sided differences of O(h^2)
+            let h = 1e-6;
+            let slope = (a.random_x(t + h) - a.random_x(t)) / h;
+            assert!(slope.abs() < 1e-4, "slope {slope}");
+        }
+    }
+}

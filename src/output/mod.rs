@@ -1,0 +1,3 @@
+//! Writing results: Parquet tables with units in field metadata, written atomically.
+pub mod table;
+pub mod trace;

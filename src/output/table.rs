@@ -1,0 +1,160 @@
+//! A small column table and its Parquet writer. Used for traces and campaign parts.
+//! Files are written to `NAME.tmp-PID` and renamed into place, so no partial file is ever
+//! visible under its final name.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow_array::builder::{Float64Builder, ListBuilder};
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt64Array,
+};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use parquet::format::KeyValue;
+
+/// Column values (nullable where it makes sense).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ColumnData {
+    F64(Vec<Option<f64>>),
+    I64(Vec<Option<i64>>),
+    U64(Vec<u64>),
+    Str(Vec<Option<String>>),
+    Bool(Vec<Option<bool>>),
+    ListF64(Vec<Vec<f64>>),
+}
+
+impl ColumnData {
+    pub fn len(&self) -> usize {
+        match self {
+            ColumnData::F64(v) => v.len(),
+            ColumnData::I64(v) => v.len(),
+            ColumnData::U64(v) => v.len(),
+            ColumnData::Str(v) => v.len(),
+            ColumnData::Bool(v) => v.len(),
+            ColumnData::ListF64(v) => v.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A named column with its unit ("" dimensionless, "-" none).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    pub name: String,
+    pub unit: String,
+    pub data: ColumnData,
+}
+
+impl Column {
+    pub fn new(name: impl Into<String>, unit: impl Into<String>, data: ColumnData) -> Self {
+        Column {
+            name: name.into(),
+            unit: unit.into(),
+            data,
+        }
+    }
+
+    fn field(&self) -> Field {
+        let (dt, nullable) = match &self.data {
+            ColumnData::F64(_) => (DataType::Float64, true),
+            ColumnData::I64(_) => (DataType::Int64, true),
+            ColumnData::U64(_) => (DataType::UInt64, false),
+            ColumnData::Str(_) => (DataType::Utf8, true),
+            ColumnData::Bool(_) => (DataType::Boolean, true),
+            ColumnData::ListF64(_) => (
+                DataType::List(Arc::new(Field::new("item", DataType::Float64, true))),
+                false,
+            ),
+        };
+        let mut md = HashMap::new();
+        md.insert("unit".to_string(), self.unit.clone());
+        Field::new(&self.name, dt, nullable).with_metadata(md)
+    }
+
+    fn array(&self) -> ArrayRef {
+        match &self.data {
+            ColumnData::F64(v) => Arc::new(Float64Array::from(v.clone())),
+            ColumnData::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            ColumnData::U64(v) => Arc::new(UInt64Array::from(v.clone())),
+            ColumnData::Str(v) => Arc::new(StringArray::from(
+                v.iter().map(|s| s.as_deref()).collect::<Vec<_>>(),
+            )),
+            ColumnData::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+            ColumnData::ListF64(v) => {
+                let mut b = ListBuilder::new(Float64Builder::new());
+                for list in v {
+                    for x in list {
+                        b.values().append_value(*x);
+                    }
+                    b.append(true);
+                }
+                Arc::new(b.finish())
+            }
+        }
+    }
+}
+
+/// The Arrow schema of `columns` (field metadata: `unit`).
+pub fn schema(columns: &[Column], metadata: &[(String, String)]) -> Arc<Schema> {
+    let fields: Vec<Field> = columns.iter().map(Column::field).collect();
+    let md: HashMap<String, String> = metadata.iter().cloned().collect();
+    Arc::new(Schema::new(fields).with_metadata(md))
+}
+
+/// One record batch of `columns` (all of equal length).
+pub fn record_batch(columns: &[Column], schema: Arc<Schema>) -> std::io::Result<RecordBatch> {
+    let arrays: Vec<ArrayRef> = columns.iter().map(Column::array).collect();
+    RecordBatch::try_new(schema, arrays).map_err(std::io::Error::other)
+}
+
+/// Writer properties: uncompressed (no codec crates to build; DuckDB and polars read it), with
+/// file-level key-value metadata.
+pub fn writer_properties(metadata: &[(String, String)]) -> WriterProperties {
+    WriterProperties::builder()
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_key_value_metadata(Some(
+            metadata
+                .iter()
+                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                .collect(),
+        ))
+        .build()
+}
+
+/// Write `columns` as one Parquet file at `path`, atomically (temporary file, then rename).
+pub fn write_parquet(
+    path: &Path,
+    columns: &[Column],
+    metadata: &[(String, String)],
+) -> std::io::Result<()> {
+    let schema = schema(columns, metadata);
+    let batch = record_batch(columns, schema.clone())?;
+    let tmp = tmp_path(path);
+    let result = (|| {
+        let file = File::create(&tmp)?;
+        let mut w = ArrowWriter::try_new(file, schema, Some(writer_properties(metadata)))
+            .map_err(std::io::Error::other)?;
+        w.write(&batch).map_err(std::io::Error::other)?;
+        let file = w.into_inner().map_err(std::io::Error::other)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The temporary name beside `path` used while writing it.
+pub fn tmp_path(path: &Path) -> std::path::PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".tmp-{}", std::process::id()));
+    path.with_file_name(name)
+}

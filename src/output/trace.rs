@@ -1,0 +1,100 @@
+//! `simulate --trace FILE.parquet`: the time history of both phases in one long table.
+//!
+//! Rows with `phase` = 1 are the payload in the bay frame (x aft, y up), one per traced instant;
+//! rows with `phase` = 2 are line nodes in the ground frame (x forward, y up), one per node per
+//! traced instant. Columns that do not apply to a row are null.
+
+use std::path::Path;
+
+use crate::output::table::{write_parquet, Column, ColumnData};
+use crate::run::RunTrace;
+
+pub fn write_trace(
+    path: &Path,
+    trace: &RunTrace,
+    danger_names: &[String],
+    metadata: &[(String, String)],
+) -> std::io::Result<()> {
+    let p1 = &trace.extraction.rows;
+    let p2 = &trace.line.rows;
+    let n = p1.len() + p2.len();
+    let mut t = Vec::with_capacity(n);
+    let mut phase = Vec::with_capacity(n);
+    let mut node = Vec::with_capacity(n);
+    let mut x = Vec::with_capacity(n);
+    let mut y = Vec::with_capacity(n);
+    let mut theta = Vec::with_capacity(n);
+    let mut rate = Vec::with_capacity(n);
+    let mut accel = Vec::with_capacity(n);
+    let mut status = Vec::with_capacity(n);
+    let mut tension = Vec::with_capacity(n);
+    let mut ox = Vec::with_capacity(n);
+    let mut oy = Vec::with_capacity(n);
+    type XyColumns = (Vec<Option<f64>>, Vec<Option<f64>>);
+    let mut danger: Vec<XyColumns> =
+        vec![(Vec::with_capacity(n), Vec::with_capacity(n)); danger_names.len()];
+    for r in p1 {
+        t.push(Some(r.t_s));
+        phase.push(Some(1));
+        node.push(None);
+        x.push(Some(r.x_m));
+        y.push(Some(r.y_m));
+        theta.push(Some(r.theta_deg));
+        rate.push(Some(r.pitch_rate_dps));
+        accel.push(Some(r.pitch_accel_dps2));
+        status.push(Some(r.status.to_string()));
+        tension.push(None);
+        ox.push(None);
+        oy.push(None);
+        for (k, d) in danger.iter_mut().enumerate() {
+            let p = r.danger_points_m.get(k);
+            d.0.push(p.map(|p| p[0]));
+            d.1.push(p.map(|p| p[1]));
+        }
+    }
+    for r in p2 {
+        t.push(Some(r.t_s));
+        phase.push(Some(2));
+        node.push(Some(r.node as i64));
+        x.push(Some(r.x_m));
+        y.push(Some(r.y_m));
+        theta.push(None);
+        rate.push(None);
+        accel.push(None);
+        status.push(None);
+        tension.push(Some(r.tension_n));
+        ox.push(Some(r.overload_x_g));
+        oy.push(Some(r.overload_y_g));
+        for d in danger.iter_mut() {
+            d.0.push(None);
+            d.1.push(None);
+        }
+    }
+    let mut cols = vec![
+        Column::new("t_s", "s", ColumnData::F64(t)),
+        Column::new("phase", "", ColumnData::I64(phase)),
+        Column::new("node", "", ColumnData::I64(node)),
+        Column::new("x_m", "m", ColumnData::F64(x)),
+        Column::new("y_m", "m", ColumnData::F64(y)),
+        Column::new("theta_deg", "deg", ColumnData::F64(theta)),
+        Column::new("pitch_rate_dps", "deg/s", ColumnData::F64(rate)),
+        Column::new("pitch_accel_dps2", "deg/s^2", ColumnData::F64(accel)),
+        Column::new("status", "-", ColumnData::Str(status)),
+        Column::new("tension_n", "N", ColumnData::F64(tension)),
+        Column::new("overload_x_g", "g", ColumnData::F64(ox)),
+        Column::new("overload_y_g", "g", ColumnData::F64(oy)),
+    ];
+    for (name, (dx, dy)) in danger_names.iter().zip(danger) {
+        cols.push(Column::new(
+            format!("danger_{name}_x_m"),
+            "m",
+            ColumnData::F64(dx),
+        ));
+        cols.push(Column::new(
+            format!("danger_{name}_y_m"),
+            "m",
+            ColumnData::F64(dy),
+        ));
+    }
+    write_parquet(path, &cols, metadata)
+}

@@ -1,0 +1,3 @@
+//! Time integration: classic fixed-step RK4 that owns its workspace (phase 1 adds event location
+//! on top of it, in `crate::model::extraction`).
+pub mod rk4;
