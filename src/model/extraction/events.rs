@@ -1,0 +1,597 @@
+//! The hybrid integrator of phase 1: the equations of motion of the current status, RK4 steps,
+//! event functions, event location inside the step by root finding, impacts (a small LCP) and
+//! the choice of the next active set (a small complementarity problem by enumeration).
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use super::contact::{kinematics, ContactKin, Kind};
+use super::geometry::{cross, LEADING, TRAILING, V2};
+use super::kane::{self, flat_segment, ActiveSet, Friction, Shape, Solution, MAX_ACTIVE};
+use super::ExtractionModel;
+use crate::model::wind::WindField;
+
+/// A state y = (x, y, theta, x', y', theta').
+pub type State = [f64; 6];
+
+// Tolerances (documented in docs/model.md, "Phase 1 / tolerances").
+/// A candidate within this gap (or penetrating) is touching at an event.
+pub const GAP_TOUCH_M: f64 = 1e-8;
+/// Inactive gaps trigger an event when they fall below -GAP_EVENT_M (round-off margin).
+pub const GAP_EVENT_M: f64 = 1e-10;
+/// Range functions within this distance of an end are judged by their rate (moving in/out).
+pub const RANGE_TOL_M: f64 = 1e-9;
+/// A touching contact closing faster than this takes an impact.
+pub const V_IMPACT_MPS: f64 = 1e-9;
+/// A touching contact separating slower than this is held (Zeno guard).
+pub const V_HOLD_MPS: f64 = 1e-4;
+/// A slip speed below this is zero: the friction state is chosen from stick/slide.
+pub const V_SLIP_MPS: f64 = 1e-7;
+/// Round-off allowance on accelerations in the complementarity checks.
+pub const ACC_TOL_MPS2: f64 = 1e-8;
+/// Relative allowance of the stick test |f| <= mu_s lambda: the tie K = mu_s sticks.
+pub const STICK_REL_TOL: f64 = 1e-12;
+/// Event times are located to this bracket width.
+pub const EVENT_TIME_TOL_S: f64 = 1e-13;
+/// More events than this in one step is a failure (a Zeno cascade the hold did not stop).
+pub const MAX_EVENTS_PER_STEP: usize = 32;
+/// At most this many candidates touch at once (corner/vertex pairs over one place).
+const MAX_TOUCH: usize = 6;
+
+/// Slot of the CLEAR event function (after the 4 slots of each candidate).
+pub fn clear_slot(n_candidates: usize) -> usize {
+    4 * n_candidates
+}
+
+pub fn split(y: &State) -> ([f64; 3], [f64; 3]) {
+    ([y[0], y[1], y[2]], [y[3], y[4], y[5]])
+}
+
+/// Model + wind: everything the right-hand side needs.
+pub struct Dyn<'a> {
+    pub m: &'a ExtractionModel,
+    pub wind: &'a WindField,
+}
+
+impl Dyn<'_> {
+    /// Traction force magnitude at time t: 1/2 rho V_air^2 (CA)_e with V_air = V - w_x.
+    pub fn traction_n(&self, t: f64) -> f64 {
+        let v_air = self.m.airspeed_mps - self.wind.velocity_x(t, self.m.drop_altitude_m);
+        0.5 * self.m.density_kgm3 * v_air * v_air * self.m.chute_drag_area_m2
+    }
+
+    /// Generalized applied force (F_x, F_y, moment about the CG): gravity and the pull at the
+    /// leading bottom corner towards the chute point.
+    pub fn applied(&self, t: f64, q: &[f64; 3]) -> Vector3<f64> {
+        let m = self.m;
+        let g = m.gravity_bay_mps2 * m.body.mass_kg;
+        let mut f = Vector3::new(g.x, g.y, 0.0);
+        let mag = self.traction_n(t);
+        if mag != 0.0 {
+            let r = super::geometry::rotate(q[2], m.body.corners_body_m[LEADING]);
+            let p = V2::new(q[0], q[1]) + r;
+            let line = m.chute_bay_m - p;
+            let e = line / line.norm();
+            let ft = e * mag;
+            f += Vector3::new(ft.x, ft.y, cross(r, ft));
+        }
+        f
+    }
+
+    pub fn kin(&self, cand: usize, q: &[f64; 3], u: &[f64; 3]) -> ContactKin {
+        kinematics(self.m.candidates[cand], &self.m.floor, &self.m.body, q, u)
+    }
+
+    pub fn active_kin(&self, set: &ActiveSet, q: &[f64; 3], u: &[f64; 3]) -> [ContactKin; 3] {
+        let k0 = self.kin(0, q, u);
+        let mut out = [k0; MAX_ACTIVE];
+        for i in 0..set.len {
+            out[i] = self.kin(set.ids[i], q, u);
+        }
+        out
+    }
+
+    /// Kane's equations of `set` at (t, y).
+    pub fn solve(&self, set: &ActiveSet, t: f64, y: &State) -> Solution {
+        let (q, u) = split(y);
+        let kin = self.active_kin(set, &q, &u);
+        kane::solve(set, &kin, &self.m.inertia(), &u, &self.applied(t, &q))
+    }
+
+    pub fn derivative(&self, set: &ActiveSet, t: f64, y: &State) -> State {
+        let a = self.solve(set, t, y).acc;
+        [y[3], y[4], y[5], a[0], a[1], a[2]]
+    }
+
+    /// One classic RK4 step of length h (h may be any sub-step: RK4 is a smooth function of h,
+    /// which the root finder relies on). Allocates nothing.
+    pub fn rk4(&self, set: &ActiveSet, t: f64, y: &State, h: f64) -> State {
+        let add = |a: &State, k: &State, s: f64| {
+            let mut o = *a;
+            for i in 0..6 {
+                o[i] += s * k[i];
+            }
+            o
+        };
+        let k1 = self.derivative(set, t, y);
+        let k2 = self.derivative(set, t + 0.5 * h, &add(y, &k1, 0.5 * h));
+        let k3 = self.derivative(set, t + 0.5 * h, &add(y, &k2, 0.5 * h));
+        let k4 = self.derivative(set, t + h, &add(y, &k3, h));
+        let mut o = *y;
+        for i in 0..6 {
+            o[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        o
+    }
+
+    /// Both bottom corners aft of the sill.
+    pub fn corners_aft_of_sill(&self, q: &[f64; 3]) -> f64 {
+        let b = &self.m.body;
+        let c = V2::new(q[0], q[1]);
+        let xs = self.m.floor.sill().x;
+        let xt = b.point(c, q[2], b.corners_body_m[TRAILING]).x;
+        let xl = b.point(c, q[2], b.corners_body_m[LEADING]).x;
+        xs - xt.min(xl)
+    }
+
+    /// Event functions of `set` at (t, y) into `out` (4 slots per candidate + CLEAR); each is
+    /// >= 0 while the status holds and an event happens where one falls below 0:
+    /// active contact: [lambda, range to one end, range to the other, friction function];
+    /// inactive candidate in range: [gap + GAP_EVENT_M, +1, +1, +1]; CLEAR slot (free only):
+    /// x_S - min(x_T, x_L). Friction function: sliding sigma * s; sticking mu_s lambda - |f|.
+    pub fn events(&self, set: &ActiveSet, cleared: bool, t: f64, y: &State, out: &mut [f64]) {
+        let (q, u) = split(y);
+        let nc = self.m.candidates.len();
+        for v in out.iter_mut() {
+            *v = 1.0;
+        }
+        if self.m.contacts_enabled && !cleared {
+            let sol = self.solve(set, t, y);
+            for i in 0..nc {
+                let k = self.kin(i, &q, &u);
+                match (0..set.len).find(|&a| set.ids[a] == i) {
+                    Some(a) => {
+                        out[4 * i] = sol.lambda_n[a];
+                        out[4 * i + 1] = k.range_m[0];
+                        out[4 * i + 2] = k.range_m[1];
+                        let unit = set.unit_of(a);
+                        if set.unit_lead(unit) == a {
+                            out[4 * i + 3] = match set.friction[unit] {
+                                Friction::Slide(sigma) => sigma * k.slip_velocity(&u),
+                                Friction::Stick => {
+                                    let lam: f64 = (0..set.len)
+                                        .filter(|&b| set.unit_of(b) == unit)
+                                        .map(|b| sol.lambda_n[b])
+                                        .sum();
+                                    self.m.static_friction * lam * (1.0 + STICK_REL_TOL)
+                                        - sol.friction_n[unit].abs()
+                                }
+                            };
+                        }
+                    }
+                    None => {
+                        if k.in_range(RANGE_TOL_M) {
+                            out[4 * i] = k.gap_m + GAP_EVENT_M;
+                        }
+                    }
+                }
+            }
+        }
+        if set.len == 0 && !cleared {
+            out[clear_slot(nc)] = self.corners_aft_of_sill(&q);
+        }
+    }
+
+    /// Impact (frictionless, restitution e) over the touching candidates `touch`: normal impulses
+    /// P >= 0, post-impact normal velocities v+ >= -e min(v-, 0), complementary. Solved by
+    /// enumerating the subsets that take impulse (largest first). Returns false if none fits.
+    pub fn impact(&self, touch: &[usize], q: &[f64; 3], u: &mut [f64; 3]) -> bool {
+        let n = touch.len();
+        let minv = self.m.inertia().m().map(|x| 1.0 / x);
+        let mut jrow = [Vector3::zeros(); MAX_TOUCH];
+        let mut vminus = [0.0; MAX_TOUCH];
+        let mut target = [0.0; MAX_TOUCH];
+        for (a, &c) in touch.iter().enumerate() {
+            let k = self.kin(c, q, u);
+            jrow[a] = k.j;
+            vminus[a] = k.normal_velocity(u);
+            target[a] = -self.m.restitution * vminus[a].min(0.0);
+        }
+        let mut del = SMatrix::<f64, MAX_TOUCH, MAX_TOUCH>::zeros();
+        for a in 0..n {
+            for b in 0..n {
+                del[(a, b)] = jrow[a].component_mul(&minv).dot(&jrow[b]);
+            }
+        }
+        let scale = (0..n).map(|a| del[(a, a)]).fold(0.0, f64::max);
+        let mut masks: [u32; 64] = [0; 64];
+        let nm = 1usize << n;
+        for (i, m) in masks.iter_mut().enumerate().take(nm) {
+            *m = i as u32;
+        }
+        masks[..nm].sort_by_key(|m| std::cmp::Reverse(m.count_ones()));
+        for &mask in &masks[..nm] {
+            let mut sys = SMatrix::<f64, MAX_TOUCH, MAX_TOUCH>::identity();
+            let mut rhs = SVector::<f64, MAX_TOUCH>::zeros();
+            for a in 0..n {
+                if mask & (1 << a) != 0 {
+                    for b in 0..n {
+                        sys[(a, b)] = if mask & (1 << b) != 0 {
+                            del[(a, b)]
+                        } else {
+                            0.0
+                        };
+                    }
+                    rhs[a] = target[a] - vminus[a];
+                }
+            }
+            // Redundant supports make the Delassus block singular: skip that subset.
+            let lu = sys.lu();
+            if lu.determinant().abs() < 1e-12 * scale.powi(mask.count_ones() as i32) {
+                continue;
+            }
+            let Some(p) = lu.solve(&rhs) else { continue };
+            let mut ok = true;
+            for a in 0..n {
+                if mask & (1 << a) != 0 {
+                    ok &= p[a] >= 0.0;
+                } else {
+                    let mut v = vminus[a];
+                    for b in 0..n {
+                        if mask & (1 << b) != 0 {
+                            v += del[(a, b)] * p[b];
+                        }
+                    }
+                    ok &= v >= target[a] - V_IMPACT_MPS;
+                }
+            }
+            if ok {
+                let mut du = Vector3::zeros();
+                for a in 0..n {
+                    if mask & (1 << a) != 0 {
+                        du += jrow[a].component_mul(&minv) * p[a];
+                    }
+                }
+                for i in 0..3 {
+                    u[i] += du[i];
+                }
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Choose the active set at an event (or at the start): impact if a touching contact closes,
+    /// then the largest touching set with lambda >= 0, consistent friction states, and
+    /// non-penetrating accelerations of the touching contacts left out. Projects the state onto
+    /// the chosen constraints. Err: no consistent choice.
+    pub fn select(&self, t: f64, y: &mut State) -> Result<ActiveSet, String> {
+        if !self.m.contacts_enabled {
+            return Ok(ActiveSet::free());
+        }
+        let (q, mut u) = split(y);
+        let mut touch = [0usize; MAX_TOUCH];
+        let mut nt = 0;
+        for i in 0..self.m.candidates.len() {
+            let k = self.kin(i, &q, &u);
+            if k.in_range(RANGE_TOL_M) && k.gap_m <= GAP_TOUCH_M {
+                if nt == MAX_TOUCH {
+                    return Err(format!("more than {MAX_TOUCH} contacts touch at t = {t} s"));
+                }
+                touch[nt] = i;
+                nt += 1;
+            }
+        }
+        let closing = touch[..nt]
+            .iter()
+            .any(|&c| self.kin(c, &q, &u).normal_velocity(&u) < -V_IMPACT_MPS);
+        if closing && !self.impact(&touch[..nt], &q, &mut u) {
+            return Err(format!("no consistent impact at t = {t} s"));
+        }
+        // Candidates for the active set: touching, not separating faster than the hold speed.
+        let mut cand = [0usize; MAX_TOUCH];
+        let mut nc = 0;
+        for &c in &touch[..nt] {
+            if self.kin(c, &q, &u).normal_velocity(&u) < V_HOLD_MPS {
+                cand[nc] = c;
+                nc += 1;
+            }
+        }
+        let yu: State = [q[0], q[1], q[2], u[0], u[1], u[2]];
+        let nmask = 1usize << nc;
+        let mut masks = [0u32; 1 << MAX_TOUCH];
+        for (i, m) in masks.iter_mut().enumerate().take(nmask) {
+            *m = i as u32;
+        }
+        masks[..nmask].sort_by_key(|m| std::cmp::Reverse(m.count_ones()));
+        for &mask in &masks[..nmask] {
+            if mask.count_ones() as usize > MAX_ACTIVE {
+                continue;
+            }
+            let mut set = ActiveSet::free();
+            for (a, &c) in cand[..nc].iter().enumerate() {
+                if mask & (1 << a) != 0 {
+                    set.ids[set.len] = c;
+                    set.kinds[set.len] = self.m.candidates[c];
+                    set.len += 1;
+                }
+            }
+            set.shape = match set.len {
+                0 => Shape::Free,
+                1 => Shape::Single,
+                2 => match flat_segment(set.kinds[0], set.kinds[1]) {
+                    Some(seg) => Shape::Flat { seg },
+                    None => Shape::General,
+                },
+                _ => {
+                    // Three supports with two along one segment are redundant.
+                    let k = set.kinds;
+                    if flat_segment(k[0], k[1]).is_some()
+                        || flat_segment(k[0], k[2]).is_some()
+                        || flat_segment(k[1], k[2]).is_some()
+                    {
+                        continue;
+                    }
+                    Shape::General
+                }
+            };
+            set.units = match set.shape {
+                Shape::Free => 0,
+                Shape::Flat { .. } => 1,
+                _ => set.len,
+            };
+            if let Some(found) = self.choose_friction(t, &yu, set, &cand[..nc]) {
+                let mut out = yu;
+                self.project(&found, &mut out, true);
+                *y = out;
+                return Ok(found);
+            }
+        }
+        Err(format!(
+            "no consistent contact state at t = {t} s (a Painleve-type friction paradox)"
+        ))
+    }
+
+    /// Try the friction states of `set` (a unit slipping keeps its direction; a unit at zero
+    /// slip tries stick, then slide either way); the first consistent one.
+    fn choose_friction(
+        &self,
+        t: f64,
+        y: &State,
+        mut set: ActiveSet,
+        touching: &[usize],
+    ) -> Option<ActiveSet> {
+        let (q, u) = split(y);
+        let kin = self.active_kin(&set, &q, &u);
+        let mut options = [[Friction::Stick; 3]; MAX_ACTIVE];
+        let mut nopt = [1usize; MAX_ACTIVE];
+        for k in 0..set.units {
+            let s = kin[set.unit_lead(k)].slip_velocity(&u);
+            if s.abs() > V_SLIP_MPS {
+                options[k][0] = Friction::Slide(s.signum());
+            } else {
+                options[k] = [Friction::Stick, Friction::Slide(1.0), Friction::Slide(-1.0)];
+                nopt[k] = 3;
+            }
+        }
+        let total: usize = (0..set.units).map(|k| nopt[k]).product();
+        for combo in 0..total {
+            let mut rest = combo;
+            for k in 0..set.units {
+                set.friction[k] = options[k][rest % nopt[k]];
+                rest /= nopt[k];
+            }
+            let sol = self.solve(&set, t, y);
+            if sol.ok && self.consistent(&set, &sol, &kin, &q, &u, touching, &nopt) {
+                return Some(set);
+            }
+        }
+        None
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn consistent(
+        &self,
+        set: &ActiveSet,
+        sol: &Solution,
+        kin: &[ContactKin; 3],
+        q: &[f64; 3],
+        u: &[f64; 3],
+        touching: &[usize],
+        nopt: &[usize; MAX_ACTIVE],
+    ) -> bool {
+        let acc = Vector3::from(sol.acc);
+        if (0..set.len).any(|i| sol.lambda_n[i] < 0.0) {
+            return false;
+        }
+        for &c in touching {
+            if set.ids[..set.len].contains(&c) {
+                continue;
+            }
+            let k = self.kin(c, q, u);
+            if k.j.dot(&acc) + k.c < -ACC_TOL_MPS2 {
+                return false;
+            }
+        }
+        for unit in 0..set.units {
+            let lam: f64 = (0..set.len)
+                .filter(|&i| set.unit_of(i) == unit)
+                .map(|i| sol.lambda_n[i])
+                .sum();
+            match set.friction[unit] {
+                Friction::Stick => {
+                    if sol.friction_n[unit].abs()
+                        > self.m.static_friction * lam * (1.0 + STICK_REL_TOL)
+                    {
+                        return false;
+                    }
+                }
+                Friction::Slide(sigma) => {
+                    // Starting to slide from zero slip: the slip must grow in that direction.
+                    if nopt[unit] > 1 {
+                        let k = &kin[set.unit_lead(unit)];
+                        if sigma * (k.jt.dot(&acc) + k.ct) < -ACC_TOL_MPS2 {
+                            return false;
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Project onto the active constraints: positions onto g = 0 (Newton, mass-weighted minimum
+    /// change), velocities onto J u = 0 for the normals and sticking tangents (and, when
+    /// `zero_slip`, for units starting to slide from rest).
+    pub fn project(&self, set: &ActiveSet, y: &mut State, zero_slip: bool) {
+        if set.len == 0 {
+            return;
+        }
+        let minv = self.m.inertia().m().map(|x| 1.0 / x);
+        for _ in 0..2 {
+            let (q, u) = split(y);
+            let mut rows = [Vector3::zeros(); 3];
+            let mut res = [0.0; 3];
+            for i in 0..set.len {
+                let k = self.kin(set.ids[i], &q, &u);
+                rows[i] = k.j;
+                res[i] = k.gap_m;
+            }
+            if let Some(dq) = correction(&rows[..set.len], &res[..set.len], &minv) {
+                for i in 0..3 {
+                    y[i] -= dq[i];
+                }
+            }
+        }
+        let (q, u) = split(y);
+        let mut rows = [Vector3::zeros(); 3];
+        let mut res = [0.0; 3];
+        let mut m = 0;
+        let uv = Vector3::from(u);
+        for i in 0..set.len {
+            rows[m] = self.kin(set.ids[i], &q, &u).j;
+            m += 1;
+        }
+        for unit in 0..set.units {
+            let lead = self.kin(set.ids[set.unit_lead(unit)], &q, &u);
+            let slip_small = lead.slip_velocity(&u).abs() <= V_SLIP_MPS;
+            if (set.friction[unit] == Friction::Stick || (zero_slip && slip_small)) && m < 3 {
+                rows[m] = lead.jt;
+                m += 1;
+            }
+        }
+        for i in 0..m {
+            res[i] = rows[i].dot(&uv);
+        }
+        if let Some(du) = correction(&rows[..m], &res[..m], &minv) {
+            for i in 0..3 {
+                y[3 + i] -= du[i];
+            }
+        }
+    }
+}
+
+/// Minimum mass-weighted change dx with A dx = res: dx = M^-1 A^T (A M^-1 A^T)^-1 res.
+fn correction(rows: &[Vector3<f64>], res: &[f64], minv: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let m = rows.len();
+    if m == 0 {
+        return None;
+    }
+    let mut w = Matrix3::identity();
+    let mut r = Vector3::zeros();
+    for a in 0..m {
+        for b in 0..m {
+            w[(a, b)] = rows[a].component_mul(minv).dot(&rows[b]);
+        }
+        r[a] = res[a];
+    }
+    let y = w.lu().solve(&r)?;
+    let mut dx = Vector3::zeros();
+    for a in 0..m {
+        dx += rows[a].component_mul(minv) * y[a];
+    }
+    dx.iter().all(|v| v.is_finite()).then_some(dx)
+}
+
+/// Status name of an active set (MODEL.md table). `clear`: no contact and both bottom corners
+/// aft of the sill.
+pub fn status_name(
+    set: &ActiveSet,
+    floor_last_vertex: usize,
+    horizontal: impl Fn(usize) -> bool,
+    clear: bool,
+) -> &'static str {
+    match set.shape {
+        Shape::Free => {
+            if clear {
+                "CLEAR"
+            } else {
+                "AIRBORNE"
+            }
+        }
+        Shape::Single => match set.kinds[0] {
+            Kind::Vertex { vertex } if vertex == floor_last_vertex => "TIP_SILL",
+            Kind::Vertex { .. } => "TIP_BREAK",
+            Kind::Corner { corner, .. } if corner == TRAILING => "HEEL",
+            Kind::Corner { .. } => "TOE",
+        },
+        Shape::Flat { seg } => {
+            if horizontal(seg) {
+                "FLAT_FLOOR"
+            } else {
+                "FLAT_RAMP"
+            }
+        }
+        Shape::General => "BRIDGE",
+    }
+}
+
+/// Locate the crossing of event slot `slot` inside a (sub-)step from (t, y) of length h, where
+/// it is >= 0 at the start (`f0`) and < 0 at the end (`f1`): Illinois on the sub-step length
+/// (re-integrating RK4 from the start). Returns the sub-step length just past the crossing
+/// (the function is < 0 there), so the new status is decided on the far side.
+#[allow(clippy::too_many_arguments)]
+pub fn locate(
+    d: &Dyn,
+    set: &ActiveSet,
+    cleared: bool,
+    t: f64,
+    y: &State,
+    h: f64,
+    slot: usize,
+    f0: f64,
+    f1: f64,
+    buf: &mut [f64],
+) -> f64 {
+    let (mut a, mut fa) = (0.0, f0.max(f64::MIN_POSITIVE));
+    let (mut b, mut fb) = (h, f1);
+    let mut side = 0i8;
+    for _ in 0..200 {
+        if b - a <= EVENT_TIME_TOL_S {
+            break;
+        }
+        let mut s = b - fb * (b - a) / (fb - fa);
+        // Keep the trial strictly inside; fall back to bisection when the secant stalls.
+        if !(s > a && s < b) || !s.is_finite() {
+            s = 0.5 * (a + b);
+        }
+        let ys = d.rk4(set, t, y, s);
+        d.events(set, cleared, t + s, &ys, buf);
+        let fs = buf[slot];
+        if fs < 0.0 {
+            b = s;
+            fb = fs;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = s;
+            fa = fs.max(f64::MIN_POSITIVE);
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
