@@ -102,16 +102,19 @@ pub fn solve(
     sol
 }
 
-/// Condition number (1-norm estimate from the explicit inverse) of the Newton-Euler matrix of
-/// `set`, for the tests' round-off tolerance: |error| <~ cond * eps * |solution|.
+/// Condition number (1-norm, from the explicit inverse) of the Newton-Euler matrix of `set`,
+/// scaled so that every unknown is an acceleration (lambda / m, f / m) and every equation
+/// reads in m/s^2 (the dynamic rows divided by the mass or inertia). The tests' round-off
+/// tolerance: |error| <~ cond * eps * |solution| in those units.
 pub fn condition_number(set: &ActiveSet, kin: &[ContactKin; MAX_ACTIVE], inertia: &Inertia) -> f64 {
     let mdiag = inertia.m();
     let mu = inertia.friction;
     let mut a = SMatrix::<f64, 6, 6>::identity();
     for r in 0..3 {
-        a[(r, r)] = mdiag[r];
+        a[(r, r)] = 1.0;
     }
     let mut next = 3 + set.len;
+    let scale = mdiag[0];
     for i in 0..set.len {
         let unit = set.unit_of(i);
         let mut gen = kin[i].j;
@@ -119,7 +122,7 @@ pub fn condition_number(set: &ActiveSet, kin: &[ContactKin; MAX_ACTIVE], inertia
             gen -= kin[set.unit_lead(unit)].jt * (mu * sigma);
         }
         for r in 0..3 {
-            a[(r, 3 + i)] = -gen[r];
+            a[(r, 3 + i)] = -gen[r] * scale / mdiag[r];
             a[(3 + i, r)] = kin[i].j[r];
         }
         a[(3 + i, 3 + i)] = 0.0;
@@ -128,7 +131,7 @@ pub fn condition_number(set: &ActiveSet, kin: &[ContactKin; MAX_ACTIVE], inertia
         if set.friction[unit] == Friction::Stick {
             let jt = kin[set.unit_lead(unit)].jt;
             for r in 0..3 {
-                a[(r, next)] = -jt[r];
+                a[(r, next)] = -jt[r] * scale / mdiag[r];
                 a[(next, r)] = jt[r];
             }
             a[(next, next)] = 0.0;
