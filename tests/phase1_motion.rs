@@ -17,7 +17,7 @@ const EPS: f64 = f64::EPSILON;
 #[test]
 fn sliding_under_constant_pull_is_the_exact_parabola() {
     let k = 0.2;
-    let (m, env) = build(&[("extraction.traction_ratio", k)]);
+    let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", 1e-3)]);
     let (out, rows) = run(&m, &env, 1);
     assert_eq!(out.status, RunStatus::Ok);
     let t_tip = out.status_change_times_s[1];
@@ -108,6 +108,7 @@ fn free_flight_is_a_parabola_with_constant_pitch_rate() {
     let (mut m, env) = build(&[
         ("extraction.traction_ratio", 0.0),
         ("solver.time_limit_s", 1.5),
+        ("solver.dt_s", 1e-3),
         ("environment.flying_angle_deg", 5.0),
     ]);
     m.contacts_enabled = false;
@@ -205,6 +206,7 @@ fn energy_is_conserved_without_friction_and_only_falls_at_impacts() {
         ("bay.friction", 0.0),
         ("bay.static_friction", 0.0),
         ("environment.flying_angle_deg", 8.0),
+        ("solver.dt_s", 1e-3),
     ]);
     let (out, rows) = run(&m, &env, 1);
     assert_eq!(out.status, RunStatus::Ok, "{:?}", out.error);

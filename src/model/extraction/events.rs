@@ -134,10 +134,10 @@ impl Dyn<'_> {
     }
 
     /// Event functions of `set` at (t, y) into `out` (4 slots per candidate + CLEAR); each is
-    /// >= 0 while the status holds and an event happens where one falls below 0:
-    /// active contact: [lambda, range to one end, range to the other, friction function];
-    /// inactive candidate in range: [gap + GAP_EVENT_M, +1, +1, +1]; CLEAR slot (free only):
-    /// x_S - min(x_T, x_L). Friction function: sliding sigma * s; sticking mu_s lambda - |f|.
+    /// non-negative while the status holds and an event happens where one falls below 0.
+    /// Active contact: (lambda, range to one end, range to the other, friction function).
+    /// Inactive candidate in range: (gap + GAP_EVENT_M, 1, 1, 1). CLEAR slot (free only):
+    /// x_S - min(x_T, x_L). Friction function: sliding sigma s; sticking mu_s lambda - |f|.
     pub fn events(&self, set: &ActiveSet, cleared: bool, t: f64, y: &State, out: &mut [f64]) {
         let (q, u) = split(y);
         let nc = self.m.candidates.len();
@@ -571,7 +571,7 @@ pub fn locate(
         }
         let mut s = b - fb * (b - a) / (fb - fa);
         // Keep the trial strictly inside; fall back to bisection when the secant stalls.
-        if !(s > a && s < b) || !s.is_finite() {
+        if !(s > a && s < b && s.is_finite()) {
             s = 0.5 * (a + b);
         }
         let ys = d.rk4(set, t, y, s);

@@ -547,7 +547,7 @@ pub fn simulate(
         k += 1;
         rec.out.steps = k;
         rec.sample(t, &y);
-        if k % every == 0 {
+        if k.is_multiple_of(every) {
             trace_row(model, &d, &set, t, &y, status, false, &mut trace);
         }
     }

@@ -1,0 +1,159 @@
+//! The traction-ratio sweep of the seed paper (0.1 <= K <= 4.0) on the reference scenario, and
+//! the step study that sets `solver.dt_s`.
+
+mod phase1_common;
+
+use phase1_common::{build, run_plain};
+
+use airdrop_mc::model::extraction::ExtractionOutcome;
+use airdrop_mc::run::RunStatus;
+
+fn table_row(k: f64, o: &ExtractionOutcome) -> String {
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
+    format!(
+        "| {k} | {} | {} | {} | {} | {} | {:.1} | {} |",
+        o.status.as_str(),
+        o.status_sequence.join(">"),
+        o.status_change_times_s
+            .iter()
+            .map(|t| format!("{t:.3}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        f(o.departure_time_s),
+        f(o.exit_velocity_mps),
+        o.max_pitch_deg,
+        f(o.danger_clearance_m),
+    )
+}
+
+/// K from 0.1 to 4.0: no run diverges; each run departs (CLEAR, then 0.2 s more) or is
+/// no_exit with a reason. A finer sweep (every 0.05) looks for trouble between the table's
+/// values, where statuses can last microseconds.
+#[test]
+fn traction_ratio_sweep_never_diverges() {
+    let table = [0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0];
+    println!("| K | status | status sequence | status change times (s) | departure (s) | exit speed (m/s) | max pitch (deg) | danger clearance (m) |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut ks: Vec<f64> = table.to_vec();
+    ks.extend((2..=80).map(|i| i as f64 * 0.05));
+    for (i, &k) in ks.iter().enumerate() {
+        let (m, env) = build(&[("extraction.traction_ratio", k)]);
+        let o = run_plain(&m, &env);
+        if i < table.len() || std::env::var("PHASE1_SWEEP_ALL").is_ok() {
+            println!("{}", table_row(k, &o));
+        }
+        match o.status {
+            RunStatus::Ok => {
+                assert_eq!(o.status_sequence.last(), Some(&"CLEAR"), "K = {k}");
+                let tc = o.clear_time_s.expect("clear time");
+                assert!(
+                    (o.end_time_s - tc - 0.2).abs() < 1e-9,
+                    "K = {k}: ends 0.2 s after CLEAR"
+                );
+                assert!(o.departure_time_s.unwrap() <= tc, "K = {k}");
+                assert!(o.handover.is_some());
+            }
+            RunStatus::NoExit => {
+                assert!(
+                    o.error.as_deref().is_some_and(|e| !e.is_empty()),
+                    "K = {k}: reason"
+                );
+                // Only a pull at or below the static friction may keep the payload aboard.
+                assert!(k <= m.static_friction, "K = {k}: no_exit: {:?}", o.error);
+            }
+            other => panic!("K = {k}: {other:?}: {:?}", o.error),
+        }
+        // Times of the statuses increase (a status may last microseconds, never less than 0).
+        assert!(
+            o.status_change_times_s.windows(2).all(|w| w[1] >= w[0]),
+            "K = {k}"
+        );
+        assert_eq!(o.status_change_times_s.len(), o.status_sequence.len());
+    }
+}
+
+fn compare_fields(a: &ExtractionOutcome, b: &ExtractionOutcome) -> f64 {
+    let pairs = [
+        (a.departure_time_s, b.departure_time_s),
+        (a.exit_velocity_mps, b.exit_velocity_mps),
+        (Some(a.max_pitch_deg), Some(b.max_pitch_deg)),
+        (a.pitch_at_departure_deg, b.pitch_at_departure_deg),
+        (Some(a.max_pitch_rate_dps), Some(b.max_pitch_rate_dps)),
+        (a.danger_clearance_m, b.danger_clearance_m),
+    ];
+    let mut worst: f64 = 0.0;
+    for (i, (x, y)) in pairs.into_iter().enumerate() {
+        let (x, y) = (x.unwrap(), y.unwrap());
+        let d = (x - y).abs() / y.abs().max(1e-12);
+        if d > 1e-3 {
+            println!("  field {i}: {x} vs {y}");
+        }
+        worst = worst.max(d);
+    }
+    assert_eq!(a.status_sequence, b.status_sequence);
+    for (x, y) in a.status_change_times_s.iter().zip(&b.status_change_times_s) {
+        worst = worst.max((x - y).abs() / y.abs().max(1e-3));
+    }
+    worst
+}
+
+/// Step study: the summary at the shipped step agrees with a run at half the step to 1 %
+/// (MODEL.md's rule), for the reference K and across the sweep's table.
+#[test]
+fn shipped_step_is_within_one_percent_of_half_the_step() {
+    let (m0, _) = build(&[]);
+    let dt = m0.dt_s;
+    for k in [0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0] {
+        let (m, env) = build(&[("extraction.traction_ratio", k)]);
+        let (mh, envh) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
+        let worst = compare_fields(&run_plain(&m, &env), &run_plain(&mh, &envh));
+        println!("K = {k}: dt = {dt} vs dt/2: largest relative difference {worst:.2e}");
+        assert!(worst < 0.01, "K = {k}: {worst}");
+    }
+}
+
+/// The study behind the choice (printed with --nocapture): for each step, the largest relative
+/// difference of the summary between dt and dt/2 over the sweep's table of K.
+#[test]
+fn step_study_table() {
+    for dt in [5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
+        let mut worst: f64 = 0.0;
+        let mut worst_k = 0.0;
+        let mut mismatch = Vec::new();
+        for k in [0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0] {
+            let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt)]);
+            let (mh, envh) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
+            let (a, b) = (run_plain(&m, &env), run_plain(&mh, &envh));
+            if a.status_sequence != b.status_sequence {
+                mismatch.push(k);
+                continue;
+            }
+            let w = compare_fields(&a, &b);
+            if k == 0.2 {
+                println!("dt = {dt}: reference K = 0.2: {w:.2e}");
+            }
+            if w > worst {
+                worst = w;
+                worst_k = k;
+            }
+        }
+        println!("dt = {dt}: largest over K {worst:.2e} (K = {worst_k}); sequences differ at K = {mismatch:?}");
+    }
+}
+
+/// The leading support unloads at t = 0 when the inertia moment about the trailing corner
+/// beats the weight's: lambda_L = m g (1 - cg) - m (K - mu) g H / (2 L) < 0, i.e.
+/// K > mu + 2 L (1 - cg) / H = 0.1 + 2 * 5.4 * 0.533 / 2.2 = 2.7165. (The pull and the friction
+/// act along the floor line through the trailing corner: no moment about it.)
+#[test]
+fn heel_from_the_start_above_the_analytic_traction_ratio() {
+    let k_crit = 0.1 + 2.0 * 5.4 * (1.0 - 0.467) / 2.2;
+    for (k, first) in [(k_crit - 1e-3, "FLAT_FLOOR"), (k_crit + 1e-3, "HEEL")] {
+        let (m, env) = build(&[
+            ("extraction.traction_ratio", k),
+            ("solver.time_limit_s", 0.01),
+        ]);
+        let o = run_plain(&m, &env);
+        assert_eq!(o.status_sequence[0], first, "K = {k}");
+    }
+}
