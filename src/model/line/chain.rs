@@ -1,0 +1,466 @@
+//! The chain as a first-order system in structure-of-arrays form, its forces and the RK4 step.
+//!
+//! State layout: one vector `y = [x | y | vx | vy]`, each block `n_nodes` long, nodes numbered
+//! 0 = payload, 1..=N line then canopy, N+1 = bag, N+2 = pilot. The derivative is
+//! `[vx | vy | ax | ay]`. Stowed nodes (N >= i > n_dep) have a zero derivative: their mass
+//! is in the bag and their state is set when they leave it. After line stretch the bag sits on
+//! the apex (node N): both get the same acceleration from the sum of their forces over the sum
+//! of their masses, so they move as one body.
+//!
+//! Nothing here allocates: every buffer is sized by [`ChainParams::resize`] when a run starts.
+
+use crate::model::atmosphere::Air;
+use crate::model::wind::WindField;
+
+use super::aero::{webster_normal, webster_tangential};
+use super::params::{DragCoefficients, LineModel, PayloadAero};
+
+/// Parameters of the chain in its current discrete state (what is deployed, air, masses).
+#[derive(Clone, Debug, Default)]
+pub struct ChainParams {
+    /// Number of line-plus-canopy segments N.
+    pub n_seg: usize,
+    pub n_nodes: usize,
+    /// Number of deployed line/canopy nodes (0..=N); nodes 0..=n_dep are out of the bag.
+    pub n_dep: usize,
+    /// Line stretch has happened: the bag is on the apex.
+    pub stretched: bool,
+    /// Effective inverse masses per node (the apex and the bag share one after stretch).
+    pub inv_mass: Vec<f64>,
+    /// Per segment k = 1..=N.
+    pub seg_l0: Vec<f64>,
+    pub seg_inv_l0: Vec<f64>,
+    pub seg_ea: Vec<f64>,
+    pub seg_b: Vec<f64>,
+    pub seg_mat: Vec<u8>,
+    pub seg_pullout: Vec<f64>,
+    pub bridle_l0: f64,
+    pub bridle_ea: f64,
+    pub bridle_b: f64,
+    pub gravity: f64,
+    /// Per material: diameter, drag model.
+    pub mat_d: [f64; 2],
+    pub mat_drag: [DragCoefficients; 2],
+    /// Air-dependent factors, refreshed once per step by [`ChainParams::set_air`].
+    pub mat_half_rho_d: [f64; 2],
+    pub mat_d_over_nu: [f64; 2],
+    pub payload_aero: Option<PayloadAero>,
+    pub cos_alpha: f64,
+    pub sin_alpha: f64,
+    pub payload_drag_area: f64,
+    pub payload_s_ref_cn: f64,
+    pub payload_s_ref_ca: f64,
+    pub bag_drag_area: f64,
+    pub pilot_drag_area: f64,
+    pub pilot_fill_time: f64,
+    pub half_rho: f64,
+    /// Wind field (None when calm: the relative air velocity is then -v everywhere).
+    pub wind: Option<WindField>,
+    /// Wind time offset: phase-2 t = 0 is `wind_t0` after the start of extraction.
+    pub wind_t0: f64,
+    /// Nodes held fixed (test hook for anchored configurations; empty in real runs).
+    pub pins: Vec<usize>,
+}
+
+/// Per-evaluation scratch and diagnostics of the last derivative call.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    pub seg_len: Vec<f64>,
+    /// Tension of segment k (index 0 unused).
+    pub tension: Vec<f64>,
+    pub wind_x: Vec<f64>,
+    pub bridle_tension: f64,
+    /// Pull-out resistance acting between the last deployed node and the bag (0 while closing).
+    pub pullout_force: f64,
+    /// Total force on the payload node (line plus aero, no gravity).
+    pub payload_force: [f64; 2],
+}
+
+impl ChainParams {
+    /// Copy the model's per-segment data and size every buffer (reuses capacity across runs).
+    pub fn resize(&mut self, m: &LineModel, scratch: &mut Scratch) {
+        let n = m.segments();
+        self.n_seg = n;
+        self.n_nodes = n + 3;
+        self.n_dep = 0;
+        self.stretched = false;
+        self.inv_mass.clear();
+        self.inv_mass.resize(n + 3, 0.0);
+        self.seg_l0.clone_from(&m.seg_l0_m);
+        self.seg_inv_l0.clear();
+        self.seg_inv_l0.extend(
+            m.seg_l0_m
+                .iter()
+                .map(|&l| if l > 0.0 { 1.0 / l } else { 0.0 }),
+        );
+        self.seg_ea.clone_from(&m.seg_ea_n);
+        self.seg_b.clone_from(&m.seg_b_ns);
+        self.seg_mat.clone_from(&m.seg_material);
+        self.seg_pullout.clear();
+        self.seg_pullout.extend(
+            m.seg_material
+                .iter()
+                .map(|&k| m.materials[k as usize].pullout_n),
+        );
+        self.gravity = m.gravity_mps2;
+        self.mat_d = [m.materials[0].diameter_m, m.materials[1].diameter_m];
+        self.mat_drag = [m.materials[0].drag, m.materials[1].drag];
+        self.payload_aero = Some(m.payload_aero);
+        self.cos_alpha = m.angle_of_attack_rad.cos();
+        self.sin_alpha = m.angle_of_attack_rad.sin();
+        let (cds, scn, sca) = match m.payload_aero {
+            PayloadAero::DragArea { drag_area_m2 } => (drag_area_m2, 0.0, 0.0),
+            PayloadAero::SlenderBody {
+                s_ref_m2,
+                normal_coefficient,
+                axial_coefficient,
+            } => (
+                0.0,
+                s_ref_m2 * normal_coefficient,
+                s_ref_m2 * axial_coefficient,
+            ),
+        };
+        self.payload_drag_area = cds;
+        self.payload_s_ref_cn = scn;
+        self.payload_s_ref_ca = sca;
+        self.bag_drag_area = m.bag_drag_area_m2;
+        self.pilot_fill_time = m.pilot_fill_time_s;
+        self.bridle_ea = m.bridle_ea_n;
+        self.pins.clear();
+        for b in [
+            &mut scratch.seg_len,
+            &mut scratch.tension,
+            &mut scratch.wind_x,
+        ] {
+            b.clear();
+            b.resize(n + 3, 0.0);
+        }
+    }
+
+    /// Refresh the air-dependent factors (density and kinematic viscosity at the payload's
+    /// height; called once per full step).
+    pub fn set_air(&mut self, air: &Air) {
+        let rho = air.density_kgm3;
+        let nu = air.kinematic_viscosity_m2s;
+        self.half_rho = 0.5 * rho;
+        for m in 0..2 {
+            self.mat_half_rho_d[m] = 0.5 * rho * self.mat_d[m];
+            self.mat_d_over_nu[m] = self.mat_d[m] / nu;
+        }
+    }
+
+    pub fn bag(&self) -> usize {
+        self.n_seg + 1
+    }
+
+    pub fn pilot(&self) -> usize {
+        self.n_seg + 2
+    }
+}
+
+/// C_N and C_T of material `m` at normal and tangential relative speeds `vn`, `vt` (>= 0).
+#[inline(always)]
+fn coefficients(p: &ChainParams, m: usize, vn: f64, vt: f64) -> (f64, f64) {
+    match p.mat_drag[m] {
+        DragCoefficients::Webster => {
+            let k = p.mat_d_over_nu[m];
+            (webster_normal(k * vn), webster_tangential(k * vt))
+        }
+        DragCoefficients::Constant { normal, tangential } => (normal, tangential),
+    }
+}
+
+/// Tension of a tension-only spring-damper of rest length `l0` (1/l0 = `inv_l0`), current
+/// length `l`, separation rate `dot` = (r_j - r_i).(v_j - v_i): max(0, EA eps + B eps') while
+/// l > l0, zero (no push, no damping) while slack.
+#[inline(always)]
+fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f64 {
+    if l > l0 {
+        let eps = (l - l0) * inv_l0;
+        let eps_rate = dot * inv_l0 / l;
+        (ea * eps + b * eps_rate).max(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// y' = f(t, y) for the chain. `t` is phase-2 time.
+pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut [f64]) {
+    let n = p.n_nodes;
+    assert!(y.len() == 4 * n && dy.len() == 4 * n && s.seg_len.len() == n);
+    assert!(p.inv_mass.len() == n && p.seg_l0.len() == p.n_seg + 1);
+    let (px, rest) = y.split_at(n);
+    let (py, rest) = rest.split_at(n);
+    let (vx, vy) = rest.split_at(n);
+    let (dpx, rest) = dy.split_at_mut(n);
+    let (dpy, rest) = rest.split_at_mut(n);
+    let (fx, fy) = rest.split_at_mut(n);
+    dpx.copy_from_slice(vx);
+    dpy.copy_from_slice(vy);
+    fx.fill(0.0);
+    fy.fill(0.0);
+    let nd = p.n_dep.min(p.n_seg);
+    let bag = p.n_seg + 1;
+    let pilot = p.n_seg + 2;
+    let wind_x = &mut s.wind_x[..n];
+    if let Some(w) = &p.wind {
+        let tw = p.wind_t0 + t;
+        for i in 0..n {
+            wind_x[i] = w.velocity_x(tw, py[i]);
+        }
+    }
+    let wind_x = &s.wind_x[..n];
+
+    // Deployed segments k = 1..=nd between nodes k-1 and k.
+    {
+        let seg_len = &mut s.seg_len[..=nd];
+        let tension = &mut s.tension[..=nd];
+        let l0s = &p.seg_l0[..=nd];
+        let il0s = &p.seg_inv_l0[..=nd];
+        let eas = &p.seg_ea[..=nd];
+        let bs = &p.seg_b[..=nd];
+        for k in 1..=nd {
+            let dx = px[k] - px[k - 1];
+            let dyy = py[k] - py[k - 1];
+            let l = (dx * dx + dyy * dyy).sqrt();
+            seg_len[k] = l;
+            let dot = dx * (vx[k] - vx[k - 1]) + dyy * (vy[k] - vy[k - 1]);
+            let tn = spring_tension(eas[k], bs[k], l0s[k], il0s[k], l, dot);
+            tension[k] = tn;
+            if tn > 0.0 {
+                let g = tn / l;
+                let (gx, gy) = (g * dx, g * dyy);
+                fx[k - 1] += gx;
+                fy[k - 1] += gy;
+                fx[k] -= gx;
+                fy[k] -= gy;
+            }
+        }
+    }
+
+    // Line and canopy drag per node, from the adjacent deployed half-segments.
+    {
+        let seg_len = &s.seg_len[..=nd];
+        let mat = &p.seg_mat[..=nd];
+        for i in 1..=nd {
+            let (tx, ty) = if i < nd {
+                (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1])
+            } else {
+                (px[i] - px[i - 1], py[i] - py[i - 1])
+            };
+            let tl2 = tx * tx + ty * ty;
+            if tl2 <= 0.0 {
+                continue;
+            }
+            let itl = 1.0 / tl2.sqrt();
+            let (tx, ty) = (tx * itl, ty * itl);
+            let ux = wind_x[i] - vx[i];
+            let uy = -vy[i];
+            let vt = ux * tx + uy * ty;
+            let (vtx, vty) = (vt * tx, vt * ty);
+            let (vnx, vny) = (ux - vtx, uy - vty);
+            let vn = (vnx * vnx + vny * vny).sqrt();
+            let avt = vt.abs();
+            let ml = mat[i] as usize;
+            let sl = 0.5 * seg_len[i];
+            let (mr, sr) = if i < nd {
+                (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
+            } else {
+                (ml, 0.0)
+            };
+            let (an, at) = if ml == mr {
+                let (cn, ct) = coefficients(p, ml, vn, avt);
+                let f = p.mat_half_rho_d[ml] * (sl + sr);
+                (cn * f, ct * f)
+            } else {
+                let (cnl, ctl) = coefficients(p, ml, vn, avt);
+                let (cnr, ctr) = coefficients(p, mr, vn, avt);
+                let fl = p.mat_half_rho_d[ml] * sl;
+                let fr = p.mat_half_rho_d[mr] * sr;
+                (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
+            };
+            let an = an * vn;
+            let at = at * avt;
+            fx[i] += an * vnx + at * vtx;
+            fy[i] += an * vny + at * vty;
+        }
+    }
+
+    // Pull-out resistance between the last deployed node and the bag, while they separate.
+    s.pullout_force = 0.0;
+    if !p.stretched {
+        let j = nd;
+        let rx = px[bag] - px[j];
+        let ry = py[bag] - py[j];
+        let sep = rx * (vx[bag] - vx[j]) + ry * (vy[bag] - vy[j]);
+        let d2 = rx * rx + ry * ry;
+        if sep > 0.0 && d2 > 0.0 {
+            let f = p.seg_pullout[nd + 1];
+            let g = f / d2.sqrt();
+            fx[j] += g * rx;
+            fy[j] += g * ry;
+            fx[bag] -= g * rx;
+            fy[bag] -= g * ry;
+            s.pullout_force = f;
+        }
+    }
+
+    // Bridle: bag to pilot.
+    {
+        let dx = px[pilot] - px[bag];
+        let dyy = py[pilot] - py[bag];
+        let l = (dx * dx + dyy * dyy).sqrt();
+        let dot = dx * (vx[pilot] - vx[bag]) + dyy * (vy[pilot] - vy[bag]);
+        let l0 = p.bridle_l0;
+        let tn = spring_tension(p.bridle_ea, p.bridle_b, l0, 1.0 / l0, l, dot);
+        s.bridle_tension = tn;
+        if tn > 0.0 {
+            let g = tn / l;
+            fx[bag] += g * dx;
+            fy[bag] += g * dyy;
+            fx[pilot] -= g * dx;
+            fy[pilot] -= g * dyy;
+        }
+    }
+
+    // Bag drag (constant drag area) and pilot axial force (drag area ramped over the fill time).
+    {
+        let ux = wind_x[bag] - vx[bag];
+        let uy = -vy[bag];
+        let c = p.half_rho * p.bag_drag_area * (ux * ux + uy * uy).sqrt();
+        fx[bag] += c * ux;
+        fy[bag] += c * uy;
+        let ramp = if p.pilot_fill_time > 0.0 {
+            (t / p.pilot_fill_time).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let ux = wind_x[pilot] - vx[pilot];
+        let uy = -vy[pilot];
+        let c = p.half_rho * p.pilot_drag_area * ramp * (ux * ux + uy * uy).sqrt();
+        fx[pilot] += c * ux;
+        fy[pilot] += c * uy;
+    }
+
+    // Payload aerodynamics (no line drag on the payload node).
+    {
+        let ux = wind_x[0] - vx[0];
+        let uy = -vy[0];
+        let sp2 = ux * ux + uy * uy;
+        let sp = sp2.sqrt();
+        if p.payload_drag_area > 0.0 {
+            let c = p.half_rho * p.payload_drag_area * sp;
+            fx[0] += c * ux;
+            fy[0] += c * uy;
+        }
+        if sp > 0.0 && (p.payload_s_ref_cn != 0.0 || p.payload_s_ref_ca != 0.0) {
+            // Direction of motion through the air, then the body axis at alpha from it
+            // (nose-up positive) and the normal on the nose-up side.
+            let (mx, my) = (-ux / sp, -uy / sp);
+            let ebx = mx * p.cos_alpha - my * p.sin_alpha;
+            let eby = mx * p.sin_alpha + my * p.cos_alpha;
+            let (nx, ny) = (-eby, ebx);
+            let q = p.half_rho * sp2;
+            fx[0] += q * (p.payload_s_ref_cn * nx - p.payload_s_ref_ca * ebx);
+            fy[0] += q * (p.payload_s_ref_cn * ny - p.payload_s_ref_ca * eby);
+        }
+    }
+    s.payload_force = [fx[0], fy[0]];
+
+    // The bag on the apex after stretch: one body.
+    if p.stretched {
+        let a = p.n_seg;
+        let (sx, sy) = (fx[a] + fx[bag], fy[a] + fy[bag]);
+        fx[a] = sx;
+        fy[a] = sy;
+        fx[bag] = sx;
+        fy[bag] = sy;
+    }
+
+    let inv_mass = &p.inv_mass[..n];
+    let g = p.gravity;
+    for i in 0..n {
+        fx[i] *= inv_mass[i];
+        fy[i] = fy[i] * inv_mass[i] - g;
+    }
+    // Stowed nodes ride in the bag: no derivative of their own.
+    for i in (nd + 1)..=p.n_seg {
+        dpx[i] = 0.0;
+        dpy[i] = 0.0;
+        fx[i] = 0.0;
+        fy[i] = 0.0;
+    }
+    for &i in &p.pins {
+        dpx[i] = 0.0;
+        dpy[i] = 0.0;
+        fx[i] = 0.0;
+        fy[i] = 0.0;
+    }
+}
+
+/// RK4 stage buffers (each 4 n_nodes long).
+#[derive(Clone, Debug, Default)]
+pub struct Rk4Buffers {
+    pub y: Vec<f64>,
+    pub k1: Vec<f64>,
+    pub k2: Vec<f64>,
+    pub k3: Vec<f64>,
+    pub k4: Vec<f64>,
+    pub tmp: Vec<f64>,
+}
+
+impl Rk4Buffers {
+    pub fn resize(&mut self, len: usize) {
+        for b in [
+            &mut self.y,
+            &mut self.k1,
+            &mut self.k2,
+            &mut self.k3,
+            &mut self.k4,
+            &mut self.tmp,
+        ] {
+            b.clear();
+            b.resize(len, 0.0);
+        }
+    }
+
+    /// One classic RK4 step from `t` to `t + h`. `after_k1` sees the scratch and k1 of the
+    /// state at `t` (diagnostics, traces) before the later stages overwrite the scratch.
+    pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
+        &mut self,
+        p: &ChainParams,
+        s: &mut Scratch,
+        t: f64,
+        h: f64,
+        mut after_k1: F,
+    ) {
+        let len = self.y.len();
+        derivative(p, s, t, &self.y, &mut self.k1);
+        after_k1(s, &self.y, &self.k1);
+        let hh = 0.5 * h;
+        axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k1[..len]);
+        derivative(p, s, t + hh, &self.tmp, &mut self.k2);
+        axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k2[..len]);
+        derivative(p, s, t + hh, &self.tmp, &mut self.k3);
+        axpy(&mut self.tmp[..len], &self.y[..len], h, &self.k3[..len]);
+        derivative(p, s, t + h, &self.tmp, &mut self.k4);
+        let h6 = h / 6.0;
+        let (y, k1, k2, k3, k4) = (
+            &mut self.y[..len],
+            &self.k1[..len],
+            &self.k2[..len],
+            &self.k3[..len],
+            &self.k4[..len],
+        );
+        for i in 0..len {
+            y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+}
+
+#[inline(always)]
+fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
+    for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
+        *o = yi + a * ki;
+    }
+}
