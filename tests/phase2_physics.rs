@@ -22,6 +22,7 @@ struct Bare {
     zeta: f64,
     m_payload: f64,
     m_bag: f64,
+    m_pilot: f64,
     dt: f64,
     gravity: f64,
 }
@@ -56,7 +57,7 @@ impl Bare {
         s.bridle.mass_kg = 1e-3;
         s.bridle.ea_n = 1e4;
         s.bridle.damping_ratio = self.zeta;
-        s.pilot.mass_kg = 1e-2;
+        s.pilot.mass_kg = self.m_pilot;
         s.pilot.axial_coefficient = Some(0.0);
         s.solver.line_dt_s = self.dt;
         s.solver.line_time_limit_s = 1e3;
@@ -87,7 +88,7 @@ fn lay_out(
         pos[i] = [pos[i - 1][0] + stretch * m.seg_l0_m[i], 0.0];
     }
     pos[big_n + 1] = pos[big_n];
-    pos[big_n + 2] = [pos[big_n][0] + ws.bridle_rest_length_m(), 0.0];
+    pos[big_n + 2] = [pos[big_n][0] + stretch * ws.bridle_rest_length_m(), 0.0];
     let vel: Vec<[f64; 2]> = (0..n).map(v).collect();
     ws.set_full_chain(&pos, &vel);
 }
@@ -135,6 +136,7 @@ fn elastic_wave_speed() {
         zeta: 0.0,
         m_payload: 1e6,
         m_bag: 1e-3,
+        m_pilot: 1e-2,
         dt: 2e-6,
         gravity: 1e-9,
     };
@@ -160,4 +162,244 @@ fn elastic_wave_speed() {
     let c_measured = (probes[1] - probes[0]) as f64 * dx / (arrival[1] - arrival[0]);
     println!("wave speed: measured {c_measured:.3} m/s, sqrt(EA/mu) = {c:.3} m/s");
     assert!(rel(c_measured, c) < 0.02, "c = {c_measured}, expected {c}");
+}
+
+/// Taut free chain (pretensioned, expanding, with a transverse velocity), no damping, no aero,
+/// gravity 1e-9 m/s^2 (the builder requires g > 0; its impulse -M g t is added exactly).
+/// Returns (relative energy drift at T, momentum error / round-off scale).
+fn conservation_run(dt: f64) -> (f64, f64) {
+    let b = Bare {
+        ea: 1e4,
+        mu: 0.1,
+        n_line: 20,
+        len: 10.0,
+        zeta: 0.0,
+        m_payload: 1.0,
+        m_bag: 0.05,
+        // Heavy pilot: its bridle oscillation is slow, so the bridle stays taut over the horizon.
+        m_pilot: 10.0,
+        dt,
+        gravity: 1e-9,
+    };
+    let (_env, m, mut ws) = b.start();
+    let n = ws.node_count();
+    let a = 2.0;
+    let x_mid = 5.0;
+    lay_out(&m, &mut ws, 1.005, |_| [0.0, 0.0]);
+    let x0: Vec<f64> = ws.x_m().to_vec();
+    let vel: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let s = (std::f64::consts::PI * x0[i] / 10.5).sin();
+            [a * (x0[i] - x_mid), 0.5 * s]
+        })
+        .collect();
+    let pos: Vec<[f64; 2]> = (0..n).map(|i| [x0[i], 0.0]).collect();
+    ws.set_full_chain(&pos, &vel);
+    let (e0, p0) = energy_momentum(&m, &ws, b.gravity);
+    let mass: f64 = (0..n).map(|i| ws.mass_kg(i)).sum();
+    let horizon = 0.01;
+    let steps = (horizon / dt).round() as usize;
+    let mut scale = 0.0f64;
+    for _ in 0..steps {
+        ws.step(None);
+        // Precondition of the test: every segment stays taut (no slack kink in the forces).
+        let (x, y) = (ws.x_m(), ws.y_m());
+        for k in 1..=m.segments() {
+            let l = ((x[k] - x[k - 1]).powi(2) + (y[k] - y[k - 1]).powi(2)).sqrt();
+            assert!(l > m.seg_l0_m[k], "segment {k} went slack at t = {}", ws.t_s());
+        }
+        let lb = (x[n - 1] - x[n - 2]).hypot(y[n - 1] - y[n - 2]);
+        assert!(lb > ws.bridle_rest_length_m(), "bridle went slack at t = {}", ws.t_s());
+        let s: f64 = (0..n)
+            .map(|i| ws.mass_kg(i) * (ws.vx_mps()[i].abs() + ws.vy_mps()[i].abs()))
+            .sum();
+        scale = scale.max(s);
+    }
+    let (e1, p1) = energy_momentum(&m, &ws, b.gravity);
+    let t = ws.t_s();
+    let dp = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1] + mass * b.gravity * t).powi(2)).sqrt();
+    // Round-off scale: one ulp of the momentum terms per node per stage per step.
+    let roundoff = 4.0 * steps as f64 * n as f64 * f64::EPSILON * scale;
+    (((e1 - e0) / e0).abs(), dp / roundoff)
+}
+
+/// Internal forces are equal and opposite and RK4 preserves linear invariants: momentum is
+/// conserved to round-off. Energy is not an RK4 invariant: its drift over a fixed horizon
+/// shrinks at least as dt^4 (the global error). For a linear oscillator RK4's amplification
+/// factor is |R(i w h)|^2 = 1 - (w h)^6 / 72 + ..., so the energy drift of the nearly linear
+/// taut chain is O(dt^5); the geometric nonlinearity adds O(dt^4) terms. So the measured order
+/// log2(drift(dt) / drift(dt/2)) must lie in [4, 5], less 0.3 for the next-order terms at the
+/// steps used (w dt <= 0.15 for the excited modes): [3.7, 5.3]. A kink (slack segment) or a
+/// lower-order stage would give an order near 2.
+#[test]
+fn momentum_to_roundoff_and_energy_drift_as_dt4() {
+    let (e1, p1) = conservation_run(1e-3);
+    let (e2, p2) = conservation_run(5e-4);
+    let order = (e1 / e2).log2();
+    println!("energy drift {e1:.3e} (dt) {e2:.3e} (dt/2): order {order:.3}; momentum error / round-off scale {p1:.3} {p2:.3}");
+    assert!(p1 < 1.0 && p2 < 1.0, "momentum not conserved to round-off");
+    assert!(e2 > 1e3 * f64::EPSILON, "energy drift {e2} at round-off level: test has no power");
+    assert!((3.7..=5.3).contains(&order), "energy drift order {order}");
+}
+
+/// A mass m moving at v pulls a slack, light line (anchored at the other end) taut: the line
+/// acts as a spring k = EA / L and the peak tension is v sqrt(k m). Corrections, all far below
+/// the 2% bound: line mass m_l / m = 1.25e-3 (effective-mass shift m_l / 3, and the momentum
+/// the mass gives up picking the line up, m_l / m); strain-rate damping (zeta 0.25 on the
+/// segments gives the spring-mass mode a damping ratio ~1e-3, peak loss ~ zeta_mode pi / 2).
+#[test]
+fn mass_snatching_a_slack_line() {
+    let b = Bare {
+        ea: 1e5,
+        mu: 0.01,
+        n_line: 4,
+        len: 10.0,
+        zeta: 0.25,
+        m_payload: 1.0,
+        m_bag: 100.0,
+        m_pilot: 1e-2,
+        dt: 1e-4,
+        gravity: 1e-9,
+    };
+    let (_env, m, mut ws) = b.start();
+    let v = 10.0;
+    let big_n = m.segments();
+    lay_out(&m, &mut ws, 0.99, |i| {
+        if i >= big_n {
+            [v, 0.0]
+        } else {
+            [0.0, 0.0]
+        }
+    });
+    ws.pin(0);
+    let m_end = ws.mass_kg(big_n);
+    let length: f64 = m.seg_l0_m[1..].iter().sum();
+    let k = b.ea / length;
+    let mut peak = 0.0f64;
+    while ws.t_s() < 0.4 {
+        ws.step(None);
+        peak = peak.max(ws.attachment_tension_n());
+    }
+    let expect = v * (k * m_end).sqrt();
+    println!("snatch: peak {peak:.1} N, v sqrt(k m) = {expect:.1} N");
+    assert!(rel(peak, expect) < 0.02, "peak {peak}, expected {expect}");
+}
+
+/// Catenary parameter a of a chain of length `l` hanging between supports at the same height
+/// `s` apart: l = 2 a sinh(s / 2a), by bisection.
+fn catenary_a(l: f64, s: f64) -> f64 {
+    let (mut lo, mut hi) = (1e-3 * s, 1e3 * s);
+    for _ in 0..200 {
+        let a = 0.5 * (lo + hi);
+        if 2.0 * a * (s / (2.0 * a)).sinh() > l {
+            lo = a;
+        } else {
+            hi = a;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A line hanging between two pinned ends settles, with its damping and the air's drag, to the
+/// catenary. Start: a parabola of the same length (its sag differs from the catenary's by a few
+/// percent, so the test can fail). 1%: the bound; the elastic stretch (strain <= 1e-4)
+/// and the 40-segment discretisation (O(1/N^2)) each move the sag by < 0.1%.
+#[test]
+fn hanging_line_settles_to_the_catenary() {
+    let mut s = Scenario::missile_line_sail();
+    s.environment.mach = Some(0.01);
+    s.environment.drop_altitude_m = 0.0;
+    s.payload.aero_model = PayloadAeroModel::DragArea;
+    s.payload.drag_area_m2 = Some(0.0);
+    s.payload.angle_of_attack_deg = 0.0;
+    s.line.count = 1;
+    s.line.diameter_m = 0.3; // large: the air's drag damps the swing (it vanishes at rest)
+    s.line.ea_n = Some(2e5);
+    s.line.length_m = 16.0;
+    s.line.mass_kg = 1.6;
+    s.line.segments = 32;
+    s.line.damping_ratio = 0.5;
+    s.canopy.length_m = 4.0;
+    s.canopy.mass_kg = 0.4;
+    s.canopy.segments = 8;
+    s.canopy.diameter_m = Some(0.3);
+    s.bag.mass_kg = 0.01;
+    s.bridle.length_m = Some(0.5);
+    s.bridle.mass_kg = 0.01;
+    s.bridle.ea_n = 1e4;
+    s.bridle.damping_ratio = 0.5;
+    s.pilot.mass_kg = 0.01;
+    s.pilot.axial_coefficient = Some(0.0);
+    s.solver.line_dt_s = 2e-4;
+    s.solver.line_time_limit_s = 1e3;
+    let (env, m) = build(&s);
+    let mut ws = LineWorkspace::default();
+    ws.begin(&m, &env, &WindField::calm(), None).unwrap();
+    let n = ws.node_count();
+    let big_n = m.segments();
+    let span = 16.0;
+    let length = 20.0;
+    // Half sine y = -c sin(pi x / span) with the chain's length, nodes at equal arc length.
+    let w = std::f64::consts::PI / span;
+    let arc = |c: f64, x: f64| {
+        let mut acc = 0.0;
+        let k = 2000;
+        for j in 0..k {
+            let xm = (j as f64 + 0.5) * x / k as f64;
+            let d = c * w * (w * xm).cos();
+            acc += (1.0 + d * d).sqrt() * x / k as f64;
+        }
+        acc
+    };
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..60 {
+        let c = 0.5 * (lo + hi);
+        if arc(c, span) < length {
+            lo = c;
+        } else {
+            hi = c;
+        }
+    }
+    let c = 0.5 * (lo + hi);
+    let mut pos = vec![[0.0, 0.0]; n];
+    for i in 0..=big_n {
+        let target = length * i as f64 / big_n as f64;
+        let (mut a, mut bb) = (0.0, span);
+        for _ in 0..50 {
+            let x = 0.5 * (a + bb);
+            if arc(c, x) < target {
+                a = x;
+            } else {
+                bb = x;
+            }
+        }
+        let x = 0.5 * (a + bb);
+        pos[i] = [x, -c * (w * x).sin()];
+    }
+    pos[big_n + 1] = pos[big_n];
+    pos[big_n + 2] = [span, -0.5];
+    let start_sag = c;
+    ws.set_full_chain(&pos, &vec![[0.0, 0.0]; n]);
+    for i in [0, big_n, big_n + 1] {
+        ws.pin(i);
+    }
+    let sag_of = |ws: &LineWorkspace| -ws.y_m()[..=big_n].iter().cloned().fold(f64::INFINITY, f64::min);
+    let (mut lo_sag, mut hi_sag) = (f64::INFINITY, 0.0f64);
+    while ws.t_s() < 60.0 {
+        ws.step(None);
+        if ws.t_s() > 50.0 {
+            let s = sag_of(&ws);
+            lo_sag = lo_sag.min(s);
+            hi_sag = hi_sag.max(s);
+        }
+    }
+    let sag = sag_of(&ws);
+    let a = catenary_a(length, span);
+    let expect = a * ((span / (2.0 * a)).cosh() - 1.0);
+    let swing = 0.5 * (hi_sag - lo_sag) / expect;
+    println!("catenary: sag {sag:.4} m, analytic {expect:.4} m, half-sine start {start_sag:.4} m, residual swing over the last 10 s {:.3}% of the sag", 100.0 * swing);
+    assert!(rel(start_sag, expect) > 0.03, "the start is too close to prove settling");
+    // Settled: what is left of the swing is a small fraction of the 1% bound.
+    assert!(swing < 0.003, "not settled: sag still swings by {swing}");
+    assert!(rel(sag, expect) < 0.01, "sag {sag}, catenary {expect}");
 }
