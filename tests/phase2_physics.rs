@@ -403,3 +403,79 @@ fn hanging_line_settles_to_the_catenary() {
     assert!(swing < 0.003, "not settled: sag still swings by {swing}");
     assert!(rel(sag, expect) < 0.01, "sag {sag}, catenary {expect}");
 }
+
+/// While line pays out of the bag, the attachment tension is, on average, the momentum flux
+/// mu v_rel^2 (each released node goes from the bag's velocity to the line's) plus the
+/// pull-out resistance. A massive payload and bag make v_rel nearly constant; no air, no
+/// gravity; 200 line segments so that the window holds many releases. Window: from the 20th to
+/// the 180th of 200 line nodes (start-up and the line/canopy junction excluded). The residual
+/// T - (mu v_rel^2 + f) is taken step by step (v_rel read at the instant T is sampled).
+/// Tolerance: 3 standard errors of its window mean, estimated from 8 block means of 20
+/// releases each (the release spikes are periodic, so whole releases average inside a block).
+#[test]
+fn payout_tension_is_the_momentum_flux() {
+    let mut s = Scenario::missile_line_sail();
+    s.environment.gravity_mps2 = 1e-9;
+    s.payload.mass_kg = 1e6;
+    s.payload.aero_model = PayloadAeroModel::DragArea;
+    s.payload.drag_area_m2 = Some(0.0);
+    s.payload.angle_of_attack_deg = 0.0;
+    s.line.drag_model = LineDragModel::Constant;
+    s.line.normal_drag_coefficient = Some(0.0);
+    s.line.tangential_drag_coefficient = Some(0.0);
+    s.bag.mass_kg = 1000.0;
+    s.bag.drag_area_m2 = 0.0;
+    s.pilot.axial_coefficient = Some(0.0);
+    s.deployment.ejection_speed_mps = Some(50.0);
+    s.line.segments = 200;
+    s.solver.line_dt_s = 1e-4;
+    let (env, m) = build(&s);
+    let mu = m.materials[0].mu_kgpm;
+    let f = m.materials[0].pullout_n;
+    let mut ws = LineWorkspace::default();
+    ws.begin(&m, &env, &WindField::calm(), None).unwrap();
+    let bag = m.segments() + 1;
+    // (n_dep, tension, expected) per step in the window.
+    let mut samples: Vec<(usize, f64, f64)> = Vec::new();
+    while ws.n_deployed() < 180 {
+        let (x, y, vx, vy) = (ws.x_m(), ws.y_m(), ws.vx_mps(), ws.vy_mps());
+        let (cx, cy) = (x[bag] - x[0], y[bag] - y[0]);
+        let c = cx.hypot(cy);
+        let v_rel = ((vx[bag] - vx[0]) * cx + (vy[bag] - vy[0]) * cy) / c;
+        let nd = ws.n_deployed();
+        ws.step(None);
+        // attachment_tension_n is sampled at the start of the step: the state v_rel was read from.
+        if nd >= 20 {
+            samples.push((nd, ws.attachment_tension_n(), mu * v_rel * v_rel + f));
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let t: Vec<f64> = samples.iter().map(|s| s.1).collect();
+    let e: Vec<f64> = samples.iter().map(|s| s.2).collect();
+    let (t_mean, e_mean) = (mean(&t), mean(&e));
+    let blocks: Vec<f64> = (0..8)
+        .map(|b| {
+            let r: Vec<f64> = samples
+                .iter()
+                .filter(|s| s.0 >= 20 + 20 * b && s.0 < 40 + 20 * b)
+                .map(|s| s.1 - s.2)
+                .collect();
+            mean(&r)
+        })
+        .collect();
+    let bm = mean(&blocks);
+    let sd = (blocks.iter().map(|x| (x - bm).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64)
+        .sqrt();
+    let se = sd / (blocks.len() as f64).sqrt();
+    let tol = 3.0 * se;
+    println!(
+        "payout: mean tension {t_mean:.1} N, mean mu v^2 + f {e_mean:.1} N (f = {f} N), block means of the residual {:?}, tolerance {tol:.1} N ({:.2}%)",
+        blocks.iter().map(|b| b.round()).collect::<Vec<_>>(),
+        100.0 * tol / e_mean
+    );
+    assert!(tol < 0.1 * e_mean, "fluctuations too large for a meaningful check");
+    let residual = mean(&t.iter().zip(&e).map(|(a, b)| a - b).collect::<Vec<_>>());
+    assert!(residual.abs() < tol, "mean tension {t_mean}, momentum flux + f {e_mean}");
+    // The pull-out resistance is a small part: the flux dominates, as MODEL.md says.
+    assert!(f < 0.1 * e_mean);
+}
