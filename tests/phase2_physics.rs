@@ -75,12 +75,7 @@ impl Bare {
 
 /// Straight chain along +x from the origin, segment k at `stretch` times its rest length; the
 /// pilot a bridle rest length beyond the apex. Velocities from `v(i)`.
-fn lay_out(
-    m: &LineModel,
-    ws: &mut LineWorkspace,
-    stretch: f64,
-    v: impl Fn(usize) -> [f64; 2],
-) {
+fn lay_out(m: &LineModel, ws: &mut LineWorkspace, stretch: f64, v: impl Fn(usize) -> [f64; 2]) {
     let n = ws.node_count();
     let big_n = m.segments();
     let mut pos = vec![[0.0, 0.0]; n];
@@ -117,7 +112,12 @@ fn energy_momentum(m: &LineModel, ws: &LineWorkspace, g: f64) -> (f64, [f64; 2])
     for k in 1..=big_n {
         e += spring(k - 1, k, m.seg_l0_m[k], m.seg_ea_n[k]);
     }
-    e += spring(big_n + 1, big_n + 2, ws.bridle_rest_length_m(), m.bridle_ea_n);
+    e += spring(
+        big_n + 1,
+        big_n + 2,
+        ws.bridle_rest_length_m(),
+        m.bridle_ea_n,
+    );
     (e, p)
 }
 
@@ -142,7 +142,13 @@ fn elastic_wave_speed() {
     };
     let (_env, m, mut ws) = b.start();
     let v = 1.0;
-    lay_out(&m, &mut ws, 1.0, |i| if i == 0 { [-v, 0.0] } else { [0.0, 0.0] });
+    lay_out(&m, &mut ws, 1.0, |i| {
+        if i == 0 {
+            [-v, 0.0]
+        } else {
+            [0.0, 0.0]
+        }
+    });
     let c = (b.ea / b.mu).sqrt();
     let dx = b.len / b.n_line as f64;
     let probes = [40usize, 200usize];
@@ -206,10 +212,18 @@ fn conservation_run(dt: f64) -> (f64, f64) {
         let (x, y) = (ws.x_m(), ws.y_m());
         for k in 1..=m.segments() {
             let l = ((x[k] - x[k - 1]).powi(2) + (y[k] - y[k - 1]).powi(2)).sqrt();
-            assert!(l > m.seg_l0_m[k], "segment {k} went slack at t = {}", ws.t_s());
+            assert!(
+                l > m.seg_l0_m[k],
+                "segment {k} went slack at t = {}",
+                ws.t_s()
+            );
         }
         let lb = (x[n - 1] - x[n - 2]).hypot(y[n - 1] - y[n - 2]);
-        assert!(lb > ws.bridle_rest_length_m(), "bridle went slack at t = {}", ws.t_s());
+        assert!(
+            lb > ws.bridle_rest_length_m(),
+            "bridle went slack at t = {}",
+            ws.t_s()
+        );
         let s: f64 = (0..n)
             .map(|i| ws.mass_kg(i) * (ws.vx_mps()[i].abs() + ws.vy_mps()[i].abs()))
             .sum();
@@ -238,7 +252,10 @@ fn momentum_to_roundoff_and_energy_drift_as_dt4() {
     let order = (e1 / e2).log2();
     println!("energy drift {e1:.3e} (dt) {e2:.3e} (dt/2): order {order:.3}; momentum error / round-off scale {p1:.3} {p2:.3}");
     assert!(p1 < 1.0 && p2 < 1.0, "momentum not conserved to round-off");
-    assert!(e2 > 1e3 * f64::EPSILON, "energy drift {e2} at round-off level: test has no power");
+    assert!(
+        e2 > 1e3 * f64::EPSILON,
+        "energy drift {e2} at round-off level: test has no power"
+    );
     assert!((3.7..=5.3).contains(&order), "energy drift order {order}");
 }
 
@@ -383,7 +400,12 @@ fn hanging_line_settles_to_the_catenary() {
     for i in [0, big_n, big_n + 1] {
         ws.pin(i);
     }
-    let sag_of = |ws: &LineWorkspace| -ws.y_m()[..=big_n].iter().cloned().fold(f64::INFINITY, f64::min);
+    let sag_of = |ws: &LineWorkspace| {
+        -ws.y_m()[..=big_n]
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+    };
     let (mut lo_sag, mut hi_sag) = (f64::INFINITY, 0.0f64);
     while ws.t_s() < 60.0 {
         ws.step(None);
@@ -398,7 +420,10 @@ fn hanging_line_settles_to_the_catenary() {
     let expect = a * ((span / (2.0 * a)).cosh() - 1.0);
     let swing = 0.5 * (hi_sag - lo_sag) / expect;
     println!("catenary: sag {sag:.4} m, analytic {expect:.4} m, half-sine start {start_sag:.4} m, residual swing over the last 10 s {:.3}% of the sag", 100.0 * swing);
-    assert!(rel(start_sag, expect) > 0.03, "the start is too close to prove settling");
+    assert!(
+        rel(start_sag, expect) > 0.03,
+        "the start is too close to prove settling"
+    );
     // Settled: what is left of the swing is a small fraction of the 1% bound.
     assert!(swing < 0.003, "not settled: sag still swings by {swing}");
     assert!(rel(sag, expect) < 0.01, "sag {sag}, catenary {expect}");
@@ -464,8 +489,8 @@ fn payout_tension_is_the_momentum_flux() {
         })
         .collect();
     let bm = mean(&blocks);
-    let sd = (blocks.iter().map(|x| (x - bm).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64)
-        .sqrt();
+    let sd =
+        (blocks.iter().map(|x| (x - bm).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64).sqrt();
     let se = sd / (blocks.len() as f64).sqrt();
     let tol = 3.0 * se;
     println!(
@@ -473,9 +498,15 @@ fn payout_tension_is_the_momentum_flux() {
         blocks.iter().map(|b| b.round()).collect::<Vec<_>>(),
         100.0 * tol / e_mean
     );
-    assert!(tol < 0.1 * e_mean, "fluctuations too large for a meaningful check");
+    assert!(
+        tol < 0.1 * e_mean,
+        "fluctuations too large for a meaningful check"
+    );
     let residual = mean(&t.iter().zip(&e).map(|(a, b)| a - b).collect::<Vec<_>>());
-    assert!(residual.abs() < tol, "mean tension {t_mean}, momentum flux + f {e_mean}");
+    assert!(
+        residual.abs() < tol,
+        "mean tension {t_mean}, momentum flux + f {e_mean}"
+    );
     // The pull-out resistance is a small part: the flux dominates, as MODEL.md says.
     assert!(f < 0.1 * e_mean);
 }

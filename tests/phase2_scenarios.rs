@@ -6,23 +6,6 @@ use phase2_common::*;
 
 use airdrop_mc::scenario::Scenario;
 
-#[test]
-#[ignore]
-fn explore() {
-    let s = Scenario::heavy_cargo();
-    let (env, _m) = build(&s);
-    let h = heavy_handover(&s, &env);
-    for dt in [1e-4, 5e-5, 2.5e-5] {
-        let o = run_heavy(&with(&s, &[("solver.line_dt_s", dt)]), &h);
-        println!("heavy dt {dt}: {o:?}");
-    }
-    let s = Scenario::missile_line_sail();
-    for dt in [4e-4, 2e-4, 1e-4, 5e-5] {
-        let o = run_free(&with(&s, &[("solver.line_dt_s", dt)]));
-        println!("missile dt {dt}: {o:?}");
-    }
-}
-
 /// Heavy-cargo ensemble: `runs` runs whose start velocity differs by k * 1e-12 m/s (far below
 /// any physical meaning), at step `dt`. Returns (peak tensions, stretch times).
 fn heavy_ensemble(dt: f64, runs: usize) -> (Vec<f64>, Vec<f64>) {
@@ -79,93 +62,333 @@ fn step_study() {
     }
 }
 
+use airdrop_mc::model::line::{self, LineOutcome, LineWorkspace};
+use airdrop_mc::model::wind::WindField;
+use airdrop_mc::run::{RunStatus, Trace};
+
+/// Relative change of every summary field between two runs. The tension margin is compared
+/// through 1 + margin (the strength ratio): a margin near zero has no meaningful relative change.
+fn field_changes(a: &LineOutcome, b: &LineOutcome) -> Vec<(&'static str, f64)> {
+    vec![
+        (
+            "line_stretch_time_s",
+            rel(
+                a.line_stretch_time_s.unwrap(),
+                b.line_stretch_time_s.unwrap(),
+            ),
+        ),
+        (
+            "peak_line_tension_n",
+            rel(a.peak_line_tension_n, b.peak_line_tension_n),
+        ),
+        (
+            "1 + tension_margin",
+            rel(1.0 + a.tension_margin, 1.0 + b.tension_margin),
+        ),
+        (
+            "peak_line_overload_g",
+            rel(a.peak_line_overload_g, b.peak_line_overload_g),
+        ),
+        (
+            "peak_payload_overload_g",
+            rel(a.peak_payload_overload_g, b.peak_payload_overload_g),
+        ),
+        ("line_sail_index", rel(a.line_sail_index, b.line_sail_index)),
+    ]
+}
+
+/// Line sail on the missile: deploying along the body axis at alpha to the flow bows the line.
+/// The index grows with alpha, at 20 deg it is at least ten times its 0-deg value, and with
+/// the scenario's threshold (0.005) the 20-deg run is flagged and the 0-deg run is not.
 #[test]
-#[ignore]
-fn explore_history() {
-    use airdrop_mc::model::line::{LineWorkspace, Progress};
-    use airdrop_mc::model::wind::WindField;
-    let which = std::env::var("WHICH").unwrap_or_default();
-    let s = if which == "missile" { Scenario::missile_line_sail() } else { Scenario::heavy_cargo() };
+fn missile_line_sail_grows_with_angle_of_attack() {
+    let s = Scenario::missile_line_sail();
+    let o: Vec<LineOutcome> = [0.0, 10.0, 20.0]
+        .iter()
+        .map(|a| run_free(&with(&s, &[("payload.angle_of_attack_deg", *a)])))
+        .collect();
+    let idx: Vec<f64> = o.iter().map(|o| o.line_sail_index).collect();
+    println!("line-sail index at 0, 10, 20 deg: {idx:?}");
+    assert!(o.iter().all(|o| o.status == RunStatus::Ok));
+    assert!(idx[0] < idx[1] && idx[1] < idx[2], "{idx:?}");
+    assert!(idx[2] >= 10.0 * idx[0], "{idx:?}");
+    assert!(o[2].line_sail && !o[0].line_sail);
+}
+
+/// Refinement on the missile: 40 + 29 segments against 80 + 58 (same spacing), both at
+/// dt = 1e-4 s (within both stability limits), so only the discretisation changes. Stated
+/// bounds (docs/model.md): line-sail index within 2% (measured 0.6%), stretch time within 0.5%
+/// (measured 0.13%), peak tension within 10% (measured 6.8%). The peak converges slowly by
+/// construction: B = 2 zeta m_b c scales with the segment mass, so the line's effective
+/// viscosity falls as dx and the snatch front sharpens with refinement (20/40/80/160 segments
+/// give 387/393/418/464 kN at dt = 5e-5 s).
+#[test]
+fn missile_refinement_40_to_80_segments() {
+    let s = with(
+        &Scenario::missile_line_sail(),
+        &[("solver.line_dt_s", 1e-4)],
+    );
+    let a = run_free(&s);
+    let b = run_free(&with(
+        &s,
+        &[("line.segments", 80.0), ("canopy.segments", 58.0)],
+    ));
+    let d_sail = rel(b.line_sail_index, a.line_sail_index);
+    let d_peak = rel(b.peak_line_tension_n, a.peak_line_tension_n);
+    let d_stretch = rel(
+        b.line_stretch_time_s.unwrap(),
+        a.line_stretch_time_s.unwrap(),
+    );
+    println!(
+        "refinement 40 -> 80: sail {:.6} -> {:.6} ({:.2}%), peak {:.0} -> {:.0} N ({:.2}%), stretch {:.6} -> {:.6} s ({:.3}%)",
+        a.line_sail_index,
+        b.line_sail_index,
+        100.0 * d_sail,
+        a.peak_line_tension_n,
+        b.peak_line_tension_n,
+        100.0 * d_peak,
+        a.line_stretch_time_s.unwrap(),
+        b.line_stretch_time_s.unwrap(),
+        100.0 * d_stretch
+    );
+    assert!(d_sail < 0.02, "sail index changes {d_sail}");
+    assert!(d_stretch < 0.005, "stretch time changes {d_stretch}");
+    assert!(d_peak < 0.10, "peak tension changes {d_peak}");
+}
+
+/// Halving the shipped step on the missile changes every summary field by less than 1%.
+#[test]
+fn missile_step_halving_changes_every_field_below_one_percent() {
+    let s = Scenario::missile_line_sail();
+    let dt = s.solver.line_dt_s;
+    let a = run_free(&s);
+    let b = run_free(&with(&s, &[("solver.line_dt_s", 0.5 * dt)]));
+    for (name, d) in field_changes(&a, &b) {
+        println!(
+            "missile dt {dt:e} -> {:e}: {name} changes {:.3}%",
+            0.5 * dt,
+            100.0 * d
+        );
+        assert!(d < 0.01, "{name} changes by {d}");
+    }
+    assert_eq!(a.line_sail, b.line_sail);
+}
+
+/// Heavy cargo: a single run's snatch peak is sensitive to tiny perturbations (MODEL.md
+/// Numerics), so the step rule applies to the median of 16 runs whose start velocity differs by
+/// k * 1e-12 m/s: halving the shipped step moves the median peak tension by less than 2% and
+/// the median stretch time by less than 0.5%. The single-run spread is printed.
+#[test]
+fn heavy_cargo_step_halving_on_ensemble_medians() {
+    let dt = Scenario::heavy_cargo().solver.line_dt_s;
+    let (mut p1, mut s1) = heavy_ensemble(dt, 16);
+    let (mut p2, mut s2) = heavy_ensemble(0.5 * dt, 16);
+    let spread = |p: &[f64]| {
+        let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = p.iter().cloned().fold(0.0, f64::max);
+        (hi - lo) / lo
+    };
+    let (sp1, sp2) = (spread(&p1), spread(&p2));
+    let (m1, m2) = (median(&mut p1), median(&mut p2));
+    let (t1, t2) = (median(&mut s1), median(&mut s2));
+    println!(
+        "heavy cargo, 16 runs: median peak {m1:.0} N (dt {dt:e}) vs {m2:.0} N (dt/2): {:.2}%; median stretch {t1:.6} vs {t2:.6} s: {:.3}%; single-run spread {:.1}% / {:.1}%",
+        100.0 * rel(m2, m1),
+        100.0 * rel(t2, t1),
+        100.0 * sp1,
+        100.0 * sp2
+    );
+    assert!(rel(m2, m1) < 0.02);
+    assert!(rel(t2, t1) < 0.005);
+}
+
+/// A step above the Gershgorin limit is refused on `solver.line_dt_s`, naming the node, the
+/// segments and the limit; with `solver.reduce_line_dt` the step becomes the limit. The limit
+/// is checked against the analytic value for the uniform line: w_max = 2 c / dx.
+#[test]
+fn step_above_the_stability_limit_is_refused_or_reduced() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let lim = m.stability.clone();
+    // Uniform line: c = sqrt(EA / mu), dx = L / n, w_max = 2 c / dx, bound 2.6 (damped).
+    let mat = &m.materials[0];
+    let c = (mat.ea_n / mat.mu_kgpm).sqrt();
+    let dx = s.line.length_m / s.line.segments as f64;
+    let expect = 2.6 / (2.0 * c / dx);
+    assert!(
+        rel(lim.dt_max_s, expect) < 1e-12,
+        "{} vs {expect}",
+        lim.dt_max_s
+    );
+    let too_big = with(&s, &[("solver.line_dt_s", 1.01 * lim.dt_max_s)]);
+    let e = line::LineModel::build(&too_big, &env, None).unwrap_err();
+    let msg = e.to_string();
+    println!("{msg}");
+    assert_eq!(e.path, "solver.line_dt_s");
+    assert!(msg.contains("segment 1"), "{msg}");
+    assert!(msg.contains(&format!("{:.6e}", lim.dt_max_s)), "{msg}");
+    let mut reduced = too_big.clone();
+    reduced.solver.reduce_line_dt = true;
+    let (_, m2) = build(&reduced);
+    assert_eq!(m2.dt_s, lim.dt_max_s);
+    // At the limit the run is stable and finishes ok.
+    let o = run_free(&reduced);
+    assert_eq!(o.status, RunStatus::Ok, "{:?}", o.error);
+    // The shipped heavy-cargo step is below its limit (bridle at the nominal length).
+    let (_, mh) = build(&Scenario::heavy_cargo());
+    assert!(mh.dt_s <= mh.stability.dt_max_s);
+}
+
+/// Results depend only on inputs: two runs agree bit for bit, also with a workspace reused
+/// across different scenarios.
+#[test]
+fn deterministic_and_workspace_reuse() {
+    let missile = Scenario::missile_line_sail();
+    let heavy = Scenario::heavy_cargo();
+    let (env_m, m_m) = build(&missile);
+    let (env_h, m_h) = build(&heavy);
+    let h = heavy_handover(&heavy, &env_h);
+    let calm = WindField::calm();
+    let mut ws = LineWorkspace::default();
+    let a = line::simulate(&m_m, &env_m, &calm, None, &mut ws, None);
+    let b = line::simulate(&m_h, &env_h, &calm, Some(&h), &mut ws, None);
+    let a2 = line::simulate(&m_m, &env_m, &calm, None, &mut ws, None);
+    let b2 = line::simulate(
+        &m_h,
+        &env_h,
+        &calm,
+        Some(&h),
+        &mut LineWorkspace::default(),
+        None,
+    );
+    assert_eq!(format!("{a:?}"), format!("{a2:?}"));
+    assert_eq!(format!("{b:?}"), format!("{b2:?}"));
+}
+
+/// A non-finite start state ends the run with status `diverged`, no panic.
+#[test]
+fn non_finite_state_is_diverged() {
+    let s = Scenario::heavy_cargo();
+    let (env, _) = build(&s);
+    let mut h = heavy_handover(&s, &env);
+    h.cg_velocity_bay_mps[1] = f64::NAN;
+    let o = run_heavy(&s, &h);
+    assert_eq!(o.status, RunStatus::Diverged);
+    assert!(o.error.as_deref().unwrap().contains("non-finite"));
+    let mut sum = airdrop_mc::summary::Summary::default();
+    o.fill_summary(&mut sum);
+    assert!(sum.peak_line_tension_n.is_none());
+    // Missing hand-over after extraction: refused, not a panic.
+    let (env, m) = build(&s);
+    let o = line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        None,
+    );
+    assert_eq!(o.status, RunStatus::Failed);
+}
+
+/// Heavy cargo from the hand-made hand-over: frame conversion and the start of the chain.
+#[test]
+fn heavy_cargo_start_state_and_summary() {
+    let s = Scenario::heavy_cargo();
     let (env, m) = build(&s);
     let h = heavy_handover(&s, &env);
     let mut ws = LineWorkspace::default();
-    let start = if which == "missile" { None } else { Some(&h) };
-    ws.begin(&m, &env, &WindField::calm(), start).unwrap();
-    let mut k = 0;
-    let mut tmax = 0.0f64;
-    let mut last = 0usize;
-    loop {
-        let p = ws.step(None);
-        tmax = tmax.max(ws.attachment_tension_n());
-        k += 1;
-        if k % 100 == 0 || ws.n_deployed() != last {
-            let n = ws.node_count();
-            let b = n - 2;
-            println!("t {:.5} ndep {} str {} T {:.0} Tmax100 {:.0} vrel {:.2} pilot v {:.1} bag v {:.1} payload v {:.1}",
-              ws.t_s(), ws.n_deployed(), ws.is_stretched(), ws.attachment_tension_n(), tmax,
-              ((ws.vx_mps()[b]-ws.vx_mps()[0]).powi(2)+(ws.vy_mps()[b]-ws.vy_mps()[0]).powi(2)).sqrt(),
-              ws.vx_mps()[n-1], ws.vx_mps()[b], ws.vx_mps()[0]);
-            if k % 100 == 0 { tmax = 0.0; }
-            last = ws.n_deployed();
-        }
-        if p != Progress::Running { break; }
-    }
+    ws.begin(&m, &env, &WindField::calm(), Some(&h)).unwrap();
+    let n = ws.node_count();
+    let v = env.airspeed_mps;
+    // Payload: x flips, y on the drop altitude, velocity (V - vx_bay, vy_bay).
+    assert_eq!(ws.x_m()[0], -20.0);
+    assert_eq!(ws.y_m()[0], 600.0 - 1.5);
+    assert_eq!(ws.vx_mps()[0], v - 12.0);
+    assert_eq!(ws.vy_mps()[0], -3.0);
+    // Pilot at the chute with the aircraft's velocity; bag 0.01 m towards it.
+    assert_eq!(ws.x_m()[n - 1], -47.4);
+    assert_eq!(ws.vx_mps()[n - 1], v);
+    let gap = (ws.x_m()[n - 2] - ws.x_m()[0]).hypot(ws.y_m()[n - 2] - ws.y_m()[0]);
+    assert!((gap - 0.01).abs() < 1e-12);
+    let bridle = (27.4f64).hypot(1.5) - 0.01;
+    assert!((ws.bridle_rest_length_m() - bridle).abs() < 1e-9);
+    let o = run_heavy(&s, &h);
+    assert_eq!(o.status, RunStatus::Ok);
+    let mut sum = airdrop_mc::summary::Summary::default();
+    o.fill_summary(&mut sum);
+    let peak = sum.peak_line_tension_n.unwrap();
+    assert!(
+        (sum.tension_margin.unwrap() - (60.0 * 4500.0 / peak - 1.0)).abs() < 1e-12,
+        "margin is N F_r / peak - 1"
+    );
+    assert!((sum.peak_line_overload_g.unwrap() - peak / (7000.0 * 9.80665)).abs() < 1e-12);
+    println!("heavy cargo (hand-made hand-over): {o:?}");
 }
 
+/// Traces: one row per deployed node, bag and pilot at every `every_steps`-th step and at the
+/// end; the pilot's tension is 0, times increase, and the payload's overload at rest in the
+/// trace matches the summary's peak bound.
 #[test]
-#[ignore]
-fn explore_spread() {
-    let sets = std::env::var("SETS").unwrap_or_default();
-    let mut s = Scenario::heavy_cargo();
-    for a in sets.split(',').filter(|a| !a.is_empty()) {
-        let (p, v) = a.split_once('=').unwrap();
-        s = with(&s, &[(p, v.parse().unwrap())]);
-    }
-    let (env, _) = build(&s);
-    let h0 = heavy_handover(&s, &env);
-    for dt in [1e-4, 5e-5, 2.5e-5] {
-        let s = with(&s, &[("solver.line_dt_s", dt)]);
-        let mut p = Vec::new();
-        for k in 0..16 {
-            let mut h = h0;
-            h.cg_velocity_bay_mps[0] += k as f64 * 1e-12;
-            p.push(run_heavy(&s, &h).peak_line_tension_n);
-        }
-        let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
-        let hi = p.iter().cloned().fold(0.0, f64::max);
-        println!("{sets} dt {dt:e}: median {:.0} spread {:.1}%", median(&mut p), 100.0 * (hi - lo) / lo);
-    }
+fn trace_rows_follow_the_chain() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let mut tr = Trace::new(100);
+    let o = line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        Some(&mut tr),
+    );
+    assert_eq!(o.status, RunStatus::Ok);
+    let n_nodes = (m.segments() + 3) as u32;
+    let first_t = tr.rows[0].t_s;
+    assert_eq!(first_t, 0.0);
+    // At t = 0 nothing is deployed: payload, bag, pilot.
+    let at0: Vec<u32> = tr
+        .rows
+        .iter()
+        .filter(|r| r.t_s == 0.0)
+        .map(|r| r.node)
+        .collect();
+    assert_eq!(at0, vec![0, n_nodes - 2, n_nodes - 1]);
+    let last_t = tr.rows.last().unwrap().t_s;
+    assert!((last_t - o.end_time_s).abs() < 1e-12);
+    let at_end: Vec<&airdrop_mc::model::line::LineTraceRow> =
+        tr.rows.iter().filter(|r| r.t_s == last_t).collect();
+    assert_eq!(at_end.len(), n_nodes as usize);
+    assert!(tr.rows.windows(2).all(|w| w[1].t_s >= w[0].t_s));
+    assert!(tr
+        .rows
+        .iter()
+        .filter(|r| r.node == n_nodes - 1)
+        .all(|r| r.tension_n == 0.0));
+    let max_payload = tr
+        .rows
+        .iter()
+        .filter(|r| r.node == 0)
+        .map(|r| r.overload_x_g.hypot(r.overload_y_g))
+        .fold(0.0, f64::max);
+    assert!(max_payload <= o.peak_payload_overload_g * (1.0 + 1e-12));
 }
 
+/// The derived parameters of the missile scenario against reference-scenarios.md.
 #[test]
-#[ignore]
-fn explore_big_ensemble() {
-    let mut prev: Option<Vec<f64>> = None;
-    for dt in [2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5] {
-        let (p, st) = heavy_ensemble(dt, 64);
-        let mean = p.iter().sum::<f64>() / 64.0;
-        let sd = (p.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 63.0).sqrt();
-        let m16: Vec<f64> = (0..4).map(|b| median(&mut p[b * 16..b * 16 + 16].to_vec())).collect();
-        let mut pc = p.clone();
-        let mut stc = st.clone();
-        println!("dt {dt:e}: median64 {:.0} mean {:.0} sd {:.1}% medians16 {:?} stretch {:.6}", median(&mut pc), mean, 100.0 * sd / mean, m16.iter().map(|x| x.round()).collect::<Vec<_>>(), median(&mut stc));
-        if let Some(q) = prev {
-            let d: Vec<f64> = p.iter().zip(&q).map(|(a, b)| (a - b) / b).collect();
-            let md = d.iter().sum::<f64>() / 64.0;
-            println!("   paired rel diff mean {:.2}%", 100.0 * md);
-        }
-        prev = Some(p);
-    }
-}
-
-#[test]
-#[ignore]
-fn explore_fields() {
-    for dt in [2e-4, 1e-4, 5e-5] {
-        let o = heavy_outcomes(dt, 64);
-        let f = |g: &dyn Fn(&airdrop_mc::model::line::LineOutcome) -> f64| median(&mut o.iter().map(g).collect::<Vec<_>>());
-        println!("dt {dt:e}: stretch {:.6} peak {:.0} margin {:.4} line_g {:.4} payload_g {:.4} sail {:.6}",
-            f(&|o| o.line_stretch_time_s.unwrap()), f(&|o| o.peak_line_tension_n), f(&|o| o.tension_margin),
-            f(&|o| o.peak_line_overload_g), f(&|o| o.peak_payload_overload_g), f(&|o| o.line_sail_index));
-    }
+fn missile_parameters_match_the_reference() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    assert!((env.airspeed_mps - 1.28 * 336.435).abs() < 0.2);
+    assert_eq!(m.materials[0].ea_n, 28.0 * 40_000.0);
+    assert_eq!(m.materials[1].ea_n, 28.0 * 40_000.0);
+    assert!((m.materials[0].diameter_m - 14.5f64.sqrt() * 0.006).abs() < 1e-15);
+    // Canopy: 80 kg over pi 14.02 / 4 m of fabric at 600 kg/m^3.
+    let mu_c = 80.0 / (std::f64::consts::PI * 14.020 / 4.0);
+    let d_c = (4.0 * mu_c / (std::f64::consts::PI * 600.0)).sqrt();
+    assert!((m.materials[1].diameter_m - d_c).abs() < 1e-9);
+    assert_eq!(m.bundle_breaking_force_n, 28.0 * 12_000.0);
+    assert_eq!(m.segments(), 69);
+    let total: f64 = m.node_mass_kg.iter().sum();
+    assert!((total - (1088.435 + 30.0 + 80.0)).abs() < 1e-9);
 }
