@@ -66,7 +66,10 @@ fn count(s: &Scenario, wind: &WindField, ws: &mut LineWorkspace) -> (u64, usize)
     }
     ws.finish(None);
     set_counting(false);
-    assert!(ws.is_stretched(), "the run must cover release and line stretch");
+    assert!(
+        ws.is_stretched(),
+        "the run must cover release and line stretch"
+    );
     (steps, ALLOCATIONS.load(Ordering::SeqCst))
 }
 
@@ -94,4 +97,58 @@ fn stepping_allocates_nothing() {
     println!("heavy cargo: {steps} steps, {allocs} allocations");
     assert!(steps > 1000);
     assert_eq!(allocs, 0);
+}
+
+/// Fixed workload for `perf stat` (cycles per node-step, insensitive to the machine's load):
+/// 20000 RK4 steps of a fully deployed 50-segment missile chain.
+#[test]
+#[ignore]
+fn perf_probe() {
+    let mut s = Scenario::missile_line_sail();
+    let n: u32 = std::env::var("SEGS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(50);
+    s.line.segments = (n * 29).div_ceil(50);
+    s.canopy.segments = n - s.line.segments;
+    s.solver.reduce_line_dt = true;
+    if std::env::var("NOAERO").is_ok() {
+        s.line.drag_model = airdrop_mc::scenario::LineDragModel::Constant;
+        s.line.normal_drag_coefficient = Some(0.0);
+        s.line.tangential_drag_coefficient = Some(0.0);
+    }
+    let (env, m) = build(&s);
+    let mut ws = LineWorkspace::default();
+    ws.begin(&m, &env, &WindField::calm(), None).unwrap();
+    while !ws.is_stretched() {
+        ws.step(None);
+    }
+    let start = ws.clone();
+    // CPU time of this thread (ns on the CPU), so a loaded machine does not inflate it.
+    let cpu = || -> f64 {
+        let t = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+        t.split_whitespace()
+            .next()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    let c0 = cpu();
+    let t0 = std::time::Instant::now();
+    let mut best = f64::INFINITY;
+    for _ in 0..40 {
+        ws.clone_from(&start);
+        let w0 = std::time::Instant::now();
+        for _ in 0..500 {
+            std::hint::black_box(ws.step(None));
+        }
+        best = best.min(w0.elapsed().as_secs_f64());
+    }
+    let per = t0.elapsed().as_secs_f64() / 20000.0 / ws.node_count() as f64;
+    let per_cpu = (cpu() - c0) / 20000.0 / ws.node_count() as f64;
+    println!(
+        "wall: {:.1} ns, cpu: {per_cpu:.1} ns, best 500-step chunk: {:.1} ns per node-step ({} nodes)",
+        per * 1e9,
+        best / 500.0 / ws.node_count() as f64 * 1e9,
+        ws.node_count()
+    );
 }

@@ -2,10 +2,12 @@
 //! order of RK4, the snatch of a mass on a light line, the catenary, and the momentum flux of
 //! line paying out of the bag.
 
+#![allow(clippy::needless_range_loop)]
+
 mod phase2_common;
 use phase2_common::*;
 
-use airdrop_mc::model::line::{self, LineModel, LineWorkspace};
+use airdrop_mc::model::line::{LineModel, LineWorkspace};
 use airdrop_mc::model::wind::WindField;
 use airdrop_mc::model::EnvModel;
 use airdrop_mc::scenario::{LineDragModel, PayloadAeroModel, Scenario};

@@ -4,17 +4,21 @@
 //! slender-body normal-force coefficient.
 
 /// Webster normal coefficient C_N(R_N): 0 up to 0.1, 0.45 + 5.93 R^-0.33 up to 100, 1.27 up to
-/// 1e5, 0.3 above. The power law is evaluated only inside its own regime.
+/// 1e5, 0.3 above. The power law is evaluated only inside its own regime; the choice between
+/// the two constant regimes is a select (no branch to mispredict when a line's normal
+/// Reynolds number hovers around 1e5).
 #[inline]
 pub fn webster_normal(r: f64) -> f64 {
-    if r <= 0.1 {
-        0.0
-    } else if r <= 100.0 {
+    if r > 100.0 {
+        if r > 1.0e5 {
+            0.3
+        } else {
+            1.27
+        }
+    } else if r > 0.1 {
         0.45 + 5.93 * r.powf(-0.33)
-    } else if r <= 1.0e5 {
-        1.27
     } else {
-        0.3
+        0.0
     }
 }
 
@@ -25,12 +29,12 @@ const WEBSTER_CT_LOW: f64 = 10.331_368_428_523_34;
 /// at 0.1 below.
 #[inline]
 pub fn webster_tangential(r: f64) -> f64 {
-    if r < 0.1 {
-        WEBSTER_CT_LOW
-    } else if r <= 100.55 {
+    if r > 100.55 {
+        0.062
+    } else if r >= 0.1 {
         1.88 * r.powf(-0.74)
     } else {
-        0.062
+        WEBSTER_CT_LOW
     }
 }
 

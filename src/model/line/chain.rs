@@ -66,6 +66,9 @@ pub struct ChainParams {
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
     pub seg_len: Vec<f64>,
+    /// Tension vector of segment k (towards node k), N/|l| times (r_k - r_k-1).
+    pub seg_gx: Vec<f64>,
+    pub seg_gy: Vec<f64>,
     /// Tension of segment k (index 0 unused).
     pub tension: Vec<f64>,
     pub wind_x: Vec<f64>,
@@ -129,6 +132,8 @@ impl ChainParams {
         self.pins.clear();
         for b in [
             &mut scratch.seg_len,
+            &mut scratch.seg_gx,
+            &mut scratch.seg_gy,
             &mut scratch.tension,
             &mut scratch.wind_x,
         ] {
@@ -189,6 +194,7 @@ pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut 
     let n = p.n_nodes;
     assert!(y.len() == 4 * n && dy.len() == 4 * n && s.seg_len.len() == n);
     assert!(p.inv_mass.len() == n && p.seg_l0.len() == p.n_seg + 1);
+    assert!(p.seg_mat.len() == p.n_seg + 1 && s.seg_gx.len() == n && s.seg_gy.len() == n);
     let (px, rest) = y.split_at(n);
     let (py, rest) = rest.split_at(n);
     let (vx, vy) = rest.split_at(n);
@@ -211,78 +217,99 @@ pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut 
     }
     let wind_x = &s.wind_x[..n];
 
-    // Deployed segments k = 1..=nd between nodes k-1 and k.
+    // Deployed segments k = 1..=nd between nodes k-1 and k: tension vectors first (no
+    // loop-carried dependency), node sums afterwards.
     {
         let seg_len = &mut s.seg_len[..=nd];
         let tension = &mut s.tension[..=nd];
+        let gxs = &mut s.seg_gx[..nd + 2];
+        let gys = &mut s.seg_gy[..nd + 2];
         let l0s = &p.seg_l0[..=nd];
         let il0s = &p.seg_inv_l0[..=nd];
         let eas = &p.seg_ea[..=nd];
         let bs = &p.seg_b[..=nd];
-        for k in 1..=nd {
-            let dx = px[k] - px[k - 1];
-            let dyy = py[k] - py[k - 1];
+        let (px1, py1, vx1, vy1) = (&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]);
+        // A half-open range (an inclusive one defeats LLVM's vectoriser).
+        #[allow(clippy::range_plus_one)]
+        for k in 1..nd + 1 {
+            let dx = px1[k] - px1[k - 1];
+            let dyy = py1[k] - py1[k - 1];
             let l = (dx * dx + dyy * dyy).sqrt();
             seg_len[k] = l;
-            let dot = dx * (vx[k] - vx[k - 1]) + dyy * (vy[k] - vy[k - 1]);
-            let tn = spring_tension(eas[k], bs[k], l0s[k], il0s[k], l, dot);
+            let dot = dx * (vx1[k] - vx1[k - 1]) + dyy * (vy1[k] - vy1[k - 1]);
+            let inv_l = if l > 0.0 { 1.0 / l } else { 0.0 };
+            // Tension-only: max(0, EA eps + B eps') while l > l0, else 0 (no push, no damping).
+            let eps = (l - l0s[k]) * il0s[k];
+            let t = (eas[k] * eps + bs[k] * dot * il0s[k] * inv_l).max(0.0);
+            let tn = if l > l0s[k] { t } else { 0.0 };
             tension[k] = tn;
-            if tn > 0.0 {
-                let g = tn / l;
-                let (gx, gy) = (g * dx, g * dyy);
-                fx[k - 1] += gx;
-                fy[k - 1] += gy;
-                fx[k] -= gx;
-                fy[k] -= gy;
-            }
+            let g = tn * inv_l;
+            gxs[k] = g * dx;
+            gys[k] = g * dyy;
         }
+        // No segment beyond the last deployed node (the pull-out link is added below).
+        gxs[0] = 0.0;
+        gys[0] = 0.0;
+        gxs[nd + 1] = 0.0;
+        gys[nd + 1] = 0.0;
+        fx[0] += gxs[1];
+        fy[0] += gys[1];
     }
 
-    // Line and canopy drag per node, from the adjacent deployed half-segments.
+    // Line and canopy nodes: segment forces, plus drag from the adjacent deployed
+    // half-segments.
     {
-        let seg_len = &s.seg_len[..=nd];
+        let seg_len = &s.seg_len[..nd + 2];
+        let gxs = &s.seg_gx[..nd + 2];
+        let gys = &s.seg_gy[..nd + 2];
         let mat = &p.seg_mat[..=nd];
+        let (px1, py1) = (&px[..nd + 2], &py[..nd + 2]);
+        let (vx1, vy1, wx1) = (&vx[..=nd], &vy[..=nd], &wind_x[..=nd]);
+        let (fx1, fy1) = (&mut fx[..=nd], &mut fy[..=nd]);
         for i in 1..=nd {
+            let mut ax = gxs[i + 1] - gxs[i];
+            let mut ay = gys[i + 1] - gys[i];
             let (tx, ty) = if i < nd {
-                (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1])
+                (px1[i + 1] - px1[i - 1], py1[i + 1] - py1[i - 1])
             } else {
-                (px[i] - px[i - 1], py[i] - py[i - 1])
+                (px1[i] - px1[i - 1], py1[i] - py1[i - 1])
             };
             let tl2 = tx * tx + ty * ty;
-            if tl2 <= 0.0 {
-                continue;
+            if tl2 > 0.0 {
+                let itl = 1.0 / tl2.sqrt();
+                let (tx, ty) = (tx * itl, ty * itl);
+                let ux = wx1[i] - vx1[i];
+                let uy = -vy1[i];
+                let vt = ux * tx + uy * ty;
+                let (vtx, vty) = (vt * tx, vt * ty);
+                let (vnx, vny) = (ux - vtx, uy - vty);
+                let vn = (vnx * vnx + vny * vny).sqrt();
+                let avt = vt.abs();
+                let ml = mat[i] as usize;
+                let sl = 0.5 * seg_len[i];
+                let (mr, sr) = if i < nd {
+                    (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
+                } else {
+                    (ml, 0.0)
+                };
+                let (an, at) = if ml == mr {
+                    let (cn, ct) = coefficients(p, ml, vn, avt);
+                    let f = p.mat_half_rho_d[ml] * (sl + sr);
+                    (cn * f, ct * f)
+                } else {
+                    let (cnl, ctl) = coefficients(p, ml, vn, avt);
+                    let (cnr, ctr) = coefficients(p, mr, vn, avt);
+                    let fl = p.mat_half_rho_d[ml] * sl;
+                    let fr = p.mat_half_rho_d[mr] * sr;
+                    (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
+                };
+                let an = an * vn;
+                let at = at * avt;
+                ax += an * vnx + at * vtx;
+                ay += an * vny + at * vty;
             }
-            let itl = 1.0 / tl2.sqrt();
-            let (tx, ty) = (tx * itl, ty * itl);
-            let ux = wind_x[i] - vx[i];
-            let uy = -vy[i];
-            let vt = ux * tx + uy * ty;
-            let (vtx, vty) = (vt * tx, vt * ty);
-            let (vnx, vny) = (ux - vtx, uy - vty);
-            let vn = (vnx * vnx + vny * vny).sqrt();
-            let avt = vt.abs();
-            let ml = mat[i] as usize;
-            let sl = 0.5 * seg_len[i];
-            let (mr, sr) = if i < nd {
-                (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
-            } else {
-                (ml, 0.0)
-            };
-            let (an, at) = if ml == mr {
-                let (cn, ct) = coefficients(p, ml, vn, avt);
-                let f = p.mat_half_rho_d[ml] * (sl + sr);
-                (cn * f, ct * f)
-            } else {
-                let (cnl, ctl) = coefficients(p, ml, vn, avt);
-                let (cnr, ctr) = coefficients(p, mr, vn, avt);
-                let fl = p.mat_half_rho_d[ml] * sl;
-                let fr = p.mat_half_rho_d[mr] * sr;
-                (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
-            };
-            let an = an * vn;
-            let at = at * avt;
-            fx[i] += an * vnx + at * vtx;
-            fy[i] += an * vny + at * vty;
+            fx1[i] += ax;
+            fy1[i] += ay;
         }
     }
 

@@ -57,7 +57,7 @@ pub fn initial_state(
             let vp = [env.airspeed_mps, 0.0];
             let (dx, dy) = (pp[0] - p0[0], pp[1] - p0[1]);
             let d = (dx * dx + dy * dy).sqrt();
-            if !(d > m.bag_gap_m) || !d.is_finite() {
+            if d.is_nan() || d <= m.bag_gap_m || !d.is_finite() {
                 return Err(format!(
                     "hand-over: the pilot chute is {d} m from the payload, not beyond the bag gap {} m",
                     m.bag_gap_m
@@ -66,7 +66,7 @@ pub fn initial_state(
             let u = [dx / d, dy / d];
             let pb = [p0[0] + m.bag_gap_m * u[0], p0[1] + m.bag_gap_m * u[1]];
             let bridle = ((pp[0] - pb[0]).powi(2) + (pp[1] - pb[1]).powi(2)).sqrt();
-            if !(h.chute_drag_area_m2 >= 0.0) || !h.chute_drag_area_m2.is_finite() {
+            if !h.chute_drag_area_m2.is_finite() || h.chute_drag_area_m2 < 0.0 {
                 return Err(format!(
                     "hand-over: chute drag area {} m^2 is not a finite non-negative number",
                     h.chute_drag_area_m2
@@ -132,7 +132,7 @@ impl LineWorkspace {
             let ry = y[n + bag] - y[n + j];
             let d = (rx * rx + ry * ry).sqrt();
             let l0 = self.p.seg_l0[next];
-            if !(d >= l0) || d == 0.0 {
+            if d.is_nan() || d < l0 || d == 0.0 {
                 break;
             }
             let (ux, uy) = (rx / d, ry / d);
@@ -172,7 +172,7 @@ impl LineWorkspace {
         let (x0, y0) = (y[0], y[n]);
         let (cx, cy) = (y[bag] - x0, y[n + bag] - y0);
         let c = (cx * cx + cy * cy).sqrt();
-        if !(c >= 0.1 * self.full_length_m) {
+        if c.is_nan() || c < 0.1 * self.full_length_m {
             return;
         }
         let (ux, uy) = (cx / c, cy / c);

@@ -23,6 +23,10 @@ use crate::summary::Summary;
 
 use chain::{ChainParams, Rk4Buffers, Scratch};
 
+/// Vertical travel of the payload after which the air (density, viscosity) is re-evaluated:
+/// 0.5 m moves the density by 5e-5 relative in the troposphere.
+pub const AIR_REFRESH_M: f64 = 0.5;
+
 /// Buffers and bookkeeping reused across runs by one thread: sized in [`LineWorkspace::begin`],
 /// never in [`LineWorkspace::step`].
 #[derive(Clone, Debug, Default)]
@@ -37,6 +41,8 @@ pub struct LineWorkspace {
     /// Bag's own mass plus half the bridle.
     bag_body_mass: f64,
     pilot_node_mass: f64,
+    /// Height at which the air factors were last evaluated.
+    air_height_m: f64,
     t_s: f64,
     dt_s: f64,
     steps: u64,
@@ -192,7 +198,8 @@ impl LineWorkspace {
             put(i, init.bag); // stowed nodes ride in the bag
         }
         put(pilot, init.pilot);
-        self.p.set_air(&atmosphere::air(init.payload.0[1]));
+        self.air_height_m = init.payload.0[1];
+        self.p.set_air(&atmosphere::air(self.air_height_m));
 
         self.t_s = 0.0;
         self.dt_s = dt;
@@ -228,11 +235,16 @@ impl LineWorkspace {
             let j = n_dep_start;
             ((y[bag] - y[j]).powi(2) + (y[n + bag] - y[n + j]).powi(2)).sqrt()
         };
-        // Air at the payload's height, held for the step.
-        self.p.set_air(&atmosphere::air(self.rk.y[n]));
+        // Air at the payload's height, held for the step and re-evaluated once the payload has
+        // moved AIR_REFRESH_M vertically (the density changes by ~1e-4 per metre).
+        let h_payload = self.rk.y[n];
+        if (h_payload - self.air_height_m).abs() > AIR_REFRESH_M {
+            self.air_height_m = h_payload;
+            self.p.set_air(&atmosphere::air(h_payload));
+        }
         let traced = trace
             .as_ref()
-            .is_some_and(|t| self.steps % t.every_steps as u64 == 0);
+            .is_some_and(|t| self.steps.is_multiple_of(t.every_steps as u64));
         let LineWorkspace {
             p,
             s,
