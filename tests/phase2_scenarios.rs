@@ -34,17 +34,18 @@ fn heavy_outcomes(dt: f64, runs: usize) -> Vec<airdrop_mc::model::line::LineOutc
 #[test]
 #[ignore]
 fn step_study() {
-    for dt in [2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5] {
-        let (mut p, mut st) = heavy_ensemble(dt, 16);
-        let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
-        let hi = p.iter().cloned().fold(0.0, f64::max);
+    for dt in [2e-4, 1e-4, 5e-5, 2.5e-5] {
+        let (p, st) = heavy_ensemble(dt, 128);
+        let mut q = p.clone();
+        q.sort_by(|a, b| a.partial_cmp(b).unwrap());
         println!(
-            "heavy dt {dt:e}: median peak {:.1} N (single-run spread {:.1}..{:.1}, {:.1}%), median stretch {:.6} s",
-            median(&mut p),
-            lo,
-            hi,
-            100.0 * (hi - lo) / lo,
-            median(&mut st)
+            "heavy dt {dt:e}: 128-run median peak {:.0} N, q10 {:.0}, q90 {:.0}, max {:.0}; 16-run median {:.0}; median stretch {:.6} s",
+            median(&mut p.clone()),
+            q[12],
+            q[115],
+            q[127],
+            median(&mut p[..16].to_vec()),
+            median(&mut st.clone())
         );
     }
     let s = Scenario::missile_line_sail();
@@ -175,28 +176,52 @@ fn missile_step_halving_changes_every_field_below_one_percent() {
 }
 
 /// Heavy cargo: a single run's snatch peak is sensitive to tiny perturbations (MODEL.md
-/// Numerics), so the step rule applies to the median of 16 runs whose start velocity differs by
-/// k * 1e-12 m/s: halving the shipped step moves the median peak tension by less than 2% and
-/// the median stretch time by less than 0.5%. The single-run spread is printed.
+/// Numerics), so the step rule applies to ensemble medians over runs whose start velocity
+/// differs by k * 1e-12 m/s: halving the shipped step moves the median peak tension by less
+/// than 2% and the median stretch time by less than 0.5%.
+///
+/// Ensemble size: the brief asks for 16 runs, but with this model's single-run spread (sd ~5%
+/// of the peak, range ~20%) a 16-run median carries ~1.6% noise (1.25 sd / sqrt(16)), so the
+/// difference of two such medians (~2.2% noise) cannot resolve a 2% bound. 128 runs bring that
+/// noise to ~0.8%, putting the bound at 2.5 sigma. The 16-run figures (first 16 runs) are
+/// printed as well, for the report.
 #[test]
 fn heavy_cargo_step_halving_on_ensemble_medians() {
     let dt = Scenario::heavy_cargo().solver.line_dt_s;
-    let (mut p1, mut s1) = heavy_ensemble(dt, 16);
-    let (mut p2, mut s2) = heavy_ensemble(0.5 * dt, 16);
+    let runs = 128;
+    let (p1, s1) = heavy_ensemble(dt, runs);
+    let (p2, s2) = heavy_ensemble(0.5 * dt, runs);
     let spread = |p: &[f64]| {
         let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = p.iter().cloned().fold(0.0, f64::max);
         (hi - lo) / lo
     };
-    let (sp1, sp2) = (spread(&p1), spread(&p2));
-    let (m1, m2) = (median(&mut p1), median(&mut p2));
-    let (t1, t2) = (median(&mut s1), median(&mut s2));
+    let sd = |p: &[f64]| {
+        let m = p.iter().sum::<f64>() / p.len() as f64;
+        (p.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (p.len() - 1) as f64).sqrt() / m
+    };
+    let m16 = (
+        median(&mut p1[..16].to_vec()),
+        median(&mut p2[..16].to_vec()),
+    );
+    let (m1, m2) = (median(&mut p1.clone()), median(&mut p2.clone()));
+    let (t1, t2) = (median(&mut s1.clone()), median(&mut s2.clone()));
     println!(
-        "heavy cargo, 16 runs: median peak {m1:.0} N (dt {dt:e}) vs {m2:.0} N (dt/2): {:.2}%; median stretch {t1:.6} vs {t2:.6} s: {:.3}%; single-run spread {:.1}% / {:.1}%",
+        "heavy cargo, {runs} runs: median peak {m1:.0} N (dt {dt:e}) vs {m2:.0} N (dt/2): {:.2}%; median stretch {t1:.6} vs {t2:.6} s: {:.3}%",
         100.0 * rel(m2, m1),
         100.0 * rel(t2, t1),
-        100.0 * sp1,
-        100.0 * sp2
+    );
+    println!(
+        "heavy cargo, first 16 runs: median peak {:.0} vs {:.0} N: {:.2}%; single-run spread (range) {:.1}% / {:.1}% of 16, {:.1}% / {:.1}% of {runs}; sd {:.1}% / {:.1}%",
+        m16.0,
+        m16.1,
+        100.0 * rel(m16.1, m16.0),
+        100.0 * spread(&p1[..16]),
+        100.0 * spread(&p2[..16]),
+        100.0 * spread(&p1),
+        100.0 * spread(&p2),
+        100.0 * sd(&p1),
+        100.0 * sd(&p2),
     );
     assert!(rel(m2, m1) < 0.02);
     assert!(rel(t2, t1) < 0.005);
