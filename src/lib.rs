@@ -14,6 +14,7 @@ pub mod cli;
 pub mod error;
 pub mod model;
 pub mod output;
+pub mod plot;
 pub mod rng;
 pub mod run;
 pub mod scenario;

@@ -1,6 +1,7 @@
 //! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
 //! the value and the rule; nothing is written before the inputs are accepted.
 
+pub mod plot;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one run (phase 1, then phase 2) and print its summary.
     Simulate(simulate::SimulateArgs),
+    /// Draw every chart a trace file or a campaign directory supports (PNG or SVG).
+    Plot(plot::PlotArgs),
 }
 
 /// Run the CLI; returns the process exit code.
@@ -36,6 +39,7 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
+        Command::Plot(a) => plot::plot(&a),
     };
     match result {
         Ok(()) => 0,

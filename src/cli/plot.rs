@@ -1,0 +1,116 @@
+//! `airdrop plot INPUT --out DIR`: every chart INPUT supports (see `crate::plot`).
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::CliError;
+use crate::error::InputError;
+use crate::plot::{self, Format, LineFrame, PlotError, PlotOptions};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Png,
+    Svg,
+}
+
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// A trace file (`simulate --trace`) or a campaign directory (DIR/*.parquet, and
+    /// DIR/traces/run-*.parquet for the sweep charts).
+    pub input: PathBuf,
+    /// Directory the charts are written to (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Image format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub format: FormatArg,
+    /// Phase-1 instants (s) of the payload outlines in the bay; repeatable or comma-separated
+    /// (default: where each status begins, and the end).
+    #[arg(long = "at", value_name = "T_S", value_delimiter = ',')]
+    pub at: Vec<f64>,
+    /// Phase-2 instants (s) of the line shapes; repeatable or comma-separated (default: eight
+    /// evenly spaced).
+    #[arg(long = "line-at", value_name = "T_S", value_delimiter = ',')]
+    pub line_at: Vec<f64>,
+    /// Draw line shapes in the ground frame instead of relative to the payload.
+    #[arg(long)]
+    pub ground_frame: bool,
+    /// Histogram bins (default: the square-root rule, 5 to 40).
+    #[arg(long, value_name = "N")]
+    pub bins: Option<usize>,
+    /// Bins of the input for the line-sail probability.
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    pub sail_bins: usize,
+    /// Scatter of an output against an input, by column names; repeatable (default: each key
+    /// output against the first dispersed input).
+    #[arg(long, value_name = "OUTPUT:INPUT")]
+    pub scatter: Vec<String>,
+    /// Input column to bin for the line-sail probability; repeatable (default: every dispersed
+    /// input).
+    #[arg(long, value_name = "COLUMN")]
+    pub sail_input: Vec<String>,
+    /// Column that colours the sweep charts (default: extraction_traction_ratio).
+    #[arg(long, alias = "color-by", value_name = "COLUMN")]
+    pub colour_by: Option<String>,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1200)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 800)]
+    pub height: u32,
+}
+
+impl PlotArgs {
+    pub fn options(&self) -> Result<PlotOptions, InputError> {
+        let scatter = self
+            .scatter
+            .iter()
+            .map(|s| match s.split_once(':') {
+                Some((y, x)) if !y.is_empty() && !x.is_empty() => {
+                    Ok((y.to_string(), x.to_string()))
+                }
+                _ => Err(InputError::new(
+                    "--scatter",
+                    s,
+                    "must be OUTPUT:INPUT (two column names)",
+                )),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(PlotOptions {
+            format: match self.format {
+                FormatArg::Png => Format::Png,
+                FormatArg::Svg => Format::Svg,
+            },
+            width_px: self.width,
+            height_px: self.height,
+            instants_s: self.at.clone(),
+            line_instants_s: self.line_at.clone(),
+            line_frame: if self.ground_frame {
+                LineFrame::Ground
+            } else {
+                LineFrame::Payload
+            },
+            bins: self.bins,
+            sail_bins: self.sail_bins,
+            scatter,
+            sail_inputs: self.sail_input.clone(),
+            colour_by: self.colour_by.clone(),
+        })
+    }
+}
+
+pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
+    let opts = a.options()?;
+    let report = plot::plot(&a.input, &a.out, &opts).map_err(|e| match e {
+        PlotError::Input(e) => CliError::Input(e),
+        other => CliError::Io(other.to_string()),
+    })?;
+    for s in &report.skipped {
+        eprintln!("note: not drawn: {s}");
+    }
+    for p in &report.written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,876 @@
+//! Charts of one run, from a trace file (`simulate --trace`).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::geometry::{self, PayloadBox};
+use super::style::{self, axis, draw_err, num, Fonts, FAMILY};
+use super::trace_data::{P1Row, P2Frame, TraceData};
+use super::{impl_chart, Chart, LineFrame, Plan, PlotError, PlotOptions};
+use crate::error::InputError;
+use crate::scenario::Bay;
+
+/// At most this many payload outlines or line shapes by default (more crowd the legend).
+const DEFAULT_INSTANTS: usize = 8;
+
+pub fn plan(path: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
+    let data = Arc::new(TraceData::read(path)?);
+    plan_trace(data, opts)
+}
+
+/// The single-run charts a trace supports.
+pub fn plan_trace(data: Arc<TraceData>, opts: &PlotOptions) -> Result<Plan, PlotError> {
+    let mut charts: Vec<Box<dyn Chart>> = Vec::new();
+    let mut skipped = Vec::new();
+    let title_tag = data
+        .scenario
+        .as_ref()
+        .map(|s| format!(" ({})", s.name))
+        .unwrap_or_default();
+
+    let p1_times: Vec<f64> = data.phase1.iter().map(|r| r.t_s).collect();
+    let instants = pick_instants(
+        "--at",
+        &p1_times,
+        &opts.instants_s,
+        default_p1_instants(&data),
+    )?;
+    if data.phase1.is_empty() {
+        skipped.push("bay, pitch, phase_plane: the trace has no phase-1 rows".to_string());
+    } else {
+        match bay_geometry(&data) {
+            Ok((bay, pbox)) => charts.push(Box::new(BayChart {
+                data: data.clone(),
+                bay,
+                pbox,
+                rows: instants,
+                title: format!("Extraction: payload in the bay{title_tag}"),
+            })),
+            Err(why) => skipped.push(format!("bay: {why}")),
+        }
+        charts.push(Box::new(PitchChart {
+            data: data.clone(),
+            title: format!("Pitch during extraction{title_tag}"),
+        }));
+        charts.push(Box::new(PhasePlaneChart {
+            data: data.clone(),
+            title: format!("Phase plane of the pitch motion{title_tag}"),
+        }));
+    }
+
+    let p2_times: Vec<f64> = data.phase2.iter().map(|f| f.t_s).collect();
+    let default_frames = evenly(p2_times.len(), DEFAULT_INSTANTS);
+    let frames = pick_instants(
+        "--line-at",
+        &p2_times,
+        &opts.line_instants_s,
+        default_frames,
+    )?;
+    if data.phase2.is_empty() {
+        skipped
+            .push("line_shapes, line_tension, overload: the trace has no phase-2 rows".to_string());
+    } else {
+        let full_line_m = data
+            .scenario
+            .as_ref()
+            .map(|s| s.line.length_m + s.canopy.length_m);
+        charts.push(Box::new(LineShapesChart {
+            data: data.clone(),
+            frames,
+            frame: opts.line_frame,
+            full_line_m,
+            title: format!("Line shapes during straightening{title_tag}"),
+        }));
+        charts.push(Box::new(TensionChart {
+            data: data.clone(),
+            title: format!("Tension at the payload attachment{title_tag}"),
+        }));
+        charts.push(Box::new(OverloadChart {
+            data,
+            title: format!("Overloads{title_tag}"),
+        }));
+    }
+    Ok(Plan { charts, skipped })
+}
+
+fn bay_geometry(data: &TraceData) -> Result<(Bay, PayloadBox), String> {
+    let s = data
+        .scenario
+        .as_ref()
+        .ok_or("the trace has no scenario metadata (airdrop.scenario)")?;
+    let bay = s.bay.clone().ok_or("the scenario has no [bay]")?;
+    let (Some(h), Some(cg)) = (s.payload.height_m, s.payload.cg_factor) else {
+        return Err("the scenario has no payload.height_m or payload.cg_factor".into());
+    };
+    Ok((
+        bay,
+        PayloadBox {
+            length_m: s.payload.length_m,
+            height_m: h,
+            cg_factor: cg,
+        },
+    ))
+}
+
+/// Default outline instants: where each status begins, and the last instant (at most
+/// [`DEFAULT_INSTANTS`], evenly thinned).
+fn default_p1_instants(data: &TraceData) -> Vec<usize> {
+    let mut idx: Vec<usize> = Vec::new();
+    for (i, r) in data.phase1.iter().enumerate() {
+        if i == 0 || data.phase1[i - 1].status != r.status {
+            idx.push(i);
+        }
+    }
+    if let Some(last) = data.phase1.len().checked_sub(1) {
+        if idx.last() != Some(&last) {
+            idx.push(last);
+        }
+    }
+    if idx.len() > DEFAULT_INSTANTS {
+        let keep = evenly(idx.len(), DEFAULT_INSTANTS);
+        idx = keep.into_iter().map(|k| idx[k]).collect();
+    }
+    idx
+}
+
+/// `k` indices evenly spread over `0..n`, first and last included.
+fn evenly(n: usize, k: usize) -> Vec<usize> {
+    if n == 0 {
+        return Vec::new();
+    }
+    if n <= k {
+        return (0..n).collect();
+    }
+    let mut v: Vec<usize> = (0..k)
+        .map(|i| ((i as f64) * (n - 1) as f64 / (k - 1) as f64).round() as usize)
+        .collect();
+    v.dedup();
+    v
+}
+
+/// Row indices for the requested instants (nearest traced instant), or the default. An instant
+/// outside the traced time range is refused.
+fn pick_instants(
+    option: &str,
+    times: &[f64],
+    requested: &[f64],
+    default: Vec<usize>,
+) -> Result<Vec<usize>, PlotError> {
+    if requested.is_empty() {
+        return Ok(default);
+    }
+    let (Some(&t0), Some(&t1)) = (times.first(), times.last()) else {
+        return Err(InputError::new(
+            option,
+            format!("{requested:?}"),
+            "this trace has no rows of that phase",
+        )
+        .into());
+    };
+    // Half a trace interval of slack: asking for the end time of a run rounded to a few digits
+    // must not be refused.
+    let slack = if times.len() > 1 {
+        0.5 * (t1 - t0) / (times.len() - 1) as f64
+    } else {
+        0.0
+    };
+    let mut out = Vec::new();
+    for &t in requested {
+        if t < t0 - slack || t > t1 + slack {
+            return Err(InputError::new(
+                option,
+                t,
+                format!("must lie within the traced time range [{t0}, {t1}] s"),
+            )
+            .into());
+        }
+        let i = times.partition_point(|&x| x < t);
+        let i = match i {
+            0 => 0,
+            i if i >= times.len() => times.len() - 1,
+            i if (times[i] - t) < (t - times[i - 1]) => i,
+            i => i - 1,
+        };
+        out.push(i);
+    }
+    Ok(out)
+}
+
+/// The closest approach of any danger point to the ceiling: (row, point index, clearance,
+/// the point, the nearest ceiling point).
+pub fn closest_approach(
+    rows: &[P1Row],
+    ceiling_x: &[f64],
+    ceiling_y: &[f64],
+) -> Option<(usize, usize, f64, [f64; 2], [f64; 2])> {
+    let mut best: Option<(usize, usize, f64, [f64; 2], [f64; 2])> = None;
+    for (i, r) in rows.iter().enumerate() {
+        for (k, p) in r.danger_m.iter().enumerate() {
+            let Some(p) = p else { continue };
+            if let Some((c, q)) = geometry::ceiling_nearest(ceiling_x, ceiling_y, *p) {
+                if best.map_or(true, |b| c < b.2) {
+                    best = Some((i, k, c, *p, q));
+                }
+            }
+        }
+    }
+    best
+}
+
+fn finite_range(it: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let v: Vec<f64> = it.collect();
+    geometry::min_max(&v)
+}
+
+fn pair(p: [f64; 2]) -> (f64, f64) {
+    (p[0], p[1])
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct BayChart {
+    data: Arc<TraceData>,
+    bay: Bay,
+    pbox: PayloadBox,
+    rows: Vec<usize>,
+    title: String,
+}
+
+impl BayChart {
+    fn file_name(&self) -> String {
+        "bay".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let d = &self.data;
+        let bay = &self.bay;
+        let outlines: Vec<(f64, &str, [[f64; 2]; 5])> = self
+            .rows
+            .iter()
+            .map(|&i| {
+                let r = &d.phase1[i];
+                (
+                    r.t_s,
+                    r.status.as_str(),
+                    self.pbox.outline([r.x_m, r.y_m], r.theta_deg),
+                )
+            })
+            .collect();
+        let xs = bay
+            .floor_x_m
+            .iter()
+            .chain(&bay.ceiling_x_m)
+            .copied()
+            .chain(outlines.iter().flat_map(|o| o.2.iter().map(|p| p[0])))
+            .chain(d.phase1.iter().map(|r| r.x_m))
+            .chain(
+                d.phase1
+                    .iter()
+                    .flat_map(|r| r.danger_m.iter().flatten().map(|p| p[0])),
+            );
+        let ys = bay
+            .floor_y_m
+            .iter()
+            .chain(&bay.ceiling_y_m)
+            .copied()
+            .chain(outlines.iter().flat_map(|o| o.2.iter().map(|p| p[1])))
+            .chain(d.phase1.iter().map(|r| r.y_m))
+            .chain(
+                d.phase1
+                    .iter()
+                    .flat_map(|r| r.danger_m.iter().flatten().map(|p| p[1])),
+            );
+        let (Some(xr), Some(yr)) = (finite_range(xs), finite_range(ys)) else {
+            return Err(PlotError::Draw("bay: no finite coordinates".into()));
+        };
+        let (xr, yr) = style::equal_aspect(
+            area.dim_in_pixel(),
+            f,
+            geometry::padded(xr.0, xr.1, 0.03),
+            geometry::padded(yr.0, yr.1, 0.05),
+        );
+        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
+        style::mesh(
+            &mut ctx,
+            f,
+            &axis("bay x (aft)", "m"),
+            &axis("bay y (up)", "m"),
+        )?;
+
+        let floor: Vec<(f64, f64)> = bay
+            .floor_x_m
+            .iter()
+            .zip(&bay.floor_y_m)
+            .map(|(x, y)| (*x, *y))
+            .collect();
+        ctx.draw_series(LineSeries::new(floor, BLACK.stroke_width(3)))
+            .map_err(draw_err)?
+            .label("floor and ramp")
+            .legend(style::line_glyph(BLACK, 3));
+        let grey = RGBColor(120, 120, 120);
+        let ceiling: Vec<(f64, f64)> = bay
+            .ceiling_x_m
+            .iter()
+            .zip(&bay.ceiling_y_m)
+            .map(|(x, y)| (*x, *y))
+            .collect();
+        ctx.draw_series(LineSeries::new(ceiling, grey.stroke_width(3)))
+            .map_err(draw_err)?
+            .label("ceiling")
+            .legend(style::line_glyph(grey, 3));
+
+        let (t0, t1) = (
+            d.phase1.first().map_or(0.0, |r| r.t_s),
+            d.phase1.last().map_or(1.0, |r| r.t_s),
+        );
+        for (t, status, o) in &outlines {
+            let c = style::scale_colour(*t, t0, t1);
+            ctx.draw_series(LineSeries::new(
+                o.iter().map(|p| pair(*p)),
+                c.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label(format!("payload at {} s ({status})", num(*t)))
+            .legend(style::line_glyph(c, 2));
+        }
+
+        let red = RGBColor(214, 39, 40);
+        ctx.draw_series(DashedLineSeries::new(
+            d.phase1.iter().map(|r| (r.x_m, r.y_m)),
+            8,
+            5,
+            red.stroke_width(2),
+        ))
+        .map_err(draw_err)?
+        .label("CG path")
+        .legend(style::line_glyph(red, 2));
+
+        for (k, name) in d.danger_names.iter().enumerate() {
+            let c = style::series_colour(k + 4);
+            let path: Vec<(f64, f64)> = d
+                .phase1
+                .iter()
+                .filter_map(|r| r.danger_m.get(k).copied().flatten().map(pair))
+                .collect();
+            ctx.draw_series(LineSeries::new(path, c.stroke_width(1)))
+                .map_err(draw_err)?
+                .label(format!("danger point {name} path"))
+                .legend(style::line_glyph(c, 1));
+        }
+
+        if let Some((i, k, c, p, q)) =
+            closest_approach(&d.phase1, &bay.ceiling_x_m, &bay.ceiling_y_m)
+        {
+            let mark = RGBColor(200, 0, 0);
+            let name = d.danger_names.get(k).map_or("?", |s| s.as_str());
+            let label = format!(
+                "closest approach: {name}, {} m at {} s",
+                num(c),
+                num(d.phase1[i].t_s)
+            );
+            ctx.draw_series(std::iter::once(PathElement::new(
+                vec![pair(p), pair(q)],
+                mark.stroke_width(2),
+            )))
+            .map_err(draw_err)?;
+            ctx.draw_series(std::iter::once(Cross::new(
+                pair(p),
+                9,
+                mark.stroke_width(3),
+            )))
+            .map_err(draw_err)?
+            .label(label.clone())
+            .legend(move |(x, y)| Cross::new((x + 10, y), 6, mark.stroke_width(3)));
+            ctx.draw_series(std::iter::once(Text::new(
+                label,
+                (p[0], p[1] + 0.04 * (yr.1 - yr.0)),
+                style::text_style(f.note, mark),
+            )))
+            .map_err(draw_err)?;
+        }
+        style::legend(&mut ctx, f, SeriesLabelPosition::LowerLeft)
+    }
+}
+impl_chart!(BayChart);
+
+// ---------------------------------------------------------------------------------------------
+
+/// Vertical status-change lines on a panel, with the names written when `names` is set.
+fn status_lines<DB: DrawingBackend>(
+    ctx: &mut style::Ctx<'_, DB>,
+    f: Fonts,
+    changes: &[(f64, String)],
+    yr: (f64, f64),
+    names: bool,
+    legend: bool,
+) -> Result<(), PlotError> {
+    let c = RGBColor(90, 90, 90);
+    for (k, (t, name)) in changes.iter().enumerate() {
+        let a = ctx
+            .draw_series(DashedLineSeries::new(
+                [(*t, yr.0), (*t, yr.1)],
+                6,
+                4,
+                c.stroke_width(1),
+            ))
+            .map_err(draw_err)?;
+        if legend && k == 0 {
+            a.label("status change").legend(style::line_glyph(c, 1));
+        }
+        if names {
+            // Three staggered rows, so names of statuses that last only milliseconds do not
+            // print over each other.
+            let row = (k % 3) as f64;
+            let y = yr.1 - (0.04 + 0.09 * row) * (yr.1 - yr.0);
+            ctx.draw_series(std::iter::once(Text::new(
+                format!(" {name}"),
+                (*t, y),
+                style::text_style(f.note, RGBColor(40, 40, 40)),
+            )))
+            .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+struct PitchChart {
+    data: Arc<TraceData>,
+    title: String,
+}
+
+impl PitchChart {
+    fn file_name(&self) -> String {
+        "pitch".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let d = &self.data;
+        let area = area
+            .titled(&self.title, (FAMILY, f.title))
+            .map_err(draw_err)?;
+        let panels = area.split_evenly((3, 1));
+        let changes = d.status_changes();
+        let tr = finite_range(d.phase1.iter().map(|r| r.t_s)).unwrap_or((0.0, 1.0));
+        let tr = geometry::padded(tr.0, tr.1, 0.01);
+        type Get = fn(&P1Row) -> f64;
+        let series: [(&str, &str, &str, Get, RGBColor); 3] = [
+            (
+                "Pitch angle",
+                "pitch angle",
+                "deg",
+                |r| r.theta_deg,
+                style::SERIES[0],
+            ),
+            (
+                "Pitch rate",
+                "pitch rate",
+                "deg/s",
+                |r| r.pitch_rate_dps,
+                style::SERIES[1],
+            ),
+            (
+                "Pitch acceleration",
+                "pitch acceleration",
+                "deg/s^2",
+                |r| r.pitch_accel_dps2,
+                style::SERIES[2],
+            ),
+        ];
+        for (k, (panel, (caption, desc, unit, get, colour))) in
+            panels.iter().zip(series).enumerate()
+        {
+            let yr = finite_range(d.phase1.iter().map(get)).unwrap_or((-1.0, 1.0));
+            let yr = geometry::padded(yr.0, yr.1, 0.08);
+            // Room above the data for the status names in the top panel.
+            let yr = if k == 0 {
+                (yr.0, yr.1 + 0.3 * (yr.1 - yr.0))
+            } else {
+                yr
+            };
+            let small = Fonts {
+                title: f.label,
+                ..f
+            };
+            let mut ctx = style::build(panel, small, caption, tr, yr)?;
+            style::mesh(&mut ctx, f, &axis("time t", "s"), &axis(desc, unit))?;
+            ctx.draw_series(LineSeries::new(
+                d.phase1
+                    .iter()
+                    .map(|r| (r.t_s, get(r)))
+                    .filter(|p| p.1.is_finite()),
+                colour.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label(desc)
+            .legend(style::line_glyph(colour, 2));
+            status_lines(&mut ctx, f, &changes, yr, k == 0, true)?;
+            style::legend(&mut ctx, f, SeriesLabelPosition::LowerRight)?;
+        }
+        Ok(())
+    }
+}
+impl_chart!(PitchChart);
+
+struct PhasePlaneChart {
+    data: Arc<TraceData>,
+    title: String,
+}
+
+impl PhasePlaneChart {
+    fn file_name(&self) -> String {
+        "phase_plane".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let d = &self.data;
+        let pts: Vec<(f64, f64)> = d
+            .phase1
+            .iter()
+            .map(|r| (r.pitch_rate_dps, r.theta_deg))
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let xr = finite_range(pts.iter().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+        let yr = finite_range(pts.iter().map(|p| p.1)).unwrap_or((-1.0, 1.0));
+        let xr = geometry::padded(xr.0, xr.1, 0.08);
+        let yr = geometry::padded(yr.0, yr.1, 0.08);
+        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
+        style::mesh(
+            &mut ctx,
+            f,
+            &axis("pitch rate", "deg/s"),
+            &axis("pitch angle", "deg"),
+        )?;
+        let c = style::SERIES[0];
+        ctx.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(draw_err)?
+            .label("trajectory")
+            .legend(style::line_glyph(c, 2));
+        if let Some(&p) = pts.first() {
+            let g = style::SERIES[2];
+            ctx.draw_series(std::iter::once(Circle::new(p, 7, g.filled())))
+                .map_err(draw_err)?
+                .label("start")
+                .legend(style::dot_glyph(g));
+        }
+        let m = style::SERIES[3];
+        let mut marks = Vec::new();
+        for (i, r) in d.phase1.iter().enumerate() {
+            if i > 0 && d.phase1[i - 1].status != r.status {
+                marks.push((r.pitch_rate_dps, r.theta_deg, r.status.clone()));
+            }
+        }
+        if !marks.is_empty() {
+            ctx.draw_series(
+                marks
+                    .iter()
+                    .map(|(x, y, _)| TriangleMarker::new((*x, *y), 8, m.filled())),
+            )
+            .map_err(draw_err)?
+            .label("status change")
+            .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, m.filled()));
+            ctx.draw_series(marks.iter().map(|(x, y, name)| {
+                Text::new(
+                    format!(" {name}"),
+                    (*x, *y),
+                    style::text_style(f.note, RGBColor(40, 40, 40)),
+                )
+            }))
+            .map_err(draw_err)?;
+        }
+        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+    }
+}
+impl_chart!(PhasePlaneChart);
+
+// ---------------------------------------------------------------------------------------------
+
+/// The bow of one frame, when its chord is long enough for the line-sail rule (at least 10 % of
+/// the full line-plus-canopy length, MODEL.md): (node index, distance, foot, ratio).
+pub fn frame_bow(frame: &P2Frame, full_line_m: Option<f64>) -> Option<(usize, f64, [f64; 2], f64)> {
+    let bag = frame.bag_index()?;
+    let pts: Vec<[f64; 2]> = frame.nodes.iter().map(|n| [n.x_m, n.y_m]).collect();
+    let chord = ((pts[bag][0] - pts[0][0]).powi(2) + (pts[bag][1] - pts[0][1]).powi(2)).sqrt();
+    if let Some(full) = full_line_m {
+        if chord < 0.1 * full {
+            return None;
+        }
+    }
+    geometry::largest_bow(&pts, bag)
+}
+
+struct LineShapesChart {
+    data: Arc<TraceData>,
+    frames: Vec<usize>,
+    frame: LineFrame,
+    full_line_m: Option<f64>,
+    title: String,
+}
+
+impl LineShapesChart {
+    fn file_name(&self) -> String {
+        "line_shapes".into()
+    }
+
+    fn shift(&self, f: &P2Frame) -> [f64; 2] {
+        match (self.frame, f.nodes.first()) {
+            (LineFrame::Payload, Some(n)) => [n.x_m, n.y_m],
+            _ => [0.0, 0.0],
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let d = &self.data;
+        // Payload to bag only: the pilot flies a bridle length ahead and would squash the
+        // shape to a few pixels.
+        let shapes: Vec<(f64, Vec<[f64; 2]>, Option<(usize, f64, [f64; 2], f64)>)> = self
+            .frames
+            .iter()
+            .map(|&i| {
+                let fr = &d.phase2[i];
+                let s = self.shift(fr);
+                let end = fr.bag_index().map_or(fr.nodes.len(), |b| b + 1);
+                let pts = fr.nodes[..end]
+                    .iter()
+                    .map(|n| [n.x_m - s[0], n.y_m - s[1]])
+                    .collect();
+                let bow = frame_bow(fr, self.full_line_m)
+                    .map(|(k, dist, foot, r)| (k, dist, [foot[0] - s[0], foot[1] - s[1]], r));
+                (fr.t_s, pts, bow)
+            })
+            .collect();
+        let xr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[0])))
+            .unwrap_or((-1.0, 1.0));
+        let yr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[1])))
+            .unwrap_or((-1.0, 1.0));
+        let (xr, yr) = style::equal_aspect(
+            area.dim_in_pixel(),
+            f,
+            geometry::padded(xr.0, xr.1, 0.05),
+            geometry::padded(yr.0, yr.1, 0.1),
+        );
+        // The run's largest bow over every traced frame (not only the drawn ones).
+        let peak = d
+            .phase2
+            .iter()
+            .filter_map(|fr| frame_bow(fr, self.full_line_m).map(|b| (fr.t_s, b.3)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let title = match peak {
+            Some((t, r)) => format!("{} - largest bow {} at {} s", self.title, num(r), num(t)),
+            None => self.title.clone(),
+        };
+        let mut ctx = style::build(area, f, &title, xr, yr)?;
+        let (xd, yd) = match self.frame {
+            LineFrame::Payload => ("x from the payload (forward)", "y from the payload (up)"),
+            LineFrame::Ground => ("ground x (forward)", "height y (up)"),
+        };
+        style::mesh(&mut ctx, f, &axis(xd, "m"), &axis(yd, "m"))?;
+        let (t0, t1) = (
+            shapes.first().map_or(0.0, |s| s.0),
+            shapes.last().map_or(1.0, |s| s.0),
+        );
+        for (t, pts, bow) in &shapes {
+            let c = style::scale_colour(*t, t0, t1);
+            let label = match bow {
+                Some(b) => format!("{} s, bow {}", num(*t), num(b.3)),
+                None => format!("{} s", num(*t)),
+            };
+            ctx.draw_series(LineSeries::new(
+                pts.iter().map(|p| pair(*p)),
+                c.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label(label)
+            .legend(style::line_glyph(c, 2));
+        }
+        let bag_c = RGBColor(60, 60, 60);
+        ctx.draw_series(shapes.iter().filter_map(|s| {
+            (s.1.len() >= 2)
+                .then(|| Circle::new(pair(*s.1.last().expect("non-empty")), 5, bag_c.filled()))
+        }))
+        .map_err(draw_err)?
+        .label("bag")
+        .legend(style::dot_glyph(bag_c));
+        let bow_c = RGBColor(200, 0, 0);
+        let mut any_bow = false;
+        for (_, pts, bow) in &shapes {
+            let Some((k, _, foot, _)) = bow else { continue };
+            any_bow = true;
+            let chord = [pair(pts[0]), pair(*pts.last().expect("non-empty"))];
+            ctx.draw_series(DashedLineSeries::new(
+                chord,
+                5,
+                4,
+                bow_c.mix(0.6).stroke_width(1),
+            ))
+            .map_err(draw_err)?;
+            ctx.draw_series(std::iter::once(PathElement::new(
+                vec![pair(pts[*k]), pair(*foot)],
+                bow_c.stroke_width(2),
+            )))
+            .map_err(draw_err)?;
+        }
+        if any_bow {
+            ctx.draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(draw_err)?
+                .label("payload-bag chord and largest bow")
+                .legend(style::line_glyph(bow_c, 2));
+        }
+        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+    }
+}
+impl_chart!(LineShapesChart);
+
+struct TensionChart {
+    data: Arc<TraceData>,
+    title: String,
+}
+
+impl TensionChart {
+    fn file_name(&self) -> String {
+        "line_tension".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let s: Vec<(f64, f64)> = self
+            .data
+            .node_series(0)
+            .into_iter()
+            .map(|(t, n)| (t, n.tension_n))
+            .filter(|p| p.1.is_finite())
+            .collect();
+        let xr = finite_range(s.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
+        let yr = finite_range(s.iter().map(|p| p.1).chain([0.0])).unwrap_or((0.0, 1.0));
+        let xr = geometry::padded(xr.0, xr.1, 0.01);
+        let yr = (yr.0, yr.1 + 0.12 * (yr.1 - yr.0).max(1.0));
+        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
+        style::mesh(
+            &mut ctx,
+            f,
+            &axis("phase-2 time t", "s"),
+            &axis("tension", "N"),
+        )?;
+        let c = style::SERIES[0];
+        ctx.draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))
+            .map_err(draw_err)?
+            .label("attachment tension")
+            .legend(style::line_glyph(c, 2));
+        if let Some(&peak) = s.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+            let m = style::SERIES[3];
+            let label = format!("peak {} N at {} s", num(peak.1), num(peak.0));
+            ctx.draw_series(std::iter::once(Circle::new(peak, 7, m.filled())))
+                .map_err(draw_err)?
+                .label(label.clone())
+                .legend(style::dot_glyph(m));
+            ctx.draw_series(std::iter::once(Text::new(
+                format!("  {label}"),
+                peak,
+                style::text_style(f.note, RGBColor(40, 40, 40)),
+            )))
+            .map_err(draw_err)?;
+        }
+        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+    }
+}
+impl_chart!(TensionChart);
+
+struct OverloadChart {
+    data: Arc<TraceData>,
+    title: String,
+}
+
+impl OverloadChart {
+    fn file_name(&self) -> String {
+        "overload".into()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let f = Fonts::of(area);
+        let area = area
+            .titled(&self.title, (FAMILY, f.title))
+            .map_err(draw_err)?;
+        let panels = area.split_evenly((2, 1));
+        let small = Fonts {
+            title: f.label,
+            ..f
+        };
+        for (panel, (node, caption)) in panels
+            .iter()
+            .zip([(0i64, "Payload"), (1i64, "First line node")])
+        {
+            let s = self.data.node_series(node);
+            let xs: Vec<(f64, f64)> = s
+                .iter()
+                .map(|(t, n)| (*t, n.overload_x_g))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            let ys: Vec<(f64, f64)> = s
+                .iter()
+                .map(|(t, n)| (*t, n.overload_y_g))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            let tr = finite_range(s.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
+            let yr =
+                finite_range(xs.iter().chain(&ys).map(|p| p.1).chain([0.0])).unwrap_or((-1.0, 1.0));
+            let yr = geometry::padded(yr.0, yr.1, 0.08);
+            let mut ctx = style::build(
+                panel,
+                small,
+                caption,
+                geometry::padded(tr.0, tr.1, 0.01),
+                yr,
+            )?;
+            style::mesh(
+                &mut ctx,
+                f,
+                &axis("phase-2 time t", "s"),
+                &axis("overload", "g"),
+            )?;
+            for (k, (pts, lab)) in [(xs, "x (forward)"), (ys, "y (up)")]
+                .into_iter()
+                .enumerate()
+            {
+                let c = style::series_colour(k);
+                ctx.draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                    .map_err(draw_err)?
+                    .label(format!("overload {lab}"))
+                    .legend(style::line_glyph(c, 2));
+            }
+            style::legend(&mut ctx, f, SeriesLabelPosition::UpperRight)?;
+        }
+        Ok(())
+    }
+}
+impl_chart!(OverloadChart);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evenly_spreads_and_keeps_ends() {
+        assert_eq!(evenly(3, 8), vec![0, 1, 2]);
+        assert_eq!(evenly(11, 3), vec![0, 5, 10]);
+        assert!(evenly(0, 3).is_empty());
+    }
+
+    #[test]
+    fn instants_pick_nearest_and_refuse_outside() {
+        let t = [0.0, 0.1, 0.2, 0.3];
+        assert_eq!(
+            pick_instants("--at", &t, &[0.12, 0.29], vec![]).unwrap(),
+            vec![1, 3]
+        );
+        assert_eq!(pick_instants("--at", &t, &[], vec![2]).unwrap(), vec![2]);
+        let e = pick_instants("--at", &t, &[0.5], vec![]).unwrap_err();
+        assert!(e.to_string().contains("--at"), "{e}");
+        assert!(pick_instants("--line-at", &[], &[0.1], vec![]).is_err());
+    }
+}

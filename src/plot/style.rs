@@ -1,0 +1,338 @@
+//! Fonts, colours, axis labels and the chart scaffolding shared by every chart.
+
+use std::sync::Once;
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::PlotError;
+
+/// DejaVu Sans (Bitstream Vera licence, see assets/fonts/LICENSE-DejaVu.txt), bundled so text
+/// renders the same on a headless machine with no system fonts.
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The font family every chart uses (registered under plotters' default family name).
+pub const FAMILY: &str = "sans-serif";
+
+/// Register the bundled font once per process.
+pub fn ensure_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            if plotters::style::register_font(FAMILY, style, DEJAVU_SANS).is_err() {
+                panic!("the bundled DejaVu Sans font does not parse");
+            }
+        }
+    });
+}
+
+/// Font sizes in pixels, scaled with the image so text stays readable at any size. At the
+/// default 1200 x 800 the tick labels are 18 px, about 1.5 % of the width (a 10 pt font on an
+/// A4-wide figure).
+#[derive(Clone, Copy, Debug)]
+pub struct Fonts {
+    pub title: u32,
+    pub label: u32,
+    pub tick: u32,
+    pub legend: u32,
+    pub note: u32,
+}
+
+impl Fonts {
+    pub fn for_size(w: u32, h: u32) -> Fonts {
+        let s = (f64::from(w.min(h * 3 / 2)) / 1200.0).clamp(0.5, 4.0);
+        let px = |v: f64| (v * s).round().max(8.0) as u32;
+        Fonts {
+            title: px(30.0),
+            label: px(22.0),
+            tick: px(18.0),
+            legend: px(18.0),
+            note: px(16.0),
+        }
+    }
+
+    pub fn of<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Fonts {
+        let (w, h) = area.dim_in_pixel();
+        Fonts::for_size(w, h)
+    }
+}
+
+/// Ten distinguishable series colours (the Tableau 10 palette).
+pub const SERIES: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+pub fn series_colour(i: usize) -> RGBColor {
+    SERIES[i % SERIES.len()]
+}
+
+/// A colour on the viridis scale for `v` in [lo, hi] (perceptually uniform, readable in grey).
+pub fn scale_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
+    let h = if hi > lo {
+        ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    // The top of viridis is a pale yellow that vanishes on white: stop at 90 %.
+    ViridisRGB::get_color(0.9 * h)
+}
+
+/// The unit implied by a name's suffix (the engine's key convention), "" when none is known.
+pub fn unit_from_name(name: &str) -> &'static str {
+    const SUFFIXES: &[(&str, &str)] = &[
+        ("_dps2", "deg/s^2"),
+        ("_dps", "deg/s"),
+        ("_mps2", "m/s^2"),
+        ("_mps", "m/s"),
+        ("_kmh", "km/h"),
+        ("_kgm2", "kg m^2"),
+        ("_kgm3", "kg/m^3"),
+        ("_kg", "kg"),
+        ("_m2", "m^2"),
+        ("_deg", "deg"),
+        ("_n", "N"),
+        ("_g", "g"),
+        ("_s", "s"),
+        ("_m", "m"),
+    ];
+    SUFFIXES
+        .iter()
+        .find(|(s, _)| name.ends_with(s))
+        .map_or("", |(_, u)| u)
+}
+
+/// A unit as printed on an axis: "-" for dimensionless, powers as superscripts.
+pub fn unit_display(unit: &str) -> String {
+    if unit.is_empty() || unit == "-" {
+        return "-".to_string();
+    }
+    unit.replace("^2", "\u{b2}").replace("^3", "\u{b3}")
+}
+
+/// An axis label: "description [unit]".
+pub fn axis(desc: &str, unit: &str) -> String {
+    format!("{desc} [{}]", unit_display(unit))
+}
+
+/// A column name made readable: the unit suffix dropped, underscores as spaces
+/// (`max_pitch_deg` -> `max pitch`, `extraction_traction_ratio` -> `extraction traction ratio`).
+pub fn pretty(name: &str) -> String {
+    let u = unit_from_name(name);
+    let base = if u.is_empty() {
+        name
+    } else {
+        let suffix_len = SUFFIX_LENGTHS
+            .iter()
+            .find(|s| name.ends_with(*s))
+            .map_or(0, |s| s.len());
+        &name[..name.len() - suffix_len]
+    };
+    base.replace('_', " ")
+}
+
+const SUFFIX_LENGTHS: &[&str] = &[
+    "_dps2", "_dps", "_mps2", "_mps", "_kmh", "_kgm2", "_kgm3", "_kg", "_m2", "_deg", "_n", "_g",
+    "_s", "_m",
+];
+
+/// Short number formatting for labels (4 significant digits, trailing zeros dropped).
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { v.to_string() };
+    }
+    let a = v.abs();
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if (1e-3..1e5).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        trim(format!("{v:.digits$}"))
+    } else {
+        let s = format!("{v:.3e}");
+        let (m, e) = s.split_once('e').expect("exponent format");
+        format!("{}e{e}", trim(m.to_string()))
+    }
+}
+
+pub type Ctx<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+pub fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// A chart on `area` with a title and f64 axes over the given ranges.
+pub fn build<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    f: Fonts,
+    title: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<Ctx<'a, DB>, PlotError> {
+    let (w, h) = area.dim_in_pixel();
+    let mut b = ChartBuilder::on(area);
+    b.margin(f.tick)
+        .caption(title, (FAMILY, f.title))
+        .x_label_area_size((f.label * 3).min(h / 4))
+        .y_label_area_size((f.tick * 5).min(w / 4));
+    b.build_cartesian_2d(x.0..x.1, y.0..y.1).map_err(draw_err)
+}
+
+/// Widen one of the ranges so that a metre is as long on both axes of a chart that
+/// [`build`] makes on an area of `dim` pixels (its label areas and caption estimated from the
+/// font sizes, so the match is within a few per cent).
+pub fn equal_aspect(
+    dim: (u32, u32),
+    f: Fonts,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> ((f64, f64), (f64, f64)) {
+    let pw = f64::from(dim.0) - f64::from(f.tick * 5) - 2.0 * f64::from(f.tick);
+    let ph = f64::from(dim.1)
+        - 1.6 * f64::from(f.title)
+        - f64::from((f.label * 3).min(dim.1 / 4))
+        - 2.0 * f64::from(f.tick);
+    let (pw, ph) = (pw.max(1.0), ph.max(1.0));
+    let sx = (x.1 - x.0) / pw;
+    let sy = (y.1 - y.0) / ph;
+    if sx > sy {
+        let c = 0.5 * (y.0 + y.1);
+        let half = 0.5 * sx * ph;
+        (x, (c - half, c + half))
+    } else {
+        let c = 0.5 * (x.0 + x.1);
+        let half = 0.5 * sy * pw;
+        ((c - half, c + half), y)
+    }
+}
+
+/// Text in chart coordinates.
+pub fn text_style(size: u32, c: RGBColor) -> TextStyle<'static> {
+    let mut t = TextStyle::from((FAMILY, size).into_font());
+    t.color = c.to_backend_color();
+    t
+}
+
+/// Grid, ticks and axis descriptions.
+pub fn mesh<DB: DrawingBackend>(
+    ctx: &mut Ctx<'_, DB>,
+    f: Fonts,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(), PlotError> {
+    ctx.configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FAMILY, f.tick))
+        .axis_desc_style((FAMILY, f.label))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .x_label_formatter(&|v| num(*v))
+        .y_label_formatter(&|v| num(*v))
+        .draw()
+        .map_err(draw_err)
+}
+
+/// The legend box.
+pub fn legend<'a, DB: DrawingBackend + 'a>(
+    ctx: &mut Ctx<'a, DB>,
+    fonts: Fonts,
+    pos: SeriesLabelPosition,
+) -> Result<(), PlotError> {
+    ctx.configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FAMILY, fonts.legend))
+        .draw()
+        .map_err(draw_err)
+}
+
+/// Legend glyph for a line series.
+pub fn line_glyph(c: RGBColor, width: u32) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width))
+}
+
+/// Legend glyph for a marker series.
+pub fn dot_glyph(c: RGBColor) -> impl Fn((i32, i32)) -> Circle<(i32, i32), i32> {
+    move |(x, y)| Circle::new((x + 10, y), 5, c.filled())
+}
+
+/// A vertical colour bar for `lo..hi` on `area`, labelled `desc`.
+pub fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fonts: Fonts,
+    desc: &str,
+    lo: f64,
+    hi: f64,
+) -> Result<(), PlotError> {
+    let (lo_r, hi_r) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, lo + 0.5)
+    };
+    let mut b = ChartBuilder::on(area);
+    b.margin_top(fonts.title * 2)
+        .margin_bottom(fonts.label * 3 + fonts.tick)
+        .margin_right(fonts.tick)
+        .y_label_area_size(0)
+        .right_y_label_area_size(fonts.tick * 5);
+    let mut ctx = b
+        .build_cartesian_2d(0.0..1.0, lo_r..hi_r)
+        .map_err(draw_err)?;
+    ctx.configure_mesh()
+        .disable_x_mesh()
+        .disable_y_mesh()
+        .disable_x_axis()
+        .y_desc(desc)
+        .label_style((FAMILY, fonts.tick))
+        .axis_desc_style((FAMILY, fonts.label))
+        .y_label_formatter(&|v| num(*v))
+        .draw()
+        .map_err(draw_err)?;
+    let steps = 100;
+    ctx.draw_series((0..steps).map(|k| {
+        let a = lo_r + (hi_r - lo_r) * k as f64 / steps as f64;
+        let b = lo_r + (hi_r - lo_r) * (k + 1) as f64 / steps as f64;
+        let c = scale_colour(0.5 * (a + b), lo, hi);
+        Rectangle::new([(0.0, a), (1.0, b)], c.filled())
+    }))
+    .map_err(draw_err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_units_and_numbers() {
+        assert_eq!(unit_from_name("max_pitch_deg"), "deg");
+        assert_eq!(unit_from_name("pitch_accel_dps2"), "deg/s^2");
+        assert_eq!(unit_from_name("peak_line_tension_n"), "N");
+        assert_eq!(unit_from_name("extraction_traction_ratio"), "");
+        assert_eq!(pretty("max_pitch_deg"), "max pitch");
+        assert_eq!(pretty("pitch_accel_dps2"), "pitch accel");
+        assert_eq!(pretty("line_sail_index"), "line sail index");
+        assert_eq!(axis("pitch accel", "deg/s^2"), "pitch accel [deg/s\u{b2}]");
+        assert_eq!(axis("ratio", ""), "ratio [-]");
+        assert_eq!(num(0.2), "0.2");
+        assert_eq!(num(1234.4), "1234");
+        assert_eq!(num(-0.0123), "-0.0123");
+        assert_eq!(num(2.5e6), "2.5e6");
+        assert_eq!(num(10.0), "10");
+    }
+}
