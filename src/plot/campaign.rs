@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::data::Table;
 use super::geometry::{self, Z_95};
-use super::style::{self, axis, draw_err, num, pretty, Fonts};
+use super::style::{self, axis, capital, draw_err, num, pretty, Fonts};
 use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
 use crate::summary::SUMMARY_FIELDS;
@@ -291,7 +291,11 @@ impl Histogram {
         let top = *counts.iter().max().unwrap_or(&1) as f64;
         let xr = (edges[0], edges[edges.len() - 1] + w);
         let xr = geometry::padded(xr.0, xr.1, 0.02);
-        let title = format!("{}: histogram ({})", pretty(&d.field), d.subtitle());
+        let title = format!(
+            "{}: histogram ({})",
+            capital(&pretty(&d.field)),
+            d.subtitle()
+        );
         let mut ctx = style::build(area, f, &title, xr, (0.0, top * 1.1))?;
         style::mesh(
             &mut ctx,
@@ -340,7 +344,11 @@ impl Cdf {
         let e = geometry::ecdf(&d.values);
         let (lo, hi) = geometry::min_max(&d.values).unwrap_or((0.0, 1.0));
         let xr = geometry::padded(lo, hi, 0.03);
-        let title = format!("{}: empirical CDF ({})", pretty(&d.field), d.subtitle());
+        let title = format!(
+            "{}: empirical CDF ({})",
+            capital(&pretty(&d.field)),
+            d.subtitle()
+        );
         let mut ctx = style::build(area, f, &title, xr, (0.0, 1.02))?;
         style::mesh(
             &mut ctx,
@@ -405,17 +413,15 @@ impl Scatter {
         let (y0, y1) = geometry::min_max(&ys).unwrap_or((0.0, 1.0));
         let title = format!(
             "{} against {} ({} runs)",
-            pretty(&self.y),
+            capital(&pretty(&self.y)),
             pretty(&self.x),
             self.points.len()
         );
-        let mut ctx = style::build(
-            area,
-            f,
-            &title,
-            geometry::padded(x0, x1, 0.04),
-            geometry::padded(y0, y1, 0.06),
-        )?;
+        let mut ctx = style::build(area, f, &title, geometry::padded(x0, x1, 0.04), {
+            // Headroom above the points for the legend.
+            let (a, b) = geometry::padded(y0, y1, 0.06);
+            (a, b + 0.15 * (b - a))
+        })?;
         style::mesh(
             &mut ctx,
             f,
@@ -479,7 +485,8 @@ impl SailProbability {
             f,
             &title,
             geometry::padded(lo, hi, 0.03),
-            (-0.02, 1.1),
+            // Above 1: room for the legend and the run counts over the intervals.
+            (-0.02, 1.32),
         )?;
         style::mesh(
             &mut ctx,

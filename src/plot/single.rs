@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::geometry::{self, PayloadBox};
-use super::style::{self, axis, draw_err, num, Fonts, FAMILY};
+use super::style::{self, axis, draw_err, num, Fonts, Glyph, FAMILY};
 use super::trace_data::{P1Row, P2Frame, TraceData};
 use super::{impl_chart, Chart, LineFrame, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
@@ -260,6 +260,47 @@ impl BayChart {
                 )
             })
             .collect();
+        let (t0, t1) = (
+            d.phase1.first().map_or(0.0, |r| r.t_s),
+            d.phase1.last().map_or(1.0, |r| r.t_s),
+        );
+        let red = RGBColor(214, 39, 40);
+        let mark = RGBColor(200, 0, 0);
+        let grey = RGBColor(120, 120, 120);
+        let closest = closest_approach(&d.phase1, &bay.ceiling_x_m, &bay.ceiling_y_m);
+        let closest_label = closest.map(|(i, k, c, _, _)| {
+            let name = d.danger_names.get(k).map_or("?", |s| s.as_str());
+            format!(
+                "closest approach: {name}, {} m at {} s",
+                num(c),
+                num(d.phase1[i].t_s)
+            )
+        });
+        let mut entries = vec![
+            ("floor and ramp".to_string(), Glyph::Line(BLACK, 3)),
+            ("ceiling".to_string(), Glyph::Line(grey, 3)),
+        ];
+        for (t, status, _) in &outlines {
+            entries.push((
+                format!("payload at {} s ({status})", num(*t)),
+                Glyph::Line(style::scale_colour(*t, t0, t1), 2),
+            ));
+        }
+        entries.push(("CG path".to_string(), Glyph::Line(red, 2)));
+        for (k, name) in d.danger_names.iter().enumerate() {
+            entries.push((
+                format!("danger point {name} path"),
+                Glyph::Line(style::series_colour(k + 4), 2),
+            ));
+        }
+        if let Some(l) = &closest_label {
+            entries.push((l.clone(), Glyph::Cross(mark)));
+        }
+        let area = &area
+            .titled(&self.title, (FAMILY, f.title))
+            .map_err(draw_err)?;
+        let area = &style::with_side_legend(area, f, &entries)?;
+        let f_chart = Fonts { title: 0, ..f };
         let xs = bay
             .floor_x_m
             .iter()
@@ -289,11 +330,11 @@ impl BayChart {
         };
         let (xr, yr) = style::equal_aspect(
             area.dim_in_pixel(),
-            f,
+            f_chart,
             geometry::padded(xr.0, xr.1, 0.03),
             geometry::padded(yr.0, yr.1, 0.05),
         );
-        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
+        let mut ctx = style::build(area, f, "", xr, yr)?;
         style::mesh(
             &mut ctx,
             f,
@@ -308,10 +349,7 @@ impl BayChart {
             .map(|(x, y)| (*x, *y))
             .collect();
         ctx.draw_series(LineSeries::new(floor, BLACK.stroke_width(3)))
-            .map_err(draw_err)?
-            .label("floor and ramp")
-            .legend(style::line_glyph(BLACK, 3));
-        let grey = RGBColor(120, 120, 120);
+            .map_err(draw_err)?;
         let ceiling: Vec<(f64, f64)> = bay
             .ceiling_x_m
             .iter()
@@ -319,59 +357,37 @@ impl BayChart {
             .map(|(x, y)| (*x, *y))
             .collect();
         ctx.draw_series(LineSeries::new(ceiling, grey.stroke_width(3)))
-            .map_err(draw_err)?
-            .label("ceiling")
-            .legend(style::line_glyph(grey, 3));
+            .map_err(draw_err)?;
 
-        let (t0, t1) = (
-            d.phase1.first().map_or(0.0, |r| r.t_s),
-            d.phase1.last().map_or(1.0, |r| r.t_s),
-        );
-        for (t, status, o) in &outlines {
+        for (t, _, o) in &outlines {
             let c = style::scale_colour(*t, t0, t1);
             ctx.draw_series(LineSeries::new(
                 o.iter().map(|p| pair(*p)),
                 c.stroke_width(2),
             ))
-            .map_err(draw_err)?
-            .label(format!("payload at {} s ({status})", num(*t)))
-            .legend(style::line_glyph(c, 2));
+            .map_err(draw_err)?;
         }
 
-        let red = RGBColor(214, 39, 40);
         ctx.draw_series(DashedLineSeries::new(
             d.phase1.iter().map(|r| (r.x_m, r.y_m)),
             8,
             5,
             red.stroke_width(2),
         ))
-        .map_err(draw_err)?
-        .label("CG path")
-        .legend(style::line_glyph(red, 2));
+        .map_err(draw_err)?;
 
-        for (k, name) in d.danger_names.iter().enumerate() {
+        for (k, _) in d.danger_names.iter().enumerate() {
             let c = style::series_colour(k + 4);
             let path: Vec<(f64, f64)> = d
                 .phase1
                 .iter()
                 .filter_map(|r| r.danger_m.get(k).copied().flatten().map(pair))
                 .collect();
-            ctx.draw_series(LineSeries::new(path, c.stroke_width(1)))
-                .map_err(draw_err)?
-                .label(format!("danger point {name} path"))
-                .legend(style::line_glyph(c, 1));
+            ctx.draw_series(LineSeries::new(path, c.stroke_width(2)))
+                .map_err(draw_err)?;
         }
 
-        if let Some((i, k, c, p, q)) =
-            closest_approach(&d.phase1, &bay.ceiling_x_m, &bay.ceiling_y_m)
-        {
-            let mark = RGBColor(200, 0, 0);
-            let name = d.danger_names.get(k).map_or("?", |s| s.as_str());
-            let label = format!(
-                "closest approach: {name}, {} m at {} s",
-                num(c),
-                num(d.phase1[i].t_s)
-            );
+        if let (Some((_, _, _, p, q)), Some(label)) = (closest, closest_label) {
             ctx.draw_series(std::iter::once(PathElement::new(
                 vec![pair(p), pair(q)],
                 mark.stroke_width(2),
@@ -382,9 +398,7 @@ impl BayChart {
                 9,
                 mark.stroke_width(3),
             )))
-            .map_err(draw_err)?
-            .label(label.clone())
-            .legend(move |(x, y)| Cross::new((x + 10, y), 6, mark.stroke_width(3)));
+            .map_err(draw_err)?;
             ctx.draw_series(std::iter::once(Text::new(
                 label,
                 (p[0], p[1] + 0.04 * (yr.1 - yr.0)),
@@ -392,7 +406,7 @@ impl BayChart {
             )))
             .map_err(draw_err)?;
         }
-        style::legend(&mut ctx, f, SeriesLabelPosition::LowerLeft)
+        Ok(())
     }
 }
 impl_chart!(BayChart);
@@ -406,21 +420,16 @@ fn status_lines<DB: DrawingBackend>(
     changes: &[(f64, String)],
     yr: (f64, f64),
     names: bool,
-    legend: bool,
 ) -> Result<(), PlotError> {
     let c = RGBColor(90, 90, 90);
     for (k, (t, name)) in changes.iter().enumerate() {
-        let a = ctx
-            .draw_series(DashedLineSeries::new(
-                [(*t, yr.0), (*t, yr.1)],
-                6,
-                4,
-                c.stroke_width(1),
-            ))
-            .map_err(draw_err)?;
-        if legend && k == 0 {
-            a.label("status change").legend(style::line_glyph(c, 1));
-        }
+        ctx.draw_series(DashedLineSeries::new(
+            [(*t, yr.0), (*t, yr.1)],
+            6,
+            4,
+            c.stroke_width(1),
+        ))
+        .map_err(draw_err)?;
         if names {
             // Three staggered rows, so names of statuses that last only milliseconds do not
             // print over each other.
@@ -497,7 +506,13 @@ impl PitchChart {
                 ..f
             };
             let mut ctx = style::build(panel, small, caption, tr, yr)?;
-            style::mesh(&mut ctx, f, &axis("time t", "s"), &axis(desc, unit))?;
+            // The time axis is shared: described once, under the bottom panel.
+            let x_desc = if k == 2 {
+                axis("time t", "s")
+            } else {
+                String::new()
+            };
+            style::mesh(&mut ctx, f, &x_desc, &axis(desc, unit))?;
             ctx.draw_series(LineSeries::new(
                 d.phase1
                     .iter()
@@ -505,11 +520,10 @@ impl PitchChart {
                     .filter(|p| p.1.is_finite()),
                 colour.stroke_width(2),
             ))
-            .map_err(draw_err)?
-            .label(desc)
-            .legend(style::line_glyph(colour, 2));
-            status_lines(&mut ctx, f, &changes, yr, k == 0, true)?;
-            style::legend(&mut ctx, f, SeriesLabelPosition::LowerRight)?;
+            .map_err(draw_err)?;
+            // One series per panel (named by the panel's caption); the status lines are
+            // named where they stand, in the top panel.
+            status_lines(&mut ctx, f, &changes, yr, k == 0)?;
         }
         Ok(())
     }
@@ -539,6 +553,8 @@ impl PhasePlaneChart {
         let yr = finite_range(pts.iter().map(|p| p.1)).unwrap_or((-1.0, 1.0));
         let xr = geometry::padded(xr.0, xr.1, 0.08);
         let yr = geometry::padded(yr.0, yr.1, 0.08);
+        // Headroom for the legend above the trajectory.
+        let yr = (yr.0, yr.1 + 0.25 * (yr.1 - yr.0));
         let mut ctx = style::build(area, f, &self.title, xr, yr)?;
         style::mesh(
             &mut ctx,
@@ -645,16 +661,6 @@ impl LineShapesChart {
                 (fr.t_s, pts, bow)
             })
             .collect();
-        let xr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[0])))
-            .unwrap_or((-1.0, 1.0));
-        let yr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[1])))
-            .unwrap_or((-1.0, 1.0));
-        let (xr, yr) = style::equal_aspect(
-            area.dim_in_pixel(),
-            f,
-            geometry::padded(xr.0, xr.1, 0.05),
-            geometry::padded(yr.0, yr.1, 0.1),
-        );
         // The run's largest bow over every traced frame (not only the drawn ones).
         let peak = d
             .phase2
@@ -665,43 +671,63 @@ impl LineShapesChart {
             Some((t, r)) => format!("{} - largest bow {} at {} s", self.title, num(r), num(t)),
             None => self.title.clone(),
         };
-        let mut ctx = style::build(area, f, &title, xr, yr)?;
+        let (t0, t1) = (
+            shapes.first().map_or(0.0, |s| s.0),
+            shapes.last().map_or(1.0, |s| s.0),
+        );
+        let bag_c = RGBColor(60, 60, 60);
+        let bow_c = RGBColor(200, 0, 0);
+        let mut entries: Vec<(String, Glyph)> = shapes
+            .iter()
+            .map(|(t, _, bow)| {
+                let label = match bow {
+                    Some(b) => format!("{} s, bow {}", num(*t), num(b.3)),
+                    None => format!("{} s", num(*t)),
+                };
+                (label, Glyph::Line(style::scale_colour(*t, t0, t1), 2))
+            })
+            .collect();
+        entries.push(("bag".into(), Glyph::Dot(bag_c)));
+        if shapes.iter().any(|s| s.2.is_some()) {
+            entries.push((
+                "payload-bag chord, largest bow".into(),
+                Glyph::Line(bow_c, 2),
+            ));
+        }
+        let area = &area.titled(&title, (FAMILY, f.title)).map_err(draw_err)?;
+        let area = &style::with_side_legend(area, f, &entries)?;
+        let xr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[0])))
+            .unwrap_or((-1.0, 1.0));
+        let yr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[1])))
+            .unwrap_or((-1.0, 1.0));
+        let (xr, yr) = style::equal_aspect(
+            area.dim_in_pixel(),
+            Fonts { title: 0, ..f },
+            geometry::padded(xr.0, xr.1, 0.05),
+            geometry::padded(yr.0, yr.1, 0.1),
+        );
+        let mut ctx = style::build(area, f, "", xr, yr)?;
         let (xd, yd) = match self.frame {
             LineFrame::Payload => ("x from the payload (forward)", "y from the payload (up)"),
             LineFrame::Ground => ("ground x (forward)", "height y (up)"),
         };
         style::mesh(&mut ctx, f, &axis(xd, "m"), &axis(yd, "m"))?;
-        let (t0, t1) = (
-            shapes.first().map_or(0.0, |s| s.0),
-            shapes.last().map_or(1.0, |s| s.0),
-        );
-        for (t, pts, bow) in &shapes {
+        for (t, pts, _) in &shapes {
             let c = style::scale_colour(*t, t0, t1);
-            let label = match bow {
-                Some(b) => format!("{} s, bow {}", num(*t), num(b.3)),
-                None => format!("{} s", num(*t)),
-            };
             ctx.draw_series(LineSeries::new(
                 pts.iter().map(|p| pair(*p)),
                 c.stroke_width(2),
             ))
-            .map_err(draw_err)?
-            .label(label)
-            .legend(style::line_glyph(c, 2));
+            .map_err(draw_err)?;
         }
-        let bag_c = RGBColor(60, 60, 60);
         ctx.draw_series(shapes.iter().filter_map(|s| {
             (s.1.len() >= 2)
                 .then(|| Circle::new(pair(*s.1.last().expect("non-empty")), 5, bag_c.filled()))
         }))
-        .map_err(draw_err)?
-        .label("bag")
-        .legend(style::dot_glyph(bag_c));
-        let bow_c = RGBColor(200, 0, 0);
-        let mut any_bow = false;
+        .map_err(draw_err)?;
+
         for (_, pts, bow) in &shapes {
             let Some((k, _, foot, _)) = bow else { continue };
-            any_bow = true;
             let chord = [pair(pts[0]), pair(*pts.last().expect("non-empty"))];
             ctx.draw_series(DashedLineSeries::new(
                 chord,
@@ -716,13 +742,7 @@ impl LineShapesChart {
             )))
             .map_err(draw_err)?;
         }
-        if any_bow {
-            ctx.draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .map_err(draw_err)?
-                .label("payload-bag chord and largest bow")
-                .legend(style::line_glyph(bow_c, 2));
-        }
-        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+        Ok(())
     }
 }
 impl_chart!(LineShapesChart);
@@ -820,6 +840,8 @@ impl OverloadChart {
             let yr =
                 finite_range(xs.iter().chain(&ys).map(|p| p.1).chain([0.0])).unwrap_or((-1.0, 1.0));
             let yr = geometry::padded(yr.0, yr.1, 0.08);
+            // Headroom for the legend above the curves.
+            let yr = (yr.0, yr.1 + 0.4 * (yr.1 - yr.0));
             let mut ctx = style::build(
                 panel,
                 small,

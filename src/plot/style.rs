@@ -145,6 +145,15 @@ const SUFFIX_LENGTHS: &[&str] = &[
     "_s", "_m",
 ];
 
+/// `s` with its first letter upper-case (chart titles start with a column's readable name).
+pub fn capital(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
+
 /// Short number formatting for labels (4 significant digits, trailing zeros dropped).
 pub fn num(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
@@ -184,8 +193,10 @@ pub fn build<'a, DB: DrawingBackend>(
 ) -> Result<Ctx<'a, DB>, PlotError> {
     let (w, h) = area.dim_in_pixel();
     let mut b = ChartBuilder::on(area);
+    if !title.is_empty() {
+        b.caption(title, (FAMILY, f.title));
+    }
     b.margin(f.tick)
-        .caption(title, (FAMILY, f.title))
         .x_label_area_size((f.label * 3).min(h / 4))
         .y_label_area_size((f.tick * 5).min(w / 4));
     b.build_cartesian_2d(x.0..x.1, y.0..y.1).map_err(draw_err)
@@ -233,7 +244,11 @@ pub fn mesh<DB: DrawingBackend>(
     x_desc: &str,
     y_desc: &str,
 ) -> Result<(), PlotError> {
+    // About one y tick per two tick-label heights, so short panels are not crowded.
+    let (_, ph) = ctx.plotting_area().dim_in_pixel();
+    let y_labels = (ph / (f.tick * 2)).clamp(3, 10) as usize;
     ctx.configure_mesh()
+        .y_labels(y_labels)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .label_style((FAMILY, f.tick))
@@ -269,6 +284,70 @@ pub fn line_glyph(c: RGBColor, width: u32) -> impl Fn((i32, i32)) -> PathElement
 /// Legend glyph for a marker series.
 pub fn dot_glyph(c: RGBColor) -> impl Fn((i32, i32)) -> Circle<(i32, i32), i32> {
     move |(x, y)| Circle::new((x + 10, y), 5, c.filled())
+}
+
+/// A legend entry's glyph.
+#[derive(Clone, Copy, Debug)]
+pub enum Glyph {
+    Line(RGBColor, u32),
+    Dot(RGBColor),
+    Cross(RGBColor),
+}
+
+/// Split `area` into the chart (left) and a legend panel (right) wide enough for `entries`
+/// (at most 40 % of the width), and draw the legend there. For charts with many series, where
+/// a legend inside the plot would hide data.
+pub fn with_side_legend<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    f: Fonts,
+    entries: &[(String, Glyph)],
+) -> Result<DrawingArea<DB, Shift>, PlotError> {
+    let (w, _) = area.dim_in_pixel();
+    let font = text_style(f.legend, BLACK);
+    let mut text_w = 0u32;
+    for (label, _) in entries {
+        let (tw, _) = area.estimate_text_size(label, &font).map_err(draw_err)?;
+        text_w = text_w.max(tw);
+    }
+    let glyph_w = 30;
+    let pad = f.tick;
+    let legend_w = (text_w + glyph_w + 3 * pad).min(w * 2 / 5);
+    let (chart, side) = area.split_horizontally(w - legend_w);
+    let row = (f64::from(f.legend) * 1.45).round() as i32;
+    let top = (f.title * 2) as i32;
+    let (x0, x1) = (0i32, (legend_w - pad) as i32);
+    let y1 = top + row * entries.len() as i32 + pad as i32;
+    side.draw(&Rectangle::new(
+        [(x0, top - pad as i32 / 2), (x1, y1)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(draw_err)?;
+    for (i, (label, g)) in entries.iter().enumerate() {
+        let y = top + row * i as i32 + row / 2;
+        let gx = x0 + pad as i32 / 2;
+        match *g {
+            Glyph::Line(c, width) => side
+                .draw(&PathElement::new(
+                    vec![(gx, y), (gx + 22, y)],
+                    c.stroke_width(width),
+                ))
+                .map_err(draw_err)?,
+            Glyph::Dot(c) => side
+                .draw(&Circle::new((gx + 11, y), 5, c.filled()))
+                .map_err(draw_err)?,
+            Glyph::Cross(c) => side
+                .draw(&Cross::new((gx + 11, y), 6, c.stroke_width(3)))
+                .map_err(draw_err)?,
+        }
+        let mut t = font.clone();
+        t.pos = plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Left,
+            plotters::style::text_anchor::VPos::Center,
+        );
+        side.draw(&Text::new(label.clone(), (gx + glyph_w as i32, y), t))
+            .map_err(draw_err)?;
+    }
+    Ok(chart)
 }
 
 /// A vertical colour bar for `lo..hi` on `area`, labelled `desc`.
