@@ -9,7 +9,9 @@ use airdrop_mc::model::extraction::ExtractionTraceRow;
 use airdrop_mc::model::line::LineTraceRow;
 use airdrop_mc::output::table::{write_parquet, Column, ColumnData};
 use airdrop_mc::output::trace::write_trace;
+use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::geometry::PayloadBox;
+use airdrop_mc::plot::trace_data::TraceData;
 use airdrop_mc::plot::{self, Format, PlotError, PlotOptions};
 use airdrop_mc::run::RunTrace;
 use airdrop_mc::scenario::Scenario;
@@ -231,6 +233,101 @@ fn stems(paths: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
+/// The trace reader gives back exactly what the trace writer was given.
+#[test]
+fn trace_round_trip() {
+    let dir = scratch("roundtrip");
+    let path = dir.join("trace.parquet");
+    let (tr, names, s) = synthetic_trace(0.3);
+    let md = vec![("airdrop.scenario".to_string(), s.to_toml_string())];
+    write_trace(&path, &tr, &names, &md).unwrap();
+    let back = TraceData::read(&path).unwrap();
+    assert_eq!(back.danger_names, names);
+    assert_eq!(back.scenario.as_ref(), Some(&s));
+    assert_eq!(back.phase1.len(), tr.extraction.rows.len());
+    for (a, b) in back.phase1.iter().zip(&tr.extraction.rows) {
+        assert_eq!(
+            (a.t_s, a.x_m, a.y_m, a.theta_deg),
+            (b.t_s, b.x_m, b.y_m, b.theta_deg)
+        );
+        assert_eq!(
+            (a.pitch_rate_dps, a.pitch_accel_dps2),
+            (b.pitch_rate_dps, b.pitch_accel_dps2)
+        );
+        assert_eq!(a.status, b.status);
+        let d: Vec<[f64; 2]> = a.danger_m.iter().map(|p| p.unwrap()).collect();
+        assert_eq!(d, b.danger_points_m);
+    }
+    let changes: Vec<String> = back.status_changes().into_iter().map(|c| c.1).collect();
+    assert_eq!(
+        changes,
+        [
+            "FLAT_FLOOR",
+            "TIP_BREAK",
+            "FLAT_RAMP",
+            "TIP_SILL",
+            "AIRBORNE",
+            "CLEAR"
+        ]
+    );
+    // 51 instants of 24 nodes, each frame ordered payload .. pilot.
+    assert_eq!(back.phase2.len(), 51);
+    let mut rows = tr.line.rows.iter();
+    for f in &back.phase2 {
+        assert_eq!(f.nodes.len(), 24);
+        for (k, n) in f.nodes.iter().enumerate() {
+            let r = rows.next().unwrap();
+            assert_eq!(n.node, k as i64);
+            assert_eq!(
+                (f.t_s, n.node as u32, n.x_m, n.y_m),
+                (r.t_s, r.node, r.x_m, r.y_m)
+            );
+            assert_eq!(
+                (n.tension_n, n.overload_x_g, n.overload_y_g),
+                (r.tension_n, r.overload_x_g, r.overload_y_g)
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Campaign parts are concatenated by column name; a column missing from a part is null there.
+#[test]
+fn campaign_parts_concatenate_by_name() {
+    let dir = scratch("concat");
+    let a = vec![
+        Column::new("run_id", "-", ColumnData::U64(vec![0, 1])),
+        Column::new(
+            "max_pitch_deg",
+            "deg",
+            ColumnData::F64(vec![Some(1.0), None]),
+        ),
+    ];
+    let b = vec![
+        Column::new("run_id", "-", ColumnData::U64(vec![2])),
+        Column::new("line_sail", "-", ColumnData::Bool(vec![Some(true)])),
+        Column::new("max_pitch_deg", "deg", ColumnData::F64(vec![Some(3.0)])),
+    ];
+    write_parquet(&dir.join("part-0.parquet"), &a, &[]).unwrap();
+    write_parquet(&dir.join("part-1.parquet"), &b, &[]).unwrap();
+    let t = Table::concat(vec![
+        Table::read(&dir.join("part-0.parquet")).unwrap(),
+        Table::read(&dir.join("part-1.parquet")).unwrap(),
+    ]);
+    assert_eq!(t.rows, 3);
+    assert_eq!(
+        t.f64("run_id").unwrap(),
+        vec![Some(0.0), Some(1.0), Some(2.0)]
+    );
+    assert_eq!(
+        t.f64("max_pitch_deg").unwrap(),
+        vec![Some(1.0), None, Some(3.0)]
+    );
+    assert_eq!(t.bool("line_sail").unwrap(), vec![None, None, Some(true)]);
+    assert_eq!(t.unit("max_pitch_deg"), "deg");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn single_run_charts_render_as_png() {
     let dir = scratch("single");
@@ -264,6 +361,7 @@ fn single_run_charts_render_as_png() {
         .filter(|n| n.contains(".tmp-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -313,6 +411,7 @@ fn single_run_charts_render_as_svg_at_a_chosen_size() {
     ] {
         assert!(pitch.contains(st), "status {st} named on the pitch chart");
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -356,6 +455,7 @@ fn campaign_and_sweep_charts_render() {
     for p in &r.written {
         check_png(p, 1200, 800);
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -396,6 +496,8 @@ fn bad_inputs_are_refused_before_anything_is_written() {
         plot::plot(&empty, &out, &PlotOptions::default()),
         Err(PlotError::Input(_))
     ));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&empty);
 }
 
 #[test]
@@ -437,4 +539,21 @@ fn cli_plot_exit_codes() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--width"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The image check rejects what a failed render looks like: a blank canvas, or the wrong size.
+#[test]
+fn image_check_rejects_blank_and_wrong_size() {
+    let dir = scratch("blank");
+    let blank = dir.join("blank.png");
+    image::RgbImage::from_pixel(1200, 800, image::Rgb([255, 255, 255]))
+        .save(&blank)
+        .unwrap();
+    assert!(std::panic::catch_unwind(|| check_png(&blank, 1200, 800)).is_err());
+    let trace = dir.join("trace.parquet");
+    write_synthetic_trace(&trace, 0.3);
+    let r = plot::plot(&trace, &dir.join("charts"), &PlotOptions::default()).unwrap();
+    assert!(std::panic::catch_unwind(|| check_png(&r.written[0], 1000, 800)).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -202,9 +202,9 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     if traces.is_empty() {
         skipped.push("sweep_*: no traces/run-*.parquet in the campaign directory".into());
     } else {
-        let (c, s) = sweep::plan(&traces, &table, &inputs, opts)?;
-        charts.extend(c);
-        skipped.extend(s);
+        let sw = sweep::plan(&traces, &table, &inputs, opts)?;
+        charts.extend(sw.charts);
+        skipped.extend(sw.skipped);
     }
     Ok(Plan { charts, skipped })
 }

@@ -86,12 +86,22 @@ fn nearest_on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> (f64, [f64; 2]) 
     (d[0] * d[0] + d[1] * d[1], q)
 }
 
-/// The largest bow of a line shape: for the chord from `points[0]` (payload) to
-/// `points[bag]`, the interior point farthest from the chord line. Returns (index of that
-/// point, its perpendicular distance, the foot of the perpendicular on the chord, the bow ratio
-/// distance / chord length), or `None` when the chord is degenerate or there is no interior
-/// point.
-pub fn largest_bow(points: &[[f64; 2]], bag: usize) -> Option<(usize, f64, [f64; 2], f64)> {
+/// The largest bow of a line shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bow {
+    /// Index of the point farthest from the chord.
+    pub node: usize,
+    /// Its perpendicular distance from the chord line.
+    pub distance_m: f64,
+    /// The foot of the perpendicular on the chord line.
+    pub foot_m: [f64; 2],
+    /// distance / chord length (MODEL.md's bow ratio).
+    pub ratio: f64,
+}
+
+/// For the chord from `points[0]` (payload) to `points[bag]`, the interior point farthest from
+/// the chord line; `None` when the chord is degenerate or there is no interior point.
+pub fn largest_bow(points: &[[f64; 2]], bag: usize) -> Option<Bow> {
     if bag < 2 || bag >= points.len() {
         return None;
     }
@@ -108,11 +118,16 @@ pub fn largest_bow(points: &[[f64; 2]], bag: usize) -> Option<(usize, f64, [f64;
         let ap = [p[0] - a[0], p[1] - a[1]];
         let along = ap[0] * u[0] + ap[1] * u[1];
         let perp = (ap[0] * u[1] - ap[1] * u[0]).abs();
-        if best.map_or(true, |(_, d, _)| perp > d) {
+        if best.is_none_or(|(_, d, _)| perp > d) {
             best = Some((i, perp, [a[0] + along * u[0], a[1] + along * u[1]]));
         }
     }
-    best.map(|(i, d, foot)| (i, d, foot, d / len))
+    best.map(|(node, distance_m, foot_m)| Bow {
+        node,
+        distance_m,
+        foot_m,
+        ratio: distance_m / len,
+    })
 }
 
 /// Equal-width histogram of `values` over [min, max] with `bins` bins (the maximum falls in
@@ -251,11 +266,20 @@ mod tests {
             [10.0, 0.0],
             [12.0, 0.0],
         ];
-        let (i, d, foot, ratio) = largest_bow(&pts, 3).unwrap();
-        assert_eq!(i, 2);
-        assert!((d - 3.0).abs() < 1e-12);
-        assert!((foot[0] - 6.0).abs() < 1e-12 && foot[1].abs() < 1e-12);
-        assert!((ratio - 0.3).abs() < 1e-12);
+        let b = largest_bow(&pts, 3).unwrap();
+        assert_eq!(b.node, 2);
+        assert!((b.distance_m - 3.0).abs() < 1e-12);
+        assert!((b.foot_m[0] - 6.0).abs() < 1e-12 && b.foot_m[1].abs() < 1e-12);
+        assert!((b.ratio - 0.3).abs() < 1e-12);
+        // A tilted chord gives the same bow (rotation by 30 deg about the payload).
+        let (sn, cs) = 30f64.to_radians().sin_cos();
+        let rot: Vec<[f64; 2]> = pts
+            .iter()
+            .map(|p| [cs * p[0] - sn * p[1], sn * p[0] + cs * p[1]])
+            .collect();
+        let r = largest_bow(&rot, 3).unwrap();
+        assert_eq!(r.node, 2);
+        assert!((r.ratio - 0.3).abs() < 1e-12);
         assert!(largest_bow(&pts, 1).is_none());
     }
 

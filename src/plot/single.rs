@@ -6,7 +6,7 @@ use std::sync::Arc;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::geometry::{self, PayloadBox};
+use super::geometry::{self, Bow, PayloadBox};
 use super::style::{self, axis, draw_err, num, Fonts, Glyph, FAMILY};
 use super::trace_data::{P1Row, P2Frame, TraceData};
 use super::{impl_chart, Chart, LineFrame, Plan, PlotError, PlotOptions};
@@ -199,20 +199,34 @@ fn pick_instants(
     Ok(out)
 }
 
-/// The closest approach of any danger point to the ceiling: (row, point index, clearance,
-/// the point, the nearest ceiling point).
-pub fn closest_approach(
-    rows: &[P1Row],
-    ceiling_x: &[f64],
-    ceiling_y: &[f64],
-) -> Option<(usize, usize, f64, [f64; 2], [f64; 2])> {
-    let mut best: Option<(usize, usize, f64, [f64; 2], [f64; 2])> = None;
-    for (i, r) in rows.iter().enumerate() {
-        for (k, p) in r.danger_m.iter().enumerate() {
+/// The closest approach of any danger point to the ceiling over the traced instants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approach {
+    /// Phase-1 row index.
+    pub row: usize,
+    /// Danger point index (scenario order).
+    pub point: usize,
+    /// Clearance (negative: above the ceiling).
+    pub clearance_m: f64,
+    pub at_m: [f64; 2],
+    /// The nearest point of the ceiling.
+    pub ceiling_m: [f64; 2],
+}
+
+pub fn closest_approach(rows: &[P1Row], ceiling_x: &[f64], ceiling_y: &[f64]) -> Option<Approach> {
+    let mut best: Option<Approach> = None;
+    for (row, r) in rows.iter().enumerate() {
+        for (point, p) in r.danger_m.iter().enumerate() {
             let Some(p) = p else { continue };
             if let Some((c, q)) = geometry::ceiling_nearest(ceiling_x, ceiling_y, *p) {
-                if best.map_or(true, |b| c < b.2) {
-                    best = Some((i, k, c, *p, q));
+                if best.is_none_or(|b| c < b.clearance_m) {
+                    best = Some(Approach {
+                        row,
+                        point,
+                        clearance_m: c,
+                        at_m: *p,
+                        ceiling_m: q,
+                    });
                 }
             }
         }
@@ -268,8 +282,9 @@ impl BayChart {
         let mark = RGBColor(200, 0, 0);
         let grey = RGBColor(120, 120, 120);
         let closest = closest_approach(&d.phase1, &bay.ceiling_x_m, &bay.ceiling_y_m);
-        let closest_label = closest.map(|(i, k, c, _, _)| {
-            let name = d.danger_names.get(k).map_or("?", |s| s.as_str());
+        let closest_label = closest.map(|a| {
+            let (i, c) = (a.row, a.clearance_m);
+            let name = d.danger_names.get(a.point).map_or("?", |s| s.as_str());
             format!(
                 "closest approach: {name}, {} m at {} s",
                 num(c),
@@ -387,7 +402,8 @@ impl BayChart {
                 .map_err(draw_err)?;
         }
 
-        if let (Some((_, _, _, p, q)), Some(label)) = (closest, closest_label) {
+        if let (Some(a), Some(label)) = (closest, closest_label) {
+            let (p, q) = (a.at_m, a.ceiling_m);
             ctx.draw_series(std::iter::once(PathElement::new(
                 vec![pair(p), pair(q)],
                 mark.stroke_width(2),
@@ -607,8 +623,8 @@ impl_chart!(PhasePlaneChart);
 // ---------------------------------------------------------------------------------------------
 
 /// The bow of one frame, when its chord is long enough for the line-sail rule (at least 10 % of
-/// the full line-plus-canopy length, MODEL.md): (node index, distance, foot, ratio).
-pub fn frame_bow(frame: &P2Frame, full_line_m: Option<f64>) -> Option<(usize, f64, [f64; 2], f64)> {
+/// the full line-plus-canopy length, MODEL.md).
+pub fn frame_bow(frame: &P2Frame, full_line_m: Option<f64>) -> Option<Bow> {
     let bag = frame.bag_index()?;
     let pts: Vec<[f64; 2]> = frame.nodes.iter().map(|n| [n.x_m, n.y_m]).collect();
     let chord = ((pts[bag][0] - pts[0][0]).powi(2) + (pts[bag][1] - pts[0][1]).powi(2)).sqrt();
@@ -645,7 +661,7 @@ impl LineShapesChart {
         let d = &self.data;
         // Payload to bag only: the pilot flies a bridle length ahead and would squash the
         // shape to a few pixels.
-        let shapes: Vec<(f64, Vec<[f64; 2]>, Option<(usize, f64, [f64; 2], f64)>)> = self
+        let shapes: Vec<(f64, Vec<[f64; 2]>, Option<Bow>)> = self
             .frames
             .iter()
             .map(|&i| {
@@ -656,8 +672,10 @@ impl LineShapesChart {
                     .iter()
                     .map(|n| [n.x_m - s[0], n.y_m - s[1]])
                     .collect();
-                let bow = frame_bow(fr, self.full_line_m)
-                    .map(|(k, dist, foot, r)| (k, dist, [foot[0] - s[0], foot[1] - s[1]], r));
+                let bow = frame_bow(fr, self.full_line_m).map(|b| Bow {
+                    foot_m: [b.foot_m[0] - s[0], b.foot_m[1] - s[1]],
+                    ..b
+                });
                 (fr.t_s, pts, bow)
             })
             .collect();
@@ -665,7 +683,7 @@ impl LineShapesChart {
         let peak = d
             .phase2
             .iter()
-            .filter_map(|fr| frame_bow(fr, self.full_line_m).map(|b| (fr.t_s, b.3)))
+            .filter_map(|fr| frame_bow(fr, self.full_line_m).map(|b| (fr.t_s, b.ratio)))
             .max_by(|a, b| a.1.total_cmp(&b.1));
         let title = match peak {
             Some((t, r)) => format!("{} - largest bow {} at {} s", self.title, num(r), num(t)),
@@ -681,7 +699,7 @@ impl LineShapesChart {
             .iter()
             .map(|(t, _, bow)| {
                 let label = match bow {
-                    Some(b) => format!("{} s, bow {}", num(*t), num(b.3)),
+                    Some(b) => format!("{} s, bow {}", num(*t), num(b.ratio)),
                     None => format!("{} s", num(*t)),
                 };
                 (label, Glyph::Line(style::scale_colour(*t, t0, t1), 2))
@@ -720,14 +738,16 @@ impl LineShapesChart {
             ))
             .map_err(draw_err)?;
         }
-        ctx.draw_series(shapes.iter().filter_map(|s| {
-            (s.1.len() >= 2)
-                .then(|| Circle::new(pair(*s.1.last().expect("non-empty")), 5, bag_c.filled()))
-        }))
+        ctx.draw_series(
+            shapes
+                .iter()
+                .filter(|s| s.1.len() >= 2)
+                .map(|s| Circle::new(pair(*s.1.last().expect("non-empty")), 5, bag_c.filled())),
+        )
         .map_err(draw_err)?;
 
         for (_, pts, bow) in &shapes {
-            let Some((k, _, foot, _)) = bow else { continue };
+            let Some(b) = bow else { continue };
             let chord = [pair(pts[0]), pair(*pts.last().expect("non-empty"))];
             ctx.draw_series(DashedLineSeries::new(
                 chord,
@@ -737,7 +757,7 @@ impl LineShapesChart {
             ))
             .map_err(draw_err)?;
             ctx.draw_series(std::iter::once(PathElement::new(
-                vec![pair(pts[*k]), pair(*foot)],
+                vec![pair(pts[b.node]), pair(b.foot_m)],
                 bow_c.stroke_width(2),
             )))
             .map_err(draw_err)?;
@@ -881,6 +901,71 @@ mod tests {
         assert_eq!(evenly(3, 8), vec![0, 1, 2]);
         assert_eq!(evenly(11, 3), vec![0, 5, 10]);
         assert!(evenly(0, 3).is_empty());
+    }
+
+    fn row(t: f64, danger: Vec<Option<[f64; 2]>>) -> P1Row {
+        P1Row {
+            t_s: t,
+            x_m: 0.0,
+            y_m: 0.0,
+            theta_deg: 0.0,
+            pitch_rate_dps: 0.0,
+            pitch_accel_dps2: 0.0,
+            status: "FLAT_FLOOR".into(),
+            danger_m: danger,
+        }
+    }
+
+    #[test]
+    fn closest_approach_is_the_smallest_clearance_over_rows_and_points() {
+        // Ceiling at 3.4 m: point 1 reaches 3.3 m at row 1 (clearance 0.1), point 0 never
+        // above 3.0 m; a null point is ignored.
+        let rows = vec![
+            row(0.0, vec![Some([5.0, 3.0]), Some([6.0, 2.0])]),
+            row(0.1, vec![Some([5.0, 2.9]), Some([6.0, 3.3])]),
+            row(0.2, vec![None, Some([6.0, 3.2])]),
+        ];
+        let a = closest_approach(&rows, &[0.0, 17.0], &[3.4, 3.4]).unwrap();
+        assert_eq!((a.row, a.point), (1, 1));
+        assert!((a.clearance_m - 0.1).abs() < 1e-12);
+        assert_eq!(a.ceiling_m, [6.0, 3.4]);
+        assert!(closest_approach(&rows, &[], &[]).is_none());
+    }
+
+    fn frame(points: &[[f64; 2]]) -> P2Frame {
+        P2Frame {
+            t_s: 0.0,
+            nodes: points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| super::super::trace_data::P2Node {
+                    node: i as i64,
+                    x_m: p[0],
+                    y_m: p[1],
+                    tension_n: 0.0,
+                    overload_x_g: 0.0,
+                    overload_y_g: 0.0,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn frame_bow_skips_the_pilot_and_short_chords() {
+        // payload, two line nodes, bag at 2 m, pilot far off the chord (must not count).
+        let f = frame(&[
+            [0.0, 0.0],
+            [-0.5, 0.1],
+            [-1.0, 0.3],
+            [-2.0, 0.0],
+            [-9.0, 5.0],
+        ]);
+        let b = frame_bow(&f, None).unwrap();
+        assert_eq!(b.node, 2);
+        assert!((b.ratio - 0.15).abs() < 1e-12);
+        // Full line 25 m: the 2 m chord is under 10 % of it, so no bow is counted yet.
+        assert!(frame_bow(&f, Some(25.0)).is_none());
+        assert!(frame_bow(&f, Some(20.0)).is_some());
     }
 
     #[test]

@@ -297,8 +297,8 @@ pub enum Glyph {
 /// Split `area` into the chart (left) and a legend panel (right) wide enough for `entries`
 /// (at most 40 % of the width), and draw the legend there. For charts with many series, where
 /// a legend inside the plot would hide data.
-pub fn with_side_legend<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
+pub fn with_side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     f: Fonts,
     entries: &[(String, Glyph)],
 ) -> Result<DrawingArea<DB, Shift>, PlotError> {

@@ -11,7 +11,7 @@ use super::data::Table;
 use super::geometry;
 use super::style::{self, axis, draw_err, pretty, Fonts};
 use super::trace_data::TraceData;
-use super::{impl_chart, Chart, PlotError, PlotOptions};
+use super::{impl_chart, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
 use crate::scenario::{paths, Bay};
 
@@ -57,7 +57,7 @@ pub fn plan(
     table: &Table,
     inputs: &[String],
     opts: &PlotOptions,
-) -> Result<(Vec<Box<dyn Chart>>, Vec<String>), PlotError> {
+) -> Result<Plan, PlotError> {
     let mut skipped = Vec::new();
     let column = match &opts.colour_by {
         Some(c) => c.clone(),
@@ -116,7 +116,10 @@ pub fn plan(
     runs.sort_by(|a, b| a.value.total_cmp(&b.value).then(a.run_id.cmp(&b.run_id)));
     if runs.is_empty() {
         skipped.push("sweep_*: no traced run could be placed on the colour scale".into());
-        return Ok((Vec::new(), skipped));
+        return Ok(Plan {
+            charts: Vec::new(),
+            skipped,
+        });
     }
     let bay = runs
         .iter()
@@ -143,7 +146,7 @@ pub fn plan(
             }));
         }
     }
-    Ok((charts, skipped))
+    Ok(Plan { charts, skipped })
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

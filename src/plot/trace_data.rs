@@ -97,7 +97,8 @@ impl TraceData {
             })
             .filter(|name| table.column(&format!("danger_{name}_y_m")).is_some())
             .collect();
-        let danger: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = danger_names
+        type XyColumns = (Vec<Option<f64>>, Vec<Option<f64>>);
+        let danger: Vec<XyColumns> = danger_names
             .iter()
             .map(|name| {
                 (
