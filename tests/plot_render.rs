@@ -226,6 +226,18 @@ fn check_png(path: &Path, w: u32, h: u32) {
     );
 }
 
+/// With `AIRDROP_README_PLOTS=DIR` set, copy the named charts there (how the README's images
+/// are made: see docs/plots.md).
+fn export_for_readme(charts: &Path, names: &[&str]) {
+    if let Some(dir) = std::env::var_os("AIRDROP_README_PLOTS") {
+        let dir = PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for n in names {
+            std::fs::copy(charts.join(n), dir.join(n)).unwrap();
+        }
+    }
+}
+
 fn stems(paths: &[PathBuf]) -> Vec<String> {
     paths
         .iter()
@@ -361,6 +373,7 @@ fn single_run_charts_render_as_png() {
         .filter(|n| n.contains(".tmp-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    export_for_readme(&out, &["bay.png"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -455,6 +468,7 @@ fn campaign_and_sweep_charts_render() {
     for p in &r.written {
         check_png(p, 1200, 800);
     }
+    export_for_readme(&out, &["sweep_pitch.png"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -488,6 +502,24 @@ fn bad_inputs_are_refused_before_anything_is_written() {
     };
     match plot::plot(&trace, &out, &opts) {
         Err(PlotError::Input(e)) => assert_eq!(e.path, "--at"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    assert!(!out.exists());
+    // An option for the other kind of input is refused, not ignored.
+    let opts = PlotOptions {
+        bins: Some(10),
+        ..PlotOptions::default()
+    };
+    match plot::plot(&trace, &out, &opts) {
+        Err(PlotError::Input(e)) => assert_eq!(e.path, "--bins"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    let opts = PlotOptions {
+        line_instants_s: vec![0.1],
+        ..PlotOptions::default()
+    };
+    match plot::plot(&dir, &out, &opts) {
+        Err(PlotError::Input(e)) => assert_eq!(e.path, "--line-at"),
         other => panic!("expected an input error, got {other:?}"),
     }
     assert!(!out.exists());

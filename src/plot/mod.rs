@@ -183,8 +183,27 @@ pub struct Plan {
 pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     check_options(opts)?;
     if input.is_dir() {
+        refuse_options(
+            &[
+                ("--at", !opts.instants_s.is_empty()),
+                ("--line-at", !opts.line_instants_s.is_empty()),
+                ("--ground-frame", opts.line_frame != LineFrame::Payload),
+            ],
+            "applies to a trace file, not to a campaign directory",
+        )?;
         campaign::plan(input, opts)
     } else if input.is_file() {
+        let d = PlotOptions::default();
+        refuse_options(
+            &[
+                ("--bins", opts.bins.is_some()),
+                ("--sail-bins", opts.sail_bins != d.sail_bins),
+                ("--scatter", !opts.scatter.is_empty()),
+                ("--sail-input", !opts.sail_inputs.is_empty()),
+                ("--colour-by", opts.colour_by.is_some()),
+            ],
+            "applies to a campaign directory, not to a trace file",
+        )?;
         single::plan(input, opts)
     } else {
         Err(InputError::new(
@@ -193,6 +212,14 @@ pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
             "must be a trace file (simulate --trace) or a campaign directory",
         )
         .into())
+    }
+}
+
+/// An option given for the other kind of input is refused rather than silently ignored.
+fn refuse_options(given: &[(&str, bool)], rule: &str) -> Result<(), PlotError> {
+    match given.iter().find(|(_, g)| *g) {
+        Some((name, _)) => Err(InputError::new(*name, "(given)", rule).into()),
+        None => Ok(()),
     }
 }
 
