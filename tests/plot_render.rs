@@ -472,6 +472,36 @@ fn campaign_and_sweep_charts_render() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Traces without campaign parts: the sweep variable comes from each trace's own scenario.
+#[test]
+fn sweep_from_traces_alone() {
+    let dir = scratch("traces-only");
+    std::fs::create_dir_all(dir.join("traces")).unwrap();
+    for (i, k) in [(7u64, 0.4), (9, 0.8)] {
+        write_synthetic_trace(&dir.join("traces").join(format!("run-{i}.parquet")), k);
+    }
+    let out = dir.join("charts");
+    let r = plot::plot(&dir, &out, &PlotOptions::default()).unwrap();
+    assert_eq!(
+        stems(&r.written),
+        ["sweep_pitch", "sweep_phase_plane", "sweep_cg"]
+    );
+    for p in &r.written {
+        check_png(p, 1200, 800);
+    }
+    // A colour column that neither the campaign nor the scenario has is refused.
+    let opts = PlotOptions {
+        colour_by: Some("no_such_input".into()),
+        ..PlotOptions::default()
+    };
+    match plot::plot(&dir, &dir.join("other"), &opts) {
+        Err(PlotError::Input(e)) => assert_eq!(e.path, "--colour-by"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    assert!(!dir.join("other").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn bad_inputs_are_refused_before_anything_is_written() {
     let dir = scratch("refuse");

@@ -42,7 +42,8 @@ pub struct Fonts {
 impl Fonts {
     pub fn for_size(w: u32, h: u32) -> Fonts {
         let s = (f64::from(w.min(h * 3 / 2)) / 1200.0).clamp(0.5, 4.0);
-        let px = |v: f64| (v * s).round().max(8.0) as u32;
+        // Never below 12 px: smaller text is hard to read on screen at any image size.
+        let px = |v: f64| (v * s).round().max(12.0) as u32;
         Fonts {
             title: px(30.0),
             label: px(22.0),

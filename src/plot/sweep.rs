@@ -218,17 +218,17 @@ impl SweepChart {
         let n = s.runs.len();
         let (title, xd, yd) = match self.kind {
             Kind::Pitch => (
-                format!("Pitch against time for {n} values of {var}"),
+                format!("Pitch against time, {n} runs coloured by {var}"),
                 axis("time t", "s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::PhasePlane => (
-                format!("Phase planes for {n} values of {var}"),
+                format!("Phase planes, {n} runs coloured by {var}"),
                 axis("pitch rate", "deg/s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::Cg => (
-                format!("CG trajectories for {n} values of {var}"),
+                format!("CG trajectories, {n} runs coloured by {var}"),
                 axis("bay x (aft)", "m"),
                 axis("bay y (up)", "m"),
             ),
