@@ -389,6 +389,7 @@ fn single_run_charts_render_as_svg_at_a_chosen_size() {
         height_px: 600,
         instants_s: vec![0.0, 1.2, 2.8],
         line_instants_s: vec![0.1, 0.3, 0.5],
+        line_frame: plot::LineFrame::Ground,
         ..PlotOptions::default()
     };
     let r = plot::plot(&trace, &out, &opts).unwrap();
@@ -413,6 +414,10 @@ fn single_run_charts_render_as_svg_at_a_chosen_size() {
     assert!(bay.contains("closest approach"), "closest approach marked");
     let shapes = std::fs::read_to_string(out.join("line_shapes.svg")).unwrap();
     assert!(shapes.contains("largest bow"), "bow in the title");
+    assert!(shapes.contains("ground x (forward)"), "ground frame axis");
+    for t in ["0.1 s, bow", "0.3 s, bow", "0.5 s, bow"] {
+        assert!(shapes.contains(t), "line shape at {t}");
+    }
     let pitch = std::fs::read_to_string(out.join("pitch.svg")).unwrap();
     for st in [
         "FLAT_FLOOR",

@@ -141,8 +141,8 @@ fn evenly(n: usize, k: usize) -> Vec<usize> {
     if n == 0 {
         return Vec::new();
     }
-    if n <= k {
-        return (0..n).collect();
+    if n <= k || k < 2 {
+        return (0..n.min(k.max(1))).collect();
     }
     let mut v: Vec<usize> = (0..k)
         .map(|i| ((i as f64) * (n - 1) as f64 / (k - 1) as f64).round() as usize)
