@@ -341,6 +341,22 @@ impl Dyn<'_> {
             };
             if let Some(found) = self.choose_friction(t, &yu, set, &cand[..nc]) {
                 let mut out = yu;
+                // Touching contacts left out (separating after an impact) are put back on
+                // g = 0 too: the event located them a hair past the crossing, and a gap
+                // function starting below zero would hide their next crossing.
+                let mut ids = [0usize; MAX_ACTIVE];
+                ids[..found.len].copy_from_slice(&found.ids[..found.len]);
+                let mut nids = found.len;
+                for &c in &touch[..nt] {
+                    if nids < MAX_ACTIVE
+                        && !ids[..nids].contains(&c)
+                        && self.kin(c, &q, &u).gap_m < 0.0
+                    {
+                        ids[nids] = c;
+                        nids += 1;
+                    }
+                }
+                self.project_positions(&ids[..nids], &mut out);
                 self.project(&found, &mut out, true);
                 *y = out;
                 return Ok(found);
@@ -447,21 +463,7 @@ impl Dyn<'_> {
             return;
         }
         let minv = self.m.inertia().m().map(|x| 1.0 / x);
-        for _ in 0..2 {
-            let (q, u) = split(y);
-            let mut rows = [Vector3::zeros(); 3];
-            let mut res = [0.0; 3];
-            for i in 0..set.len {
-                let k = self.kin(set.ids[i], &q, &u);
-                rows[i] = k.j;
-                res[i] = k.gap_m;
-            }
-            if let Some(dq) = correction(&rows[..set.len], &res[..set.len], &minv) {
-                for i in 0..3 {
-                    y[i] -= dq[i];
-                }
-            }
-        }
+        self.project_positions(&set.ids[..set.len], y);
         let (q, u) = split(y);
         let mut rows = [Vector3::zeros(); 3];
         let mut res = [0.0; 3];
@@ -485,6 +487,32 @@ impl Dyn<'_> {
         if let Some(du) = correction(&rows[..m], &res[..m], &minv) {
             for i in 0..3 {
                 y[3 + i] -= du[i];
+            }
+        }
+    }
+}
+
+impl Dyn<'_> {
+    /// Positions onto g = 0 for the candidates `ids` (Newton, mass-weighted minimum change;
+    /// skipped if their rows are dependent).
+    pub fn project_positions(&self, ids: &[usize], y: &mut State) {
+        let minv = self.m.inertia().m().map(|x| 1.0 / x);
+        for _ in 0..2 {
+            let (q, u) = split(y);
+            let mut rows = [Vector3::zeros(); 3];
+            let mut res = [0.0; 3];
+            for (i, &c) in ids.iter().enumerate() {
+                let k = self.kin(c, &q, &u);
+                rows[i] = k.j;
+                res[i] = k.gap_m;
+            }
+            // A correction of a millimetre would be no drift but a wrong contact: skip it.
+            if let Some(dq) = correction(&rows[..ids.len()], &res[..ids.len()], &minv) {
+                if dq.norm() < 1e-3 {
+                    for i in 0..3 {
+                        y[i] -= dq[i];
+                    }
+                }
             }
         }
     }

@@ -287,8 +287,9 @@ pub struct ExtractionOutcome {
     /// Final state (x, y, theta, x', y', theta') and time.
     pub final_state: [f64; 6],
     pub end_time_s: f64,
-    /// Number of events handled and grid steps taken.
+    /// Number of events handled, the most in one grid step, and grid steps taken.
     pub events: usize,
+    pub max_events_per_step: usize,
     pub steps: u64,
 }
 
@@ -312,6 +313,9 @@ impl ExtractionOutcome {
 struct Recorder<'a> {
     m: &'a ExtractionModel,
     out: ExtractionOutcome,
+    /// Index of the danger point of the smallest clearance (its name is copied at the end,
+    /// so the step loop allocates nothing).
+    danger_index: Option<usize>,
 }
 
 impl Recorder<'_> {
@@ -325,7 +329,7 @@ impl Recorder<'_> {
             let d = clearance(&self.m.ceiling, p);
             if o.danger_clearance_m.is_none_or(|m| d < m) {
                 o.danger_clearance_m = Some(d);
-                o.danger_point = Some(self.m.danger_names[i].clone());
+                self.danger_index = Some(i);
                 o.danger_time_s = Some(t);
             }
         }
@@ -413,10 +417,13 @@ pub fn simulate(
             final_state: y,
             end_time_s: 0.0,
             events: 0,
+            max_events_per_step: 0,
             steps: 0,
         },
+        danger_index: None,
     };
     let fail = |mut rec: Recorder, t: f64, y: &State, why: String| {
+        rec.out.danger_point = rec.danger_index.map(|i| model.danger_names[i].clone());
         rec.out.status = RunStatus::Diverged;
         rec.out.error = Some(why);
         rec.out.final_state = *y;
@@ -475,7 +482,9 @@ pub fn simulate(
             let mut best: Option<(f64, usize)> = None;
             for slot in 0..nslots {
                 let (f0, f1) = (ws.ev_start[slot], ws.ev_end[slot]);
-                if f1 < 0.0 && (f0 >= 0.0 || f1 < -GAP_TOUCH_M) {
+                // A function already negative at the start (round-off, or drift of a
+                // constraint inside a long step) triggers only if it gets worse.
+                if f1 < 0.0 && (f0 >= 0.0 || f1 < f0 - GAP_TOUCH_M) {
                     let hs =
                         events::locate(&d, &set, cleared, t, &y, h, slot, f0, f1, &mut ws.ev_buf);
                     if best.is_none_or(|(b, _)| hs < b) {
@@ -490,6 +499,7 @@ pub fn simulate(
             };
             n_events += 1;
             rec.out.events += 1;
+            rec.out.max_events_per_step = rec.out.max_events_per_step.max(n_events);
             if n_events > MAX_EVENTS_PER_STEP {
                 return fail(
                     rec,
@@ -507,6 +517,9 @@ pub fn simulate(
             if slot == clear_slot(model.candidates.len()) {
                 cleared = true;
             } else {
+                // The drift of the old constraints inside the step belongs to the old status:
+                // remove it before deciding the new one.
+                d.project(&set, &mut ye, false);
                 set = match d.select(te, &mut ye) {
                     Ok(s) => s,
                     Err(e) => return fail(rec, te, &ye, e),
@@ -553,6 +566,7 @@ pub fn simulate(
     }
     rec.out.final_state = y;
     rec.out.end_time_s = t;
+    rec.out.danger_point = rec.danger_index.map(|i| model.danger_names[i].clone());
     if rec.out.clear_time_s.is_some() {
         rec.out.handover = Some(HandOver {
             t_s: t,
