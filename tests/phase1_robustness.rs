@@ -116,3 +116,36 @@ fn several_events_in_one_step() {
     }
     assert!(found > 0, "no run had two events in one step");
 }
+
+/// Trace rows: the start, every N-th grid step, and every event (each status change is one).
+#[test]
+fn trace_keeps_every_nth_step_and_every_event() {
+    let (m, env) = build(&[]);
+    let (out, rows) = phase1_common::run(&m, &env, 10);
+    let steps = rows.iter().filter(|r| !r.event).count() as u64;
+    assert_eq!(
+        steps,
+        1 + out.steps / 10,
+        "start row + every 10th of {} steps",
+        out.steps
+    );
+    let events = rows.iter().filter(|r| r.event).count();
+    assert_eq!(events, out.events);
+    for (name, t) in out
+        .status_sequence
+        .iter()
+        .zip(&out.status_change_times_s)
+        .skip(1)
+    {
+        assert!(
+            rows.iter()
+                .any(|r| r.event && r.t_s == *t && r.status == *name),
+            "no event row for {name} at {t}"
+        );
+    }
+    // Step rows lie on the grid.
+    for r in rows.iter().filter(|r| !r.event && r.t_s > 0.0) {
+        let k = (r.t_s / m.dt_s).round();
+        assert!((r.t_s - k * m.dt_s).abs() < 1e-9 || (r.t_s - out.end_time_s).abs() < 1e-12);
+    }
+}
