@@ -149,3 +149,71 @@ fn trace_keeps_every_nth_step_and_every_event() {
         assert!((r.t_s - k * m.dt_s).abs() < 1e-9 || (r.t_s - out.end_time_s).abs() < 1e-12);
     }
 }
+
+/// A Monte Carlo style stress test: 300 seeded draws of the dispersed inputs, wider than any
+/// campaign would (K 0-6, mu 0-0.6, CG 0.1-0.9, mass, aircraft pitch -10..15 deg, restitution
+/// 0-1, gust and random wind). (A soak of 2 x 3000 draws passed too.) No run may diverge
+/// or fail; a run that stays aboard must say why. (`PHASE1_DRAWS` sets the number of draws
+/// for a longer soak.)
+#[test]
+fn dispersed_draws_never_diverge() {
+    use airdrop_mc::model::extraction::ExtractionModel;
+    use airdrop_mc::model::EnvModel;
+    let mut state = 99u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        lo + (hi - lo) * airdrop_mc::rng::unit_f64(airdrop_mc::rng::splitmix64(&mut state))
+    };
+    let mut departed = 0;
+    let draws: u64 = std::env::var("PHASE1_DRAWS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
+    for run in 0..draws {
+        let mu = uniform(0.0, 0.6);
+        let edits = [
+            ("extraction.traction_ratio", uniform(0.0, 6.0)),
+            ("bay.friction", mu),
+            ("bay.static_friction", mu + uniform(0.0, 0.1)),
+            ("payload.cg_factor", uniform(0.1, 0.9)),
+            ("payload.mass_kg", uniform(4000.0, 10000.0)),
+            ("environment.flying_angle_deg", uniform(-10.0, 15.0)),
+            ("bay.restitution", uniform(0.0, 1.0)),
+            ("wind.gust_max_mps", uniform(0.0, 10.0)),
+            ("wind.gust_direction_deg", uniform(0.0, 360.0)),
+            ("wind.gust_band_top_m", 1200.0),
+            ("wind.random_max_mps", 1.0),
+        ];
+        let s = phase1_common::scenario(&edits);
+        let env = EnvModel::build(&s).unwrap();
+        let m = ExtractionModel::build(&s, &env).unwrap();
+        let wind = env.wind_field(run);
+        let mut ws = ExtractionWorkspace::default();
+        let out = extraction::simulate(&m, &env, &wind, &mut ws, None);
+        match out.status {
+            RunStatus::Ok => departed += 1,
+            RunStatus::NoExit => assert!(out.error.is_some()),
+            other => panic!("draw {run} {edits:?}: {other:?} {:?}", out.error),
+        }
+    }
+    println!("{departed} of {draws} dispersed draws departed");
+    assert!(departed > draws / 2);
+}
+
+/// A nose-down aircraft with a weak pull: gravity along the floor beats the pull and the
+/// payload slides forward to the floor's forward end: no_exit, with that reason.
+#[test]
+fn a_payload_sliding_forward_stays_aboard_with_a_reason() {
+    let (m, env) = build(&[
+        ("extraction.traction_ratio", 0.05),
+        ("bay.friction", 0.02),
+        ("bay.static_friction", 0.02),
+        ("environment.flying_angle_deg", -8.0),
+    ]);
+    let out = run_plain(&m, &env);
+    assert_eq!(out.status, RunStatus::NoExit);
+    let why = out.error.unwrap();
+    assert!(why.contains("slid forward"), "{why}");
+    // Net forward acceleration (sin 8 deg - 0.05 - 0.02 cos 8 deg) g = 0.68 m/s^2; the trailing
+    // corner starts 2.94 m from the forward end: it arrives after ~2.9 s, long before 30 s.
+    assert!(out.end_time_s < 10.0, "{}", out.end_time_s);
+}

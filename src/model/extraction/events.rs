@@ -32,8 +32,11 @@ pub const ACC_TOL_MPS2: f64 = 1e-8;
 pub const STICK_REL_TOL: f64 = 1e-12;
 /// Event times are located to this bracket width.
 pub const EVENT_TIME_TOL_S: f64 = 1e-13;
-/// More events than this in one step is a failure (a Zeno cascade the hold did not stop).
+/// More events than this in one step is a failure (a Zeno cascade the guards did not stop).
 pub const MAX_EVENTS_PER_STEP: usize = 32;
+/// After this many events in one step, impacts in that step are plastic (e = 0): chattering with
+/// restitution can settle into bounces microseconds apart whose speed does not decay.
+pub const PLASTIC_AFTER_EVENTS: usize = 8;
 /// At most this many candidates touch at once (corner/vertex pairs over one place).
 const MAX_TOUCH: usize = 6;
 
@@ -133,6 +136,14 @@ impl Dyn<'_> {
         xs - xt.min(xl)
     }
 
+    /// A bottom corner is forward of the floor's first point (the forward bulkhead).
+    pub fn forward_of_floor(&self, q: &[f64; 3]) -> bool {
+        let b = &self.m.body;
+        let c = V2::new(q[0], q[1]);
+        let x0 = self.m.floor.points[0].x;
+        b.corners_body_m.iter().any(|&k| b.point(c, q[2], k).x < x0)
+    }
+
     /// Event functions of `set` at (t, y) into `out` (4 slots per candidate + CLEAR); each is
     /// non-negative while the status holds and an event happens where one falls below 0.
     /// Active contact: (lambda, range to one end, range to the other, friction function).
@@ -184,7 +195,8 @@ impl Dyn<'_> {
     /// Impact (frictionless, restitution e) over the touching candidates `touch`: normal impulses
     /// P >= 0, post-impact normal velocities v+ >= -e min(v-, 0), complementary. Solved by
     /// enumerating the subsets that take impulse (largest first). Returns false if none fits.
-    pub fn impact(&self, touch: &[usize], q: &[f64; 3], u: &mut [f64; 3]) -> bool {
+    pub fn impact(&self, touch: &[usize], q: &[f64; 3], u: &mut [f64; 3], plastic: bool) -> bool {
+        let e = if plastic { 0.0 } else { self.m.restitution };
         let n = touch.len();
         let minv = self.m.inertia().m().map(|x| 1.0 / x);
         let mut jrow = [Vector3::zeros(); MAX_TOUCH];
@@ -194,7 +206,7 @@ impl Dyn<'_> {
             let k = self.kin(c, q, u);
             jrow[a] = k.j;
             vminus[a] = k.normal_velocity(u);
-            target[a] = -self.m.restitution * vminus[a].min(0.0);
+            target[a] = -e * vminus[a].min(0.0);
         }
         let mut del = SMatrix::<f64, MAX_TOUCH, MAX_TOUCH>::zeros();
         for a in 0..n {
@@ -264,7 +276,8 @@ impl Dyn<'_> {
     /// then the largest touching set with lambda >= 0, consistent friction states, and
     /// non-penetrating accelerations of the touching contacts left out. Projects the state onto
     /// the chosen constraints. Err: no consistent choice.
-    pub fn select(&self, t: f64, y: &mut State) -> Result<ActiveSet, String> {
+    /// `plastic`: impacts use e = 0 (the Zeno guard, see [`PLASTIC_AFTER_EVENTS`]).
+    pub fn select(&self, t: f64, y: &mut State, plastic: bool) -> Result<ActiveSet, String> {
         if !self.m.contacts_enabled {
             return Ok(ActiveSet::free());
         }
@@ -284,7 +297,7 @@ impl Dyn<'_> {
         let closing = touch[..nt]
             .iter()
             .any(|&c| self.kin(c, &q, &u).normal_velocity(&u) < -V_IMPACT_MPS);
-        if closing && !self.impact(&touch[..nt], &q, &mut u) {
+        if closing && !self.impact(&touch[..nt], &q, &mut u, plastic) {
             return Err(format!("no consistent impact at t = {t} s"));
         }
         // Candidates for the active set: touching, not separating faster than the hold speed.

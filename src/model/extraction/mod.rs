@@ -434,7 +434,7 @@ pub fn simulate(
     let name_of = |set: &ActiveSet, cleared: bool| {
         events::status_name(set, last_vertex, |s| model.floor.is_horizontal(s), cleared)
     };
-    let mut set = match d.select(0.0, &mut y) {
+    let mut set = match d.select(0.0, &mut y, false) {
         Ok(s) => s,
         Err(e) => return fail(rec, 0.0, &y, e),
     };
@@ -456,6 +456,7 @@ pub fn simulate(
     let dt = model.dt_s;
     let mut t = 0.0f64;
     let mut k: u64 = 0;
+    let mut slid_forward = false;
     loop {
         let t_end = match rec.out.clear_time_s {
             Some(tc) => tc + model.after_clear_s,
@@ -520,7 +521,7 @@ pub fn simulate(
                 // The drift of the old constraints inside the step belongs to the old status:
                 // remove it before deciding the new one.
                 d.project(&set, &mut ye, false);
-                set = match d.select(te, &mut ye) {
+                set = match d.select(te, &mut ye, n_events >= events::PLASTIC_AFTER_EVENTS) {
                     Ok(s) => s,
                     Err(e) => return fail(rec, te, &ye, e),
                 };
@@ -563,6 +564,12 @@ pub fn simulate(
         if k.is_multiple_of(every) {
             trace_row(model, &d, &set, t, &y, status, false, &mut trace);
         }
+        // The floor ends forward at its first point (the forward bulkhead): a payload whose
+        // pull does not beat gravity along a nose-down floor slides there and stays aboard.
+        if !cleared && model.contacts_enabled && d.forward_of_floor(&split(&y).0) {
+            slid_forward = true;
+            break;
+        }
     }
     rec.out.final_state = y;
     rec.out.end_time_s = t;
@@ -578,7 +585,13 @@ pub fn simulate(
     } else {
         rec.out.status = RunStatus::NoExit;
         let moved = (y[0] - q0[0]).hypot(y[1] - q0[1]);
-        let why = if moved < 1e-9 && model.traction_ratio <= model.static_friction {
+        let why = if slid_forward {
+            format!(
+                "the payload slid forward to the forward end of the floor at t = {t:.3} s: the \
+                 pull (traction ratio {}) does not beat gravity along the nose-down floor",
+                model.traction_ratio
+            )
+        } else if moved < 1e-9 && model.traction_ratio <= model.static_friction {
             format!(
                 "the payload never moved: static friction holds it (traction ratio {} <= \
                  static friction {})",
