@@ -217,3 +217,28 @@ fn a_payload_sliding_forward_stays_aboard_with_a_reason() {
     // corner starts 2.94 m from the forward end: it arrives after ~2.9 s, long before 30 s.
     assert!(out.end_time_s < 10.0, "{}", out.end_time_s);
 }
+
+/// Other floors: a ramp in two slopes, once convex (steeper aft: a second tip vertex) and once
+/// concave (shallower aft: the corner crosses onto the next segment, no vertex contact).
+#[test]
+fn other_floor_polylines_run_through() {
+    for (y2, expect_vertices) in [(-0.3, vec![1, 2, 3]), (-0.5, vec![1, 3])] {
+        let s = phase1_common::scenario(&[]);
+        let mut s = s;
+        let bay = s.bay.as_mut().unwrap();
+        bay.floor_x_m = vec![0.0, 9.0, 13.0, 17.446];
+        bay.floor_y_m = vec![0.0, 0.0, y2, -0.64];
+        let env = airdrop_mc::model::EnvModel::build(&s).unwrap();
+        let m = airdrop_mc::model::extraction::ExtractionModel::build(&s, &env).unwrap();
+        assert_eq!(m.floor.contact_vertices, expect_vertices);
+        for k in [0.2, 1.0, 3.0] {
+            let mut m = m.clone();
+            let q = 0.5 * env.air.density_kgm3 * env.airspeed_mps.powi(2);
+            m.traction_ratio = k;
+            m.chute_drag_area_m2 = k * m.body.mass_kg * G / q;
+            let out = run_plain(&m, &env);
+            assert_eq!(out.status, RunStatus::Ok, "y2 {y2}, K {k}: {:?}", out.error);
+            println!("y2 = {y2}, K = {k}: {}", out.status_sequence.join(">"));
+        }
+    }
+}
