@@ -287,8 +287,9 @@ pub struct ExtractionOutcome {
     /// Final state (x, y, theta, x', y', theta') and time.
     pub final_state: [f64; 6],
     pub end_time_s: f64,
-    /// Number of events handled and grid steps taken.
+    /// Number of events handled, the most in one grid step, and grid steps taken.
     pub events: usize,
+    pub max_events_per_step: usize,
     pub steps: u64,
 }
 
@@ -312,6 +313,9 @@ impl ExtractionOutcome {
 struct Recorder<'a> {
     m: &'a ExtractionModel,
     out: ExtractionOutcome,
+    /// Index of the danger point of the smallest clearance (its name is copied at the end,
+    /// so the step loop allocates nothing).
+    danger_index: Option<usize>,
 }
 
 impl Recorder<'_> {
@@ -325,7 +329,7 @@ impl Recorder<'_> {
             let d = clearance(&self.m.ceiling, p);
             if o.danger_clearance_m.is_none_or(|m| d < m) {
                 o.danger_clearance_m = Some(d);
-                o.danger_point = Some(self.m.danger_names[i].clone());
+                self.danger_index = Some(i);
                 o.danger_time_s = Some(t);
             }
         }
@@ -413,10 +417,13 @@ pub fn simulate(
             final_state: y,
             end_time_s: 0.0,
             events: 0,
+            max_events_per_step: 0,
             steps: 0,
         },
+        danger_index: None,
     };
     let fail = |mut rec: Recorder, t: f64, y: &State, why: String| {
+        rec.out.danger_point = rec.danger_index.map(|i| model.danger_names[i].clone());
         rec.out.status = RunStatus::Diverged;
         rec.out.error = Some(why);
         rec.out.final_state = *y;
@@ -427,7 +434,7 @@ pub fn simulate(
     let name_of = |set: &ActiveSet, cleared: bool| {
         events::status_name(set, last_vertex, |s| model.floor.is_horizontal(s), cleared)
     };
-    let mut set = match d.select(0.0, &mut y) {
+    let mut set = match d.select(0.0, &mut y, false) {
         Ok(s) => s,
         Err(e) => return fail(rec, 0.0, &y, e),
     };
@@ -449,6 +456,7 @@ pub fn simulate(
     let dt = model.dt_s;
     let mut t = 0.0f64;
     let mut k: u64 = 0;
+    let mut slid_forward = false;
     loop {
         let t_end = match rec.out.clear_time_s {
             Some(tc) => tc + model.after_clear_s,
@@ -475,7 +483,9 @@ pub fn simulate(
             let mut best: Option<(f64, usize)> = None;
             for slot in 0..nslots {
                 let (f0, f1) = (ws.ev_start[slot], ws.ev_end[slot]);
-                if f1 < 0.0 && (f0 >= 0.0 || f1 < -GAP_TOUCH_M) {
+                // A function already negative at the start (round-off, or drift of a
+                // constraint inside a long step) triggers only if it gets worse.
+                if f1 < 0.0 && (f0 >= 0.0 || f1 < f0 - GAP_TOUCH_M) {
                     let hs =
                         events::locate(&d, &set, cleared, t, &y, h, slot, f0, f1, &mut ws.ev_buf);
                     if best.is_none_or(|(b, _)| hs < b) {
@@ -490,6 +500,7 @@ pub fn simulate(
             };
             n_events += 1;
             rec.out.events += 1;
+            rec.out.max_events_per_step = rec.out.max_events_per_step.max(n_events);
             if n_events > MAX_EVENTS_PER_STEP {
                 return fail(
                     rec,
@@ -507,7 +518,10 @@ pub fn simulate(
             if slot == clear_slot(model.candidates.len()) {
                 cleared = true;
             } else {
-                set = match d.select(te, &mut ye) {
+                // The drift of the old constraints inside the step belongs to the old status:
+                // remove it before deciding the new one.
+                d.project(&set, &mut ye, false);
+                set = match d.select(te, &mut ye, n_events >= events::PLASTIC_AFTER_EVENTS) {
                     Ok(s) => s,
                     Err(e) => return fail(rec, te, &ye, e),
                 };
@@ -550,9 +564,16 @@ pub fn simulate(
         if k.is_multiple_of(every) {
             trace_row(model, &d, &set, t, &y, status, false, &mut trace);
         }
+        // The floor ends forward at its first point (the forward bulkhead): a payload whose
+        // pull does not beat gravity along a nose-down floor slides there and stays aboard.
+        if !cleared && model.contacts_enabled && d.forward_of_floor(&split(&y).0) {
+            slid_forward = true;
+            break;
+        }
     }
     rec.out.final_state = y;
     rec.out.end_time_s = t;
+    rec.out.danger_point = rec.danger_index.map(|i| model.danger_names[i].clone());
     if rec.out.clear_time_s.is_some() {
         rec.out.handover = Some(HandOver {
             t_s: t,
@@ -564,7 +585,13 @@ pub fn simulate(
     } else {
         rec.out.status = RunStatus::NoExit;
         let moved = (y[0] - q0[0]).hypot(y[1] - q0[1]);
-        let why = if moved < 1e-9 && model.traction_ratio <= model.static_friction {
+        let why = if slid_forward {
+            format!(
+                "the payload slid forward to the forward end of the floor at t = {t:.3} s: the \
+                 pull (traction ratio {}) does not beat gravity along the nose-down floor",
+                model.traction_ratio
+            )
+        } else if moved < 1e-9 && model.traction_ratio <= model.static_friction {
             format!(
                 "the payload never moved: static friction holds it (traction ratio {} <= \
                  static friction {})",
