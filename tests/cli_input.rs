@@ -141,7 +141,7 @@ fn floor_not_a_function_of_x() {
     // Moving the floor break behind the start of the floor makes x non-increasing.
     refused(
         &["simulate", "--set", "bay.floor_x_m.1=-1.0"],
-        &["bay.floor_x_m", "increasing"],
+        &["bay.floor_x_m", "increase strictly"],
     );
 }
 

@@ -69,7 +69,10 @@ fn synthetic_trace(k: f64) -> (RunTrace, Vec<String>, Scenario) {
             theta_deg: theta,
             pitch_rate_dps: rate,
             pitch_accel_dps2: accel,
+            vx_mps: 0.0,
+            vy_mps: 0.0,
             status,
+            event: false,
             danger_points_m,
         });
     }

@@ -1,6 +1,7 @@
 //! `simulate --trace FILE.parquet`: the time history of both phases in one long table.
 //!
-//! Rows with `phase` = 1 are the payload in the bay frame (x aft, y up), one per traced instant;
+//! Rows with `phase` = 1 are the payload's CG in the bay frame (x aft, y up), one per traced
+//! instant (every N-th step, and every event with `event` = true), with its velocity;
 //! rows with `phase` = 2 are line nodes in the ground frame (x forward, y up), one per node per
 //! traced instant. Columns that do not apply to a row are null.
 
@@ -23,6 +24,9 @@ pub fn write_trace(
     let mut node = Vec::with_capacity(n);
     let mut x = Vec::with_capacity(n);
     let mut y = Vec::with_capacity(n);
+    let mut vx = Vec::with_capacity(n);
+    let mut vy = Vec::with_capacity(n);
+    let mut event = Vec::with_capacity(n);
     let mut theta = Vec::with_capacity(n);
     let mut rate = Vec::with_capacity(n);
     let mut accel = Vec::with_capacity(n);
@@ -39,6 +43,9 @@ pub fn write_trace(
         node.push(None);
         x.push(Some(r.x_m));
         y.push(Some(r.y_m));
+        vx.push(Some(r.vx_mps));
+        vy.push(Some(r.vy_mps));
+        event.push(Some(r.event));
         theta.push(Some(r.theta_deg));
         rate.push(Some(r.pitch_rate_dps));
         accel.push(Some(r.pitch_accel_dps2));
@@ -58,6 +65,9 @@ pub fn write_trace(
         node.push(Some(r.node as i64));
         x.push(Some(r.x_m));
         y.push(Some(r.y_m));
+        vx.push(None);
+        vy.push(None);
+        event.push(None);
         theta.push(None);
         rate.push(None);
         accel.push(None);
@@ -76,6 +86,9 @@ pub fn write_trace(
         Column::new("node", "", ColumnData::I64(node)),
         Column::new("x_m", "m", ColumnData::F64(x)),
         Column::new("y_m", "m", ColumnData::F64(y)),
+        Column::new("vx_mps", "m/s", ColumnData::F64(vx)),
+        Column::new("vy_mps", "m/s", ColumnData::F64(vy)),
+        Column::new("event", "-", ColumnData::Bool(event)),
         Column::new("theta_deg", "deg", ColumnData::F64(theta)),
         Column::new("pitch_rate_dps", "deg/s", ColumnData::F64(rate)),
         Column::new("pitch_accel_dps2", "deg/s^2", ColumnData::F64(accel)),
