@@ -1,6 +1,8 @@
 //! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
 //! the value and the rule; nothing is written before the inputs are accepted.
 
+pub mod rerun;
+pub mod run;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,10 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one run (phase 1, then phase 2) and print its summary.
     Simulate(simulate::SimulateArgs),
+    /// Run a Monte Carlo campaign (or one shard of it) into a directory of Parquet parts.
+    Run(run::RunArgs),
+    /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
+    Rerun(rerun::RerunArgs),
 }
 
 /// Run the CLI; returns the process exit code.
@@ -36,6 +42,8 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
+        Command::Run(a) => run::run(&a),
+        Command::Rerun(a) => rerun::rerun(&a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,651 @@
+//! Distributions of dispersed inputs, each sampled by its inverse CDF from one uniform number,
+//! so the same code serves the random, Latin-hypercube and Sobol samplers (a quasi-random design
+//! is a design in the unit cube; the inverse CDF carries it to the input's distribution).
+
+use serde::Deserialize;
+
+use crate::error::InputError;
+
+/// The distribution of one dispersed input (`dist = "..."` in `[dispersion]`).
+#[derive(Deserialize, Clone, Debug, PartialEq)]
+#[serde(tag = "dist", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    /// A constant (an override of the base scenario recorded with the inputs).
+    Fixed { value: f64 },
+    /// Uniform on [low, high).
+    Uniform { low: f64, high: f64 },
+    /// Normal with `mean` and standard deviation `sigma`.
+    Normal { mean: f64, sigma: f64 },
+    /// A normal restricted to [low, high] (either bound may be absent), by inverse CDF.
+    TruncatedNormal {
+        mean: f64,
+        sigma: f64,
+        low: Option<f64>,
+        high: Option<f64>,
+    },
+    /// exp(N(mu, sigma)): `mu` and `sigma` of the logarithm (median e^mu).
+    Lognormal { mu: f64, sigma: f64 },
+    /// Triangular on [low, high] with its peak at `mode`.
+    Triangular { low: f64, mode: f64, high: f64 },
+    /// One of `values`, with `weights` (default: equal), normalised by their sum.
+    Choice {
+        values: Vec<f64>,
+        weights: Option<Vec<f64>>,
+    },
+    /// `num` equally spaced values from `start` to `stop` inclusive (the `grid` sampler's axes).
+    Linspace { start: f64, stop: f64, num: u64 },
+}
+
+/// How a probe value relates to the distribution (for messages).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ProbeKind {
+    /// A value the distribution produces (a support end, a choice value, the constant).
+    Attained,
+    /// A stand-in for an unbounded side.
+    Unbounded,
+}
+
+/// The value probed for an unbounded side: far beyond any physical parameter, still finite.
+pub const UNBOUNDED_PROBE: f64 = 1.0e30;
+
+impl Distribution {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Distribution::Fixed { .. } => "fixed",
+            Distribution::Uniform { .. } => "uniform",
+            Distribution::Normal { .. } => "normal",
+            Distribution::TruncatedNormal { .. } => "truncated_normal",
+            Distribution::Lognormal { .. } => "lognormal",
+            Distribution::Triangular { .. } => "triangular",
+            Distribution::Choice { .. } => "choice",
+            Distribution::Linspace { .. } => "linspace",
+        }
+    }
+
+    /// A one-line rendering with its parameters, for messages and metadata.
+    pub fn describe(&self) -> String {
+        fn opt(x: &Option<f64>) -> String {
+            x.map_or("none".to_string(), |v| v.to_string())
+        }
+        match self {
+            Distribution::Fixed { value } => format!("fixed(value = {value})"),
+            Distribution::Uniform { low, high } => format!("uniform(low = {low}, high = {high})"),
+            Distribution::Normal { mean, sigma } => {
+                format!("normal(mean = {mean}, sigma = {sigma})")
+            }
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => format!(
+                "truncated_normal(mean = {mean}, sigma = {sigma}, low = {}, high = {})",
+                opt(low),
+                opt(high)
+            ),
+            Distribution::Lognormal { mu, sigma } => {
+                format!("lognormal(mu = {mu}, sigma = {sigma})")
+            }
+            Distribution::Triangular { low, mode, high } => {
+                format!("triangular(low = {low}, mode = {mode}, high = {high})")
+            }
+            Distribution::Choice { values, weights } => match weights {
+                Some(w) => format!("choice(values = {values:?}, weights = {w:?})"),
+                None => format!("choice(values = {values:?})"),
+            },
+            Distribution::Linspace { start, stop, num } => {
+                format!("linspace(start = {start}, stop = {stop}, num = {num})")
+            }
+        }
+    }
+
+    /// Check the parameters on their own. `path` names the entry in messages.
+    pub fn validate(&self, path: &str) -> Result<(), InputError> {
+        let shown = self.describe();
+        let bad = |rule: &str| Err(InputError::new(path, &shown, rule));
+        let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
+        match self {
+            Distribution::Fixed { value } => {
+                if !value.is_finite() {
+                    return bad("value must be a finite number");
+                }
+            }
+            Distribution::Uniform { low, high } => {
+                if !finite(&[*low, *high]) {
+                    return bad("low and high must be finite numbers");
+                }
+                if low >= high {
+                    return bad("low must be < high");
+                }
+            }
+            Distribution::Normal { mean, sigma } | Distribution::Lognormal { mu: mean, sigma } => {
+                if !finite(&[*mean, *sigma]) {
+                    return bad("parameters must be finite numbers");
+                }
+                if *sigma < 0.0 {
+                    return bad("sigma must be >= 0");
+                }
+            }
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => {
+                let bounds: Vec<f64> = low.iter().chain(high.iter()).copied().collect();
+                if !finite(&[*mean, *sigma]) || !finite(&bounds) {
+                    return bad("parameters must be finite numbers");
+                }
+                if *sigma <= 0.0 {
+                    return bad("sigma must be > 0 (use fixed for a constant)");
+                }
+                if low.is_none() && high.is_none() {
+                    return bad("give low, high or both (without bounds it is a normal)");
+                }
+                if let (Some(l), Some(h)) = (low, high) {
+                    if l >= h {
+                        return bad("low must be < high");
+                    }
+                }
+                let a = low.map_or(f64::NEG_INFINITY, |l| (l - mean) / sigma);
+                let b = high.map_or(f64::INFINITY, |h| (h - mean) / sigma);
+                let mass = interval_mass(a, b);
+                if !(mass > 0.0) {
+                    return bad("the interval [low, high] holds no probability mass of the normal");
+                }
+            }
+            Distribution::Triangular { low, mode, high } => {
+                if !finite(&[*low, *mode, *high]) {
+                    return bad("parameters must be finite numbers");
+                }
+                if low >= high {
+                    return bad("low must be < high");
+                }
+                if mode < low || mode > high {
+                    return bad("mode must lie in [low, high]");
+                }
+            }
+            Distribution::Choice { values, weights } => {
+                if values.is_empty() {
+                    return bad("values must not be empty");
+                }
+                if !finite(values) {
+                    return bad("values must be finite numbers");
+                }
+                if let Some(w) = weights {
+                    if w.len() != values.len() {
+                        return bad("weights must have one entry per value");
+                    }
+                    if !finite(w) || w.iter().any(|x| *x < 0.0) {
+                        return bad("weights must be finite and >= 0");
+                    }
+                    let sum: f64 = w.iter().sum();
+                    if !(sum > 0.0 && sum.is_finite()) {
+                        return bad("weights must sum to a positive finite number");
+                    }
+                }
+            }
+            Distribution::Linspace { start, stop, num } => {
+                if !finite(&[*start, *stop]) {
+                    return bad("start and stop must be finite numbers");
+                }
+                if *num == 0 {
+                    return bad("num must be >= 1");
+                }
+                if *num >= 2 && start >= stop {
+                    return bad("start must be < stop");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Values to try on the model builder before any run: every support end, every value of a
+    /// discrete distribution, and a huge value for each unbounded side.
+    pub fn probes(&self) -> Vec<(f64, ProbeKind)> {
+        use ProbeKind::{Attained, Unbounded};
+        match self {
+            Distribution::Fixed { value } => vec![(*value, Attained)],
+            Distribution::Uniform { low, high } | Distribution::Triangular { low, high, .. } => {
+                vec![(*low, Attained), (*high, Attained)]
+            }
+            Distribution::Normal { mean, sigma } => {
+                if *sigma == 0.0 {
+                    vec![(*mean, Attained)]
+                } else {
+                    vec![(-UNBOUNDED_PROBE, Unbounded), (UNBOUNDED_PROBE, Unbounded)]
+                }
+            }
+            Distribution::TruncatedNormal { low, high, .. } => vec![
+                low.map_or((-UNBOUNDED_PROBE, Unbounded), |l| (l, Attained)),
+                high.map_or((UNBOUNDED_PROBE, Unbounded), |h| (h, Attained)),
+            ],
+            Distribution::Lognormal { mu, sigma } => {
+                if *sigma == 0.0 {
+                    vec![(mu.exp(), Attained)]
+                } else {
+                    // Positive values arbitrarily close to zero, and unbounded above.
+                    vec![(f64::MIN_POSITIVE, Unbounded), (UNBOUNDED_PROBE, Unbounded)]
+                }
+            }
+            Distribution::Choice { values, .. } => values.iter().map(|v| (*v, Attained)).collect(),
+            Distribution::Linspace { .. } => {
+                self.grid_values().into_iter().map(|v| (v, Attained)).collect()
+            }
+        }
+    }
+
+    /// The axis values of a grid dimension (`linspace`, `choice`, `fixed`).
+    pub fn grid_values(&self) -> Vec<f64> {
+        match self {
+            Distribution::Linspace { start, stop, num } => {
+                if *num == 1 {
+                    return vec![*start];
+                }
+                let step = (stop - start) / (*num - 1) as f64;
+                (0..*num)
+                    .map(|i| {
+                        if i + 1 == *num {
+                            *stop // exactly the given end, not start + (n-1) step
+                        } else {
+                            start + i as f64 * step
+                        }
+                    })
+                    .collect()
+            }
+            Distribution::Choice { values, .. } => values.clone(),
+            Distribution::Fixed { value } => vec![*value],
+            _ => Vec::new(),
+        }
+    }
+
+    /// The value at cumulative probability `u` (the inverse CDF). `u` is clamped into
+    /// [2^-53, 1 - 2^-53] so that an unbounded side yields a finite extreme quantile.
+    pub fn quantile(&self, u: f64) -> f64 {
+        let u = u.clamp(U_MIN, 1.0 - U_MIN);
+        match self {
+            Distribution::Fixed { value } => *value,
+            Distribution::Uniform { low, high } => (low + u * (high - low)).min(high.next_down()),
+            Distribution::Normal { mean, sigma } => mean + sigma * normal_quantile(u),
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => {
+                let a = low.map_or(f64::NEG_INFINITY, |l| (l - mean) / sigma);
+                let b = high.map_or(f64::INFINITY, |h| (h - mean) / sigma);
+                let x = mean + sigma * truncated_standard_quantile(a, b, u);
+                // Only rounding can leave the interval (by an ulp); this is not clipping.
+                x.clamp(low.unwrap_or(f64::NEG_INFINITY), high.unwrap_or(f64::INFINITY))
+            }
+            Distribution::Lognormal { mu, sigma } => (mu + sigma * normal_quantile(u)).exp(),
+            Distribution::Triangular { low, mode, high } => {
+                let w = high - low;
+                let fc = (mode - low) / w;
+                if u < fc {
+                    low + (u * w * (mode - low)).sqrt()
+                } else {
+                    high - ((1.0 - u) * w * (high - mode)).sqrt()
+                }
+            }
+            Distribution::Choice { values, weights } => {
+                let i = match weights {
+                    None => ((u * values.len() as f64) as usize).min(values.len() - 1),
+                    Some(w) => {
+                        let total: f64 = w.iter().sum();
+                        let target = u * total;
+                        let mut acc = 0.0;
+                        let mut pick = values.len() - 1;
+                        for (i, wi) in w.iter().enumerate() {
+                            acc += wi;
+                            if target < acc && *wi > 0.0 {
+                                pick = i;
+                                break;
+                            }
+                        }
+                        // A zero weight at the end must never be picked by rounding.
+                        while w[pick] == 0.0 && pick > 0 {
+                            pick -= 1;
+                        }
+                        pick
+                    }
+                };
+                values[i]
+            }
+            // Not a random distribution: the grid sampler indexes its values instead.
+            Distribution::Linspace { .. } => f64::NAN,
+        }
+    }
+
+    /// Mean and variance (for tests and docs); `None` where not defined (linspace).
+    pub fn moments(&self) -> Option<(f64, f64)> {
+        Some(match self {
+            Distribution::Fixed { value } => (*value, 0.0),
+            Distribution::Uniform { low, high } => ((low + high) / 2.0, (high - low).powi(2) / 12.0),
+            Distribution::Normal { mean, sigma } => (*mean, sigma * sigma),
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => {
+                let a = low.map_or(f64::NEG_INFINITY, |l| (l - mean) / sigma);
+                let b = high.map_or(f64::INFINITY, |h| (h - mean) / sigma);
+                let z = interval_mass(a, b);
+                let pa = normal_pdf(a);
+                let pb = normal_pdf(b);
+                let apa = if a.is_finite() { a * pa } else { 0.0 };
+                let bpb = if b.is_finite() { b * pb } else { 0.0 };
+                let m = (pa - pb) / z;
+                (
+                    mean + sigma * m,
+                    sigma * sigma * (1.0 + (apa - bpb) / z - m * m),
+                )
+            }
+            Distribution::Lognormal { mu, sigma } => {
+                let s2 = sigma * sigma;
+                ((mu + s2 / 2.0).exp(), (s2.exp() - 1.0) * (2.0 * mu + s2).exp())
+            }
+            Distribution::Triangular { low, mode, high } => {
+                let (a, c, b) = (*low, *mode, *high);
+                (
+                    (a + b + c) / 3.0,
+                    (a * a + b * b + c * c - a * b - a * c - b * c) / 18.0,
+                )
+            }
+            Distribution::Choice { values, weights } => {
+                let w: Vec<f64> = weights.clone().unwrap_or_else(|| vec![1.0; values.len()]);
+                let total: f64 = w.iter().sum();
+                let m: f64 = values.iter().zip(&w).map(|(v, w)| v * w).sum::<f64>() / total;
+                let v: f64 =
+                    values.iter().zip(&w).map(|(x, w)| w * (x - m).powi(2)).sum::<f64>() / total;
+                (m, v)
+            }
+            Distribution::Linspace { .. } => return None,
+        })
+    }
+
+    /// The support [lo, hi] (infinite where unbounded).
+    pub fn support(&self) -> (f64, f64) {
+        match self {
+            Distribution::Fixed { value } => (*value, *value),
+            Distribution::Uniform { low, high } | Distribution::Triangular { low, high, .. } => {
+                (*low, *high)
+            }
+            Distribution::Normal { sigma, mean } if *sigma == 0.0 => (*mean, *mean),
+            Distribution::Normal { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+            Distribution::TruncatedNormal { low, high, .. } => (
+                low.unwrap_or(f64::NEG_INFINITY),
+                high.unwrap_or(f64::INFINITY),
+            ),
+            Distribution::Lognormal { .. } => (0.0, f64::INFINITY),
+            Distribution::Choice { values, .. } => (
+                values.iter().copied().fold(f64::INFINITY, f64::min),
+                values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+            Distribution::Linspace { start, stop, .. } => (*start, *stop),
+        }
+    }
+}
+
+/// The smallest uniform the samplers feed to a quantile function (one 53-bit ulp).
+pub const U_MIN: f64 = 1.0 / (1u64 << 53) as f64;
+
+const SQRT_2: f64 = std::f64::consts::SQRT_2;
+
+/// Standard normal density.
+pub fn normal_pdf(x: f64) -> f64 {
+    if x.is_infinite() {
+        return 0.0;
+    }
+    (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// Standard normal CDF, accurate in the lower tail (erfc has no cancellation there).
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / SQRT_2)
+}
+
+/// Upper tail 1 - Phi(x), accurate in the upper tail.
+pub fn normal_sf(x: f64) -> f64 {
+    0.5 * libm::erfc(x / SQRT_2)
+}
+
+/// P(a < Z < b) for a standard normal Z, computed in whichever tail keeps precision.
+pub fn interval_mass(a: f64, b: f64) -> f64 {
+    if a >= 0.0 {
+        normal_sf(a) - normal_sf(b)
+    } else if b <= 0.0 {
+        normal_cdf(b) - normal_cdf(a)
+    } else {
+        1.0 - normal_cdf(a) - normal_sf(b)
+    }
+}
+
+/// Inverse standard normal CDF: Acklam's rational approximation (relative error 1.15e-9),
+/// refined by one Halley step on erfc, which brings it to double precision.
+pub fn normal_quantile(p: f64) -> f64 {
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const P_LOW: f64 = 0.02425;
+    let x = if p < P_LOW {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - P_LOW {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // Halley step: in the upper half work with the upper tail, so the residual keeps precision.
+    let (e, sign) = if x <= 0.0 {
+        (normal_cdf(x) - p, 1.0)
+    } else {
+        (normal_sf(x) - (1.0 - p), -1.0)
+    };
+    let u = sign * e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+    x - u / (1.0 + 0.5 * x * u)
+}
+
+/// Inverse upper-tail function: x with 1 - Phi(x) = q (precise for tiny q).
+fn normal_isf(q: f64) -> f64 {
+    -normal_quantile(q)
+}
+
+/// Quantile u of the standard normal restricted to (a, b), by inverse CDF in the tail that
+/// keeps precision (so bounds many sigma out still sample correctly).
+pub fn truncated_standard_quantile(a: f64, b: f64, u: f64) -> f64 {
+    if a >= 0.0 {
+        let qa = normal_sf(a);
+        let qb = normal_sf(b);
+        normal_isf(qa - u * (qa - qb))
+    } else if b <= 0.0 {
+        let pa = normal_cdf(a);
+        let pb = normal_cdf(b);
+        normal_quantile(pa + u * (pb - pa))
+    } else {
+        let pa = normal_cdf(a);
+        let pb = normal_cdf(b);
+        normal_quantile(pa + u * (pb - pa))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quantile inverts the erfc-based CDF (an independent formulation) to near machine
+    /// precision across 1e-300 .. 1 - 1e-16; tolerance: a few ulps of the probability (the CDF's
+    /// own rounding) relative in the tail that holds the value.
+    #[test]
+    fn normal_quantile_inverts_the_cdf() {
+        let mut ps = vec![1e-300, 1e-200, 1e-100, 1e-50, 1e-20, 1e-10, 1e-5, 0.01, 0.02425];
+        for i in 1..100 {
+            ps.push(i as f64 / 100.0);
+        }
+        ps.extend([0.999, 1.0 - 1e-10]);
+        for p in ps {
+            let x = normal_quantile(p);
+            let back = if x <= 0.0 { normal_cdf(x) } else { 1.0 - normal_sf(x) };
+            let rel = if x <= 0.0 {
+                (back - p).abs() / p
+            } else {
+                ((1.0 - back) - (1.0 - p)).abs() / (1.0 - p)
+            };
+            assert!(rel < 1e-12, "p = {p}: x = {x}, back = {back}, rel = {rel}");
+        }
+        // Known values (Abramowitz & Stegun table 26.5): z(0.975) = 1.959963984540054.
+        assert!((normal_quantile(0.975) - 1.959_963_984_540_054).abs() < 1e-14);
+        assert!((normal_quantile(0.5)).abs() < 1e-16);
+    }
+
+    #[test]
+    fn truncated_quantile_stays_inside_far_tails() {
+        // Bounds 20 and 21 sigma out: plain Phi would round to 1 and lose everything.
+        for i in 0..=10 {
+            let u = (i as f64 / 10.0).clamp(U_MIN, 1.0 - U_MIN);
+            let x = truncated_standard_quantile(20.0, 21.0, u);
+            assert!((20.0..=21.0).contains(&x), "u {u}: {x}");
+            let y = truncated_standard_quantile(-21.0, -20.0, u);
+            assert!((-21.0..=-20.0).contains(&y), "u {u}: {y}");
+        }
+        // Monotone in u.
+        let mut prev = f64::NEG_INFINITY;
+        for i in 0..=100 {
+            let x = truncated_standard_quantile(-0.5, 2.0, i as f64 / 100.0);
+            assert!(x >= prev);
+            prev = x;
+        }
+    }
+
+    #[test]
+    fn validation_rules() {
+        let bad = [
+            Distribution::Uniform {
+                low: 1.0,
+                high: 1.0,
+            },
+            Distribution::Normal {
+                mean: 0.0,
+                sigma: -1.0,
+            },
+            Distribution::Choice {
+                values: vec![1.0, 2.0],
+                weights: Some(vec![0.0, 0.0]),
+            },
+            Distribution::Choice {
+                values: vec![1.0, 2.0],
+                weights: Some(vec![1.0]),
+            },
+            Distribution::Choice {
+                values: vec![1.0, 2.0],
+                weights: Some(vec![1.0, -0.5]),
+            },
+            Distribution::TruncatedNormal {
+                mean: 0.0,
+                sigma: 1.0,
+                low: None,
+                high: None,
+            },
+            Distribution::TruncatedNormal {
+                mean: 0.0,
+                sigma: 1.0,
+                low: Some(2.0),
+                high: Some(1.0),
+            },
+            Distribution::TruncatedNormal {
+                mean: 0.0,
+                sigma: 1.0,
+                low: Some(50.0),
+                high: Some(60.0),
+            },
+            Distribution::Triangular {
+                low: 0.0,
+                mode: 2.0,
+                high: 1.0,
+            },
+            Distribution::Linspace {
+                start: 1.0,
+                stop: 1.0,
+                num: 3,
+            },
+            Distribution::Linspace {
+                start: 0.0,
+                stop: 1.0,
+                num: 0,
+            },
+            Distribution::Fixed { value: f64::NAN },
+        ];
+        for d in bad {
+            let e = d.validate("x").unwrap_err();
+            assert_eq!(e.path, "x");
+            assert!(!e.rule.is_empty() && e.value.contains(d.name()), "{e}");
+        }
+    }
+
+    #[test]
+    fn linspace_ends_exactly() {
+        let d = Distribution::Linspace {
+            start: 0.1,
+            stop: 4.0,
+            num: 40,
+        };
+        let v = d.grid_values();
+        assert_eq!(v.len(), 40);
+        assert_eq!(v[0], 0.1);
+        assert_eq!(v[39], 4.0);
+        assert!((v[1] - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn choice_never_picks_zero_weight() {
+        let d = Distribution::Choice {
+            values: vec![1.0, 2.0, 3.0],
+            weights: Some(vec![1.0, 1.0, 0.0]),
+        };
+        for u in [0.0, 0.3, 0.5, 0.6, 0.999_999, 1.0] {
+            assert_ne!(d.quantile(u), 3.0, "u {u}");
+        }
+        assert_eq!(d.quantile(0.25), 1.0);
+        assert_eq!(d.quantile(0.75), 2.0);
+    }
+}

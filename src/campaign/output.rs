@@ -1,0 +1,587 @@
+//! The campaign directory: Parquet part files (one row per run, written atomically), per-shard
+//! manifests, and reading them back (resume, rerun, summary, tests).
+//!
+//! Part names: `part-<hash8>-s<K>of<N>-<first_run_id>.parquet` (dry runs: `inputs-...`), rows
+//! sorted by run_id inside a part. Each part is written to `<name>.tmp-<pid>` and renamed, so a
+//! name ending in `.parquet` is always a complete file; readers use `DIR/*.parquet`.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::{
+    Array, BooleanArray, Float64Array, Int64Array, ListArray, RecordBatch, StringArray,
+    UInt64Array,
+};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ProjectionMask;
+
+use crate::campaign::spec::{CampaignSpec, Dim, SCHEMA_VERSION};
+use crate::output::table::{write_parquet, Column, ColumnData};
+use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
+
+/// The engine version written into every file.
+pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The git revision the binary was built from (see build.rs).
+pub const GIT_REVISION: &str = env!("AIRDROP_GIT_REVISION");
+
+/// What a directory's files hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Run results (`part-*`).
+    Runs,
+    /// `--dry-run`: sampled inputs only (`inputs-*`).
+    Inputs,
+}
+
+impl Kind {
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Kind::Runs => "part",
+            Kind::Inputs => "inputs",
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Runs => "runs",
+            Kind::Inputs => "inputs",
+        }
+    }
+}
+
+/// `--shard K/N`: this process runs the run_ids with run_id % N == K - 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub k: u64,
+    pub n: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { k: 1, n: 1 };
+
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let (k, n) = text
+            .split_once('/')
+            .ok_or_else(|| "expected K/N, e.g. 2/3".to_string())?;
+        let k: u64 = k.trim().parse().map_err(|_| "K must be a whole number")?;
+        let n: u64 = n.trim().parse().map_err(|_| "N must be a whole number")?;
+        if n == 0 || k == 0 || k > n {
+            return Err("needs 1 <= K <= N".to_string());
+        }
+        Ok(Shard { k, n })
+    }
+
+    pub fn contains(&self, run_id: u64) -> bool {
+        run_id % self.n == self.k - 1
+    }
+
+    /// Number of run_ids of this shard among 0..runs.
+    pub fn len(&self, runs: u64) -> u64 {
+        let first = self.k - 1;
+        if runs <= first {
+            0
+        } else {
+            (runs - first - 1) / self.n + 1
+        }
+    }
+
+    /// The j-th run_id of this shard.
+    pub fn run_id(&self, j: u64) -> u64 {
+        self.k - 1 + j * self.n
+    }
+
+    pub fn tag(&self) -> String {
+        format!("s{}of{}", self.k, self.n)
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+/// A parsed part file name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PartName {
+    pub kind: Kind,
+    pub hash8: String,
+    pub shard: Shard,
+    pub first_run_id: u64,
+}
+
+impl PartName {
+    pub fn file_name(&self) -> String {
+        format!(
+            "{}-{}-{}-{:010}.parquet",
+            self.kind.prefix(),
+            self.hash8,
+            self.shard.tag(),
+            self.first_run_id
+        )
+    }
+
+    pub fn parse(name: &str) -> Option<PartName> {
+        let stem = name.strip_suffix(".parquet")?;
+        let (kind, rest) = if let Some(r) = stem.strip_prefix("part-") {
+            (Kind::Runs, r)
+        } else {
+            (Kind::Inputs, stem.strip_prefix("inputs-")?)
+        };
+        let mut it = rest.splitn(3, '-');
+        let hash8 = it.next()?.to_string();
+        let shard = it.next()?;
+        let first_run_id = it.next()?.parse().ok()?;
+        let (k, n) = shard.strip_prefix('s')?.split_once("of")?;
+        let shard = Shard {
+            k: k.parse().ok()?,
+            n: n.parse().ok()?,
+        };
+        if hash8.len() != 8 || shard.k == 0 || shard.k > shard.n {
+            return None;
+        }
+        Some(PartName {
+            kind,
+            hash8,
+            shard,
+            first_run_id,
+        })
+    }
+}
+
+/// The result of one run, as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub run_id: u64,
+    pub seed: u64,
+    pub inputs: Vec<f64>,
+    /// For dry runs only `status` (null) and `error` (the builder's refusal) are used.
+    pub summary: Summary,
+}
+
+/// The columns of a part: run_id, seed, status, error, the dispersed inputs, then (runs only)
+/// every other summary field in `SUMMARY_FIELDS` order.
+pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind) -> Vec<Column> {
+    let mut cols = vec![
+        Column::new(
+            "run_id",
+            "",
+            ColumnData::I64(rows.iter().map(|r| Some(r.run_id as i64)).collect()),
+        ),
+        Column::new(
+            "seed",
+            "",
+            ColumnData::U64(rows.iter().map(|r| r.seed).collect()),
+        ),
+    ];
+    if kind == Kind::Runs {
+        cols.push(Column::new(
+            "status",
+            "-",
+            ColumnData::Str(rows.iter().map(|r| r.summary.status.clone()).collect()),
+        ));
+    }
+    cols.push(Column::new(
+        "error",
+        "-",
+        ColumnData::Str(rows.iter().map(|r| r.summary.error.clone()).collect()),
+    ));
+    for (d, dim) in dims.iter().enumerate() {
+        cols.push(Column::new(
+            &dim.column,
+            &dim.unit,
+            ColumnData::F64(rows.iter().map(|r| Some(r.inputs[d])).collect()),
+        ));
+    }
+    if kind == Kind::Inputs {
+        return cols;
+    }
+    let values: Vec<Vec<FieldValue<'_>>> = rows.iter().map(|r| r.summary.values()).collect();
+    for (f, spec_f) in SUMMARY_FIELDS.iter().enumerate() {
+        if spec_f.name == "status" || spec_f.name == "error" {
+            continue;
+        }
+        let data = match spec_f.kind {
+            FieldKind::F64 => ColumnData::F64(
+                values
+                    .iter()
+                    .map(|v| match v[f] {
+                        FieldValue::F64(x) => x,
+                        _ => unreachable!("the summary table fixes the kind"),
+                    })
+                    .collect(),
+            ),
+            FieldKind::Bool => ColumnData::Bool(
+                values
+                    .iter()
+                    .map(|v| match v[f] {
+                        FieldValue::Bool(x) => x,
+                        _ => unreachable!("the summary table fixes the kind"),
+                    })
+                    .collect(),
+            ),
+            FieldKind::Str => ColumnData::Str(
+                values
+                    .iter()
+                    .map(|v| match &v[f] {
+                        FieldValue::Str(x) => x.map(str::to_string),
+                        _ => unreachable!("the summary table fixes the kind"),
+                    })
+                    .collect(),
+            ),
+            FieldKind::ListF64 => ColumnData::ListF64(
+                values
+                    .iter()
+                    .map(|v| match &v[f] {
+                        FieldValue::ListF64(x) => x.to_vec(),
+                        _ => unreachable!("the summary table fixes the kind"),
+                    })
+                    .collect(),
+            ),
+        };
+        cols.push(Column::new(spec_f.name, spec_f.unit, data));
+    }
+    cols
+}
+
+/// One row as (column name, cell), exactly as `columns` would write it (rerun compares these).
+pub fn row_cells(dims: &[Dim], row: &Row, kind: Kind) -> Vec<(String, Cell)> {
+    columns(dims, std::slice::from_ref(row), kind)
+        .into_iter()
+        .map(|c| {
+            let cell = match c.data {
+                ColumnData::F64(v) => v[0].map_or(Cell::Null, |x| Cell::F64(x.to_bits())),
+                ColumnData::I64(v) => v[0].map_or(Cell::Null, Cell::I64),
+                ColumnData::U64(v) => Cell::U64(v[0]),
+                ColumnData::Str(v) => v[0].clone().map_or(Cell::Null, Cell::Str),
+                ColumnData::Bool(v) => v[0].map_or(Cell::Null, Cell::Bool),
+                ColumnData::ListF64(v) => Cell::ListF64(v[0].iter().map(|x| x.to_bits()).collect()),
+            };
+            (c.name, cell)
+        })
+        .collect()
+}
+
+/// File-level metadata of every part (and the manifest's header).
+pub fn file_metadata(spec: &CampaignSpec, kind: Kind, shard: Shard) -> Vec<(String, String)> {
+    let dispersed: Vec<serde_json::Value> = spec
+        .dims
+        .iter()
+        .map(|d| {
+            serde_json::json!({
+                "path": d.path, "column": d.column, "unit": d.unit,
+                "distribution": d.dist.describe(),
+            })
+        })
+        .collect();
+    vec![
+        ("airdrop.schema_version".into(), SCHEMA_VERSION.to_string()),
+        ("airdrop.kind".into(), kind.as_str().into()),
+        ("airdrop.campaign_name".into(), spec.name.clone()),
+        ("airdrop.campaign_origin".into(), spec.origin.clone()),
+        ("airdrop.campaign_spec".into(), spec.text.clone()),
+        ("airdrop.spec_hash".into(), spec.hash.clone()),
+        ("airdrop.base_scenario".into(), spec.base.to_toml_string()),
+        (
+            "airdrop.dispersed".into(),
+            serde_json::Value::Array(dispersed).to_string(),
+        ),
+        ("airdrop.sampler".into(), spec.sampler.as_str().into()),
+        ("airdrop.runs".into(), spec.runs.to_string()),
+        ("airdrop.seed".into(), spec.seed.to_string()),
+        ("airdrop.shard".into(), shard.to_string()),
+        ("airdrop.engine_version".into(), ENGINE_VERSION.into()),
+        ("airdrop.git_revision".into(), GIT_REVISION.into()),
+    ]
+}
+
+/// Write one part (rows sorted by run_id) atomically and make the rename durable.
+pub fn write_part(
+    dir: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+    rows: &mut [Row],
+) -> io::Result<PathBuf> {
+    rows.sort_by_key(|r| r.run_id);
+    let name = PartName {
+        kind,
+        hash8: spec.hash8().to_string(),
+        shard,
+        first_run_id: rows[0].run_id,
+    };
+    let path = dir.join(name.file_name());
+    let cols = columns(&spec.dims, rows, kind);
+    write_parquet(&path, &cols, &file_metadata(spec, kind, shard))?;
+    sync_dir(dir);
+    Ok(path)
+}
+
+/// fsync a directory so a rename survives a power cut (best effort: not every OS allows it).
+pub fn sync_dir(dir: &Path) {
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Key-value metadata of a Parquet file.
+pub fn read_metadata(path: &Path) -> io::Result<HashMap<String, String>> {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let mut out = HashMap::new();
+    if let Some(kv) = b.metadata().file_metadata().key_value_metadata() {
+        for e in kv {
+            out.insert(e.key.clone(), e.value.clone().unwrap_or_default());
+        }
+    }
+    Ok(out)
+}
+
+/// The run_id column of a part (only that column is decoded).
+pub fn read_run_ids(path: &Path) -> io::Result<Vec<u64>> {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let idx = b
+        .schema()
+        .index_of("run_id")
+        .map_err(|_| io::Error::other(format!("{} has no run_id column", path.display())))?;
+    let mask = ProjectionMask::roots(b.parquet_schema(), [idx]);
+    let reader = b.with_projection(mask).build().map_err(io::Error::other)?;
+    let mut out = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(io::Error::other)?;
+        let col = batch
+            .column(0)
+            .as_any()
+            .downcast_ref::<Int64Array>()
+            .ok_or_else(|| io::Error::other("run_id is not Int64"))?;
+        out.extend(col.values().iter().map(|v| *v as u64));
+    }
+    Ok(out)
+}
+
+/// One decoded cell (f64 kept as bits, so comparisons and hashes are exact).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Cell {
+    Null,
+    I64(i64),
+    U64(u64),
+    F64(u64),
+    Bool(bool),
+    Str(String),
+    ListF64(Vec<u64>),
+}
+
+impl Cell {
+    pub fn f64(&self) -> Option<f64> {
+        match self {
+            Cell::F64(b) => Some(f64::from_bits(*b)),
+            _ => None,
+        }
+    }
+}
+
+/// All rows of a part: column names and cells.
+pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let names: Vec<String> = b.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let reader = b.build().map_err(io::Error::other)?;
+    let mut rows = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(io::Error::other)?;
+        append_cells(&batch, &mut rows)?;
+    }
+    Ok((names, rows))
+}
+
+fn append_cells(batch: &RecordBatch, rows: &mut Vec<Vec<Cell>>) -> io::Result<()> {
+    let start = rows.len();
+    for _ in 0..batch.num_rows() {
+        rows.push(Vec::with_capacity(batch.num_columns()));
+    }
+    for col in batch.columns() {
+        let any = col.as_any();
+        for i in 0..batch.num_rows() {
+            let cell = if col.is_null(i) {
+                Cell::Null
+            } else if let Some(a) = any.downcast_ref::<Int64Array>() {
+                Cell::I64(a.value(i))
+            } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+                Cell::U64(a.value(i))
+            } else if let Some(a) = any.downcast_ref::<Float64Array>() {
+                Cell::F64(a.value(i).to_bits())
+            } else if let Some(a) = any.downcast_ref::<BooleanArray>() {
+                Cell::Bool(a.value(i))
+            } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                Cell::Str(a.value(i).to_string())
+            } else if let Some(a) = any.downcast_ref::<ListArray>() {
+                let v = a.value(i);
+                let v = v
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .ok_or_else(|| io::Error::other("list of non-doubles"))?;
+                Cell::ListF64(v.values().iter().map(|x| x.to_bits()).collect())
+            } else {
+                return Err(io::Error::other(format!(
+                    "unexpected column type {}",
+                    col.data_type()
+                )));
+            };
+            rows[start + i].push(cell);
+        }
+    }
+    Ok(())
+}
+
+/// Files of a campaign directory, classified.
+#[derive(Clone, Debug, Default)]
+pub struct DirListing {
+    /// Part files with parseable names.
+    pub parts: Vec<(PathBuf, PartName)>,
+    /// Other `*.parquet` files (not ours).
+    pub foreign: Vec<PathBuf>,
+    /// Temporary files left by a killed writer (`*.tmp-<pid>`).
+    pub tmp: Vec<PathBuf>,
+}
+
+pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
+    let mut out = DirListing::default();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string();
+        if name.contains(".tmp-") {
+            out.tmp.push(p);
+        } else if name.ends_with(".parquet") {
+            match PartName::parse(&name) {
+                Some(pn) => out.parts.push((p, pn)),
+                None => out.foreign.push(p),
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The manifest of one shard: what the campaign is, which parts it wrote, whether it is complete,
+/// and the engine's own counts (the interop check compares DuckDB and polars against them).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Manifest {
+    pub schema_version: u32,
+    pub kind: String,
+    pub campaign_name: String,
+    pub campaign_origin: String,
+    pub spec_hash: String,
+    pub engine_version: String,
+    pub git_revision: String,
+    pub sampler: String,
+    pub runs: u64,
+    pub seed: u64,
+    pub shard: String,
+    /// run_ids belonging to this shard.
+    pub shard_runs: u64,
+    /// Rows of this shard present in the directory.
+    pub rows: u64,
+    pub complete: bool,
+    pub parts: Vec<ManifestPart>,
+    pub status_counts: std::collections::BTreeMap<String, u64>,
+    pub line_sail: crate::campaign::stats::Proportion,
+    pub danger_strike: crate::campaign::stats::Proportion,
+    pub dispersed: Vec<String>,
+}
+
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ManifestPart {
+    pub file: String,
+    pub rows: u64,
+}
+
+pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
+    dir.join(format!(
+        "manifest-{}-{}-{}.json",
+        kind.prefix(),
+        spec.hash8(),
+        shard.tag()
+    ))
+}
+
+/// Write the manifest atomically (temporary file, then rename).
+pub fn write_manifest(path: &Path, m: &Manifest) -> io::Result<()> {
+    let tmp = crate::output::table::tmp_path(path);
+    let text = serde_json::to_string_pretty(m).map_err(io::Error::other)? + "\n";
+    let r = (|| {
+        std::fs::write(&tmp, text)?;
+        File::open(&tmp)?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
+/// Feed every row of a part into the statistics (only the needed columns are decoded).
+pub fn accumulate_stats(
+    path: &Path,
+    stats: &mut crate::campaign::stats::CampaignStats,
+) -> io::Result<u64> {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let schema = b.schema().clone();
+    let want: Vec<&str> = ["status", "line_sail", "danger_clearance_m"]
+        .into_iter()
+        .chain(crate::campaign::stats::MAIN_METRICS.iter().copied())
+        .collect();
+    let mut idx: Vec<usize> = want.iter().filter_map(|n| schema.index_of(n).ok()).collect();
+    idx.sort();
+    idx.dedup();
+    let mask = ProjectionMask::roots(b.parquet_schema(), idx);
+    let reader = b.with_projection(mask).build().map_err(io::Error::other)?;
+    let mut n = 0;
+    for batch in reader {
+        let batch = batch.map_err(io::Error::other)?;
+        n += batch.num_rows() as u64;
+        stats.rows += batch.num_rows() as u64;
+        let col = |name: &str| batch.column_by_name(name).cloned();
+        if let Some(c) = col("status") {
+            let a = c.as_any().downcast_ref::<StringArray>().map(|a| a.to_owned());
+            if let Some(a) = a {
+                for i in 0..a.len() {
+                    let k = if a.is_null(i) { "(null)" } else { a.value(i) };
+                    *stats.status_counts.entry(k.to_string()).or_insert(0) += 1;
+                }
+            }
+        }
+        if let Some(c) = col("line_sail") {
+            if let Some(a) = c.as_any().downcast_ref::<BooleanArray>() {
+                for i in 0..a.len() {
+                    stats
+                        .line_sail
+                        .add((!a.is_null(i)).then(|| a.value(i)));
+                }
+            }
+        }
+        let f64s = |c: Option<Arc<dyn Array>>| -> Vec<Option<f64>> {
+            match c {
+                Some(c) => match c.as_any().downcast_ref::<Float64Array>() {
+                    Some(a) => (0..a.len())
+                        .map(|i| (!a.is_null(i)).then(|| a.value(i)))
+                        .collect(),
+                    None => Vec::new(),
+                },
+                None => Vec::new(),
+            }
+        };
+        for v in f64s(col("danger_clearance_m")) {
+            stats
+                .danger_strike
+                .add(v.filter(|x| x.is_finite()).map(|x| x < 0.0));
+        }
+        for (name, sk) in stats.metrics.iter_mut() {
+            for x in f64s(col(name)).into_iter().flatten() {
+                sk.add(x);
+            }
+        }
+    }
+    Ok(n)
+}

@@ -1,0 +1,693 @@
+//! Running a campaign: rayon workers evaluate runs (each from its own seed, with a thread-local
+//! workspace), a writer thread receives finished rows over a bounded channel and writes a part
+//! every `rows_per_part` rows. Memory: the channel, one part's rows and a bitset of this shard's
+//! done run_ids (one bit per run); no trajectory is kept.
+//!
+//! Resume reads the run_id column of the parts already in the directory and runs the missing
+//! run_ids of this shard; since a run's row depends only on (spec, run_id), the result is the
+//! same as an uninterrupted run whatever the thread count, shard split or order.
+
+use std::cell::RefCell;
+use std::fs::File;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::sync_channel;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::campaign::output::{
+    self, list_dir, manifest_path, read_metadata, read_run_ids, write_manifest, Kind, Manifest,
+    ManifestPart, Row, Shard, ENGINE_VERSION, GIT_REVISION,
+};
+use crate::campaign::spec::CampaignSpec;
+use crate::campaign::stats::CampaignStats;
+use crate::error::InputError;
+use crate::model::Model;
+use crate::run::{self, RunStatus, RunTrace, Workspace};
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+
+/// What evaluates one run. The physics is [`Physics`]; tests substitute synthetic engines to
+/// reach paths the placeholder physics cannot (refusals, divergence, panics).
+pub trait Engine: Sync {
+    fn evaluate(&self, scenario: &Scenario, seed: u64, ws: &mut Workspace) -> Summary;
+}
+
+/// The engine: `Model::build`, then `run::run` (a refused draw becomes a `failed` row).
+pub struct Physics;
+
+impl Engine for Physics {
+    fn evaluate(&self, scenario: &Scenario, seed: u64, ws: &mut Workspace) -> Summary {
+        evaluate_physics(scenario, seed, ws, None)
+    }
+}
+
+/// Build and run one scenario, optionally with a trace (rerun uses this too).
+pub fn evaluate_physics(
+    scenario: &Scenario,
+    seed: u64,
+    ws: &mut Workspace,
+    trace: Option<&mut RunTrace>,
+) -> Summary {
+    match Model::build(scenario) {
+        Ok(model) => run::run(&model, seed, ws, trace),
+        Err(e) => failed_summary(e.to_string()),
+    }
+}
+
+/// A summary with status `failed` and the reason.
+pub fn failed_summary(reason: String) -> Summary {
+    Summary {
+        status: Some(RunStatus::Failed.as_str().to_string()),
+        error: Some(reason),
+        ..Summary::default()
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(no message)".to_string()
+    }
+}
+
+thread_local! {
+    /// One workspace per worker thread, reused across runs.
+    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::default());
+}
+
+/// Evaluate `engine` on `scenario`, turning a panic into a `failed` row (the campaign goes on).
+pub fn evaluate_guarded(engine: &dyn Engine, scenario: &Scenario, seed: u64) -> Summary {
+    WORKSPACE.with(|ws| {
+        let mut ws = ws.borrow_mut();
+        match catch_unwind(AssertUnwindSafe(|| engine.evaluate(scenario, seed, &mut ws))) {
+            Ok(s) => s,
+            Err(p) => {
+                // The workspace may be half-updated: start the next run from a fresh one.
+                *ws = Workspace::default();
+                failed_summary(format!("internal error (panic): {}", panic_message(&*p)))
+            }
+        }
+    })
+}
+
+/// The row of one run: its inputs from the sampler, then the engine (or, for a dry run, only
+/// the model builder's verdict).
+pub fn evaluate_row(
+    spec: &CampaignSpec,
+    sampler: &crate::campaign::sampling::Sampler,
+    engine: &dyn Engine,
+    run_id: u64,
+    kind: Kind,
+) -> Row {
+    let seed = sampler.run_seed(run_id);
+    let mut inputs = Vec::with_capacity(spec.dims.len());
+    sampler.inputs(run_id, &mut inputs);
+    let scenario = spec.scenario_for(&inputs);
+    let summary = match (kind, scenario) {
+        (_, Err(e)) => failed_summary(e.to_string()),
+        (Kind::Inputs, Ok(s)) => match Model::build(&s) {
+            Ok(_) => Summary::default(),
+            Err(e) => Summary {
+                error: Some(e.to_string()),
+                ..Summary::default()
+            },
+        },
+        (Kind::Runs, Ok(s)) => evaluate_guarded(engine, &s, seed),
+    };
+    Row {
+        run_id,
+        seed,
+        inputs,
+        summary,
+    }
+}
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub out_dir: PathBuf,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    pub shard: Shard,
+    pub resume: bool,
+    pub dry_run: bool,
+    /// Draw the progress bar on stderr.
+    pub progress: bool,
+    /// Test hook: sleep this long after each run (so a kill lands mid-campaign).
+    pub run_delay: Duration,
+    /// Test hook: fail, as a full disk would, when writing part number `n` (0-based).
+    pub fail_writing_part: Option<u64>,
+}
+
+impl Options {
+    pub fn new(out_dir: impl Into<PathBuf>) -> Options {
+        Options {
+            out_dir: out_dir.into(),
+            threads: None,
+            shard: Shard::WHOLE,
+            resume: false,
+            dry_run: false,
+            progress: false,
+            run_delay: Duration::ZERO,
+            fail_writing_part: None,
+        }
+    }
+}
+
+/// Why a campaign did not run.
+#[derive(Debug)]
+pub enum CampaignError {
+    /// Refused before any run (bad directory state): exit code 2.
+    Refused(InputError),
+    /// I/O failure (unwritable directory, disk full): exit code 1.
+    Io(String),
+}
+
+impl std::fmt::Display for CampaignError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CampaignError::Refused(e) => write!(f, "{e}"),
+            CampaignError::Io(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// What a finished (or already complete) campaign reports.
+#[derive(Clone, Debug)]
+pub struct Report {
+    pub dir: PathBuf,
+    pub kind: Kind,
+    pub shard: Shard,
+    /// Runs evaluated by this process.
+    pub ran: u64,
+    /// Runs of this shard found done before starting.
+    pub already_done: u64,
+    /// Nothing was run: the directory already held every run of this shard.
+    pub was_complete: bool,
+    pub stats: CampaignStats,
+    pub manifest: Manifest,
+    pub elapsed: Duration,
+    pub warnings: Vec<String>,
+}
+
+impl Report {
+    pub fn render(&self) -> String {
+        let what = match self.kind {
+            Kind::Runs => "campaign",
+            Kind::Inputs => "dry run (sampled inputs only)",
+        };
+        let mut title = format!(
+            "{what} {} (spec {}), shard {}, in {}",
+            self.manifest.campaign_name,
+            &self.manifest.spec_hash[..8],
+            self.shard,
+            self.dir.display()
+        );
+        if self.was_complete {
+            title.push_str("\nalready complete: nothing to run (the rows are identical whatever the run)");
+        } else {
+            let secs = self.elapsed.as_secs_f64();
+            title.push_str(&format!(
+                "\nran {} runs in {:.1} s ({:.1} runs/s); {} were already done",
+                self.ran,
+                secs,
+                if secs > 0.0 { self.ran as f64 / secs } else { 0.0 },
+                self.already_done
+            ));
+        }
+        if self.kind == Kind::Inputs {
+            let refused = self.stats.status_counts.get("refused").copied().unwrap_or(0);
+            return format!(
+                "{title}\nsampled {} runs; {} draws refused by the model (see the error column)\n",
+                self.stats.rows, refused
+            );
+        }
+        self.stats.render(&title)
+    }
+}
+
+/// One bit per run_id of the shard.
+struct DoneSet {
+    shard: Shard,
+    bits: Vec<u64>,
+    count: u64,
+}
+
+impl DoneSet {
+    fn new(shard: Shard, runs: u64) -> DoneSet {
+        DoneSet {
+            shard,
+            bits: vec![0; shard.len(runs).div_ceil(64) as usize],
+            count: 0,
+        }
+    }
+    /// Mark `id`; false if it was already marked.
+    fn insert(&mut self, id: u64) -> bool {
+        let j = (id - (self.shard.k - 1)) / self.shard.n;
+        let (w, b) = ((j / 64) as usize, j % 64);
+        let fresh = self.bits[w] & (1 << b) == 0;
+        self.bits[w] |= 1 << b;
+        self.count += fresh as u64;
+        fresh
+    }
+    fn contains_index(&self, j: u64) -> bool {
+        self.bits[(j / 64) as usize] & (1 << (j % 64)) != 0
+    }
+}
+
+fn refuse(dir: &Path, rule: String) -> CampaignError {
+    CampaignError::Refused(InputError::new(
+        format!("output directory {}", dir.display()),
+        "",
+        rule,
+    ))
+}
+
+/// Scan the directory: refuse foreign files and other campaigns, collect this shard's done
+/// run_ids and its part files.
+fn scan(
+    dir: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+    warnings: &mut Vec<String>,
+) -> Result<(DoneSet, Vec<(PathBuf, u64)>), CampaignError> {
+    let io = |e: std::io::Error| CampaignError::Io(format!("reading {}: {e}", dir.display()));
+    let listing = list_dir(dir).map_err(io)?;
+    if let Some(f) = listing.foreign.first() {
+        return Err(refuse(
+            dir,
+            format!(
+                "holds {}, which is not a part of a campaign (readers use DIR/*.parquet): choose another --out",
+                f.display()
+            ),
+        ));
+    }
+    let mut done = DoneSet::new(shard, spec.runs);
+    let mut mine = Vec::new();
+    for (path, pn) in &listing.parts {
+        if pn.hash8 != spec.hash8() {
+            return Err(refuse(
+                dir,
+                format!(
+                    "holds parts of a different campaign (spec hash {}..., e.g. {}; this campaign is {}...): choose another --out",
+                    pn.hash8,
+                    path.display(),
+                    spec.hash8()
+                ),
+            ));
+        }
+        if pn.kind != kind {
+            return Err(refuse(
+                dir,
+                format!(
+                    "holds {} files of this campaign ({}); a dry run and a real run need separate directories",
+                    pn.kind.as_str(),
+                    path.display()
+                ),
+            ));
+        }
+        let md = read_metadata(path).map_err(|e| {
+            CampaignError::Io(format!("reading {}: {e}", path.display()))
+        })?;
+        if md.get("airdrop.spec_hash").map(String::as_str) != Some(spec.hash.as_str()) {
+            return Err(refuse(
+                dir,
+                format!(
+                    "holds {} whose full spec hash is not this campaign's {}: choose another --out",
+                    path.display(),
+                    spec.hash
+                ),
+            ));
+        }
+        let version = md.get("airdrop.engine_version").cloned().unwrap_or_default();
+        if version != ENGINE_VERSION {
+            return Err(refuse(
+                dir,
+                format!(
+                    "holds {} written by engine version {version}; this is {ENGINE_VERSION}, whose rows may differ: choose another --out",
+                    path.display()
+                ),
+            ));
+        }
+        let rev = md.get("airdrop.git_revision").cloned().unwrap_or_default();
+        if rev != GIT_REVISION {
+            let w = format!(
+                "warning: {} was written by git revision {rev}, this binary is {GIT_REVISION}",
+                path.display()
+            );
+            if !warnings.contains(&w) && warnings.len() < 3 {
+                warnings.push(w);
+            }
+        }
+        let ids = read_run_ids(path)
+            .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
+        for id in &ids {
+            if *id >= spec.runs {
+                return Err(CampaignError::Io(format!(
+                    "{} holds run_id {id}, outside 0..{}",
+                    path.display(),
+                    spec.runs
+                )));
+            }
+            if shard.contains(*id) && !done.insert(*id) {
+                return Err(CampaignError::Io(format!(
+                    "run_id {id} appears twice in {} (found again in {})",
+                    dir.display(),
+                    path.display()
+                )));
+            }
+        }
+        if pn.shard == shard {
+            mine.push((path.clone(), ids.len() as u64));
+        }
+    }
+    // Temporary files of this shard are leftovers of a killed writer (we hold the shard lock).
+    let own = format!("{}-{}-{}-", kind.prefix(), spec.hash8(), shard.tag());
+    let own_manifest = manifest_path(dir, spec, kind, shard);
+    let own_manifest = own_manifest.file_name().unwrap().to_string_lossy().to_string();
+    for t in &listing.tmp {
+        let name = t.file_name().unwrap().to_string_lossy();
+        if name.starts_with(&own) || name.starts_with(&own_manifest) {
+            let _ = std::fs::remove_file(t);
+        }
+    }
+    Ok((done, mine))
+}
+
+fn manifest(
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+    done: &DoneSet,
+    parts: &[(PathBuf, u64)],
+    stats: &CampaignStats,
+) -> Manifest {
+    let shard_runs = shard.len(spec.runs);
+    Manifest {
+        schema_version: crate::campaign::spec::SCHEMA_VERSION,
+        kind: kind.as_str().to_string(),
+        campaign_name: spec.name.clone(),
+        campaign_origin: spec.origin.clone(),
+        spec_hash: spec.hash.clone(),
+        engine_version: ENGINE_VERSION.to_string(),
+        git_revision: GIT_REVISION.to_string(),
+        sampler: spec.sampler.as_str().to_string(),
+        runs: spec.runs,
+        seed: spec.seed,
+        shard: shard.to_string(),
+        shard_runs,
+        rows: done.count,
+        complete: done.count == shard_runs,
+        parts: parts
+            .iter()
+            .map(|(p, n)| ManifestPart {
+                file: p.file_name().unwrap().to_string_lossy().to_string(),
+                rows: *n,
+            })
+            .collect(),
+        status_counts: stats.status_counts.clone(),
+        line_sail: stats.line_sail,
+        danger_strike: stats.danger_strike,
+        dispersed: spec.dims.iter().map(|d| d.path.clone()).collect(),
+    }
+}
+
+/// Statistics over this shard's parts.
+fn shard_stats(parts: &[(PathBuf, u64)], kind: Kind) -> Result<CampaignStats, CampaignError> {
+    let mut stats = CampaignStats::default();
+    for (p, _) in parts {
+        match kind {
+            Kind::Runs => {
+                output::accumulate_stats(p, &mut stats)
+                    .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+            }
+            Kind::Inputs => {
+                let (names, rows) = output::read_cells(p)
+                    .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+                let err = names.iter().position(|n| n == "error").unwrap_or(0);
+                for r in rows {
+                    stats.rows += 1;
+                    let k = if r[err] == output::Cell::Null { "accepted" } else { "refused" };
+                    *stats.status_counts.entry(k.to_string()).or_insert(0) += 1;
+                }
+            }
+        }
+    }
+    Ok(stats)
+}
+
+/// Run (or resume) one shard of a campaign into `opts.out_dir`.
+pub fn run_campaign(
+    spec: &CampaignSpec,
+    opts: &Options,
+    engine: &dyn Engine,
+) -> Result<Report, CampaignError> {
+    let start = Instant::now();
+    let dir = &opts.out_dir;
+    let kind = if opts.dry_run { Kind::Inputs } else { Kind::Runs };
+    let shard = opts.shard;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CampaignError::Io(format!(
+            "cannot create the output directory {}: {e}",
+            dir.display()
+        ))
+    })?;
+    // One process per shard: an advisory lock, released by the OS even on SIGKILL.
+    let lock_path = dir.join(format!(
+        ".lock-{}-{}-{}",
+        kind.prefix(),
+        spec.hash8(),
+        shard.tag()
+    ));
+    let lock = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_path)
+        .map_err(|e| {
+            CampaignError::Io(format!(
+                "cannot write in the output directory {}: {e}",
+                dir.display()
+            ))
+        })?;
+    match lock.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(refuse(
+                dir,
+                format!("another airdrop process is running shard {shard} of this campaign here"),
+            ))
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(CampaignError::Io(format!(
+                "cannot lock {}: {e}",
+                lock_path.display()
+            )))
+        }
+    }
+
+    let mut warnings = Vec::new();
+    let (done, _) = scan(dir, spec, kind, shard, &mut warnings)?;
+    let shard_total = shard.len(spec.runs);
+    let already_done = done.count;
+    let mut was_complete = false;
+    if already_done > 0 && !opts.resume {
+        if already_done == shard_total {
+            was_complete = true;
+        } else {
+            return Err(refuse(
+                dir,
+                format!(
+                    "already holds {already_done} of the {shard_total} runs of shard {shard} of this campaign: \
+                     continue it with --resume, or choose another --out"
+                ),
+            ));
+        }
+    }
+
+    let mpath = manifest_path(dir, spec, kind, shard);
+    let io_err = |what: String| move |e: std::io::Error| CampaignError::Io(format!("{what}: {e}"));
+    let mut ran = 0;
+    if !was_complete && already_done < shard_total {
+        write_manifest(
+            &mpath,
+            &manifest(spec, kind, shard, &done, &[], &CampaignStats::default()),
+        )
+        .map_err(io_err(format!("cannot write {}", mpath.display())))?;
+        ran = execute(spec, opts, engine, kind, &done)?;
+    }
+
+    let (done, mine) = scan(dir, spec, kind, shard, &mut warnings)?;
+    let stats = shard_stats(&mine, kind)?;
+    let m = manifest(spec, kind, shard, &done, &mine, &stats);
+    if !was_complete {
+        write_manifest(&mpath, &m).map_err(io_err(format!("cannot write {}", mpath.display())))?;
+    }
+    drop(lock);
+    Ok(Report {
+        dir: dir.clone(),
+        kind,
+        shard,
+        ran,
+        already_done,
+        was_complete,
+        stats,
+        manifest: m,
+        elapsed: start.elapsed(),
+        warnings,
+    })
+}
+
+/// Evaluate the missing runs of the shard and stream their rows into parts.
+fn execute(
+    spec: &CampaignSpec,
+    opts: &Options,
+    engine: &dyn Engine,
+    kind: Kind,
+    done: &DoneSet,
+) -> Result<u64, CampaignError> {
+    let shard = opts.shard;
+    let shard_total = shard.len(spec.runs);
+    let todo = shard_total - done.count;
+    let sampler = spec.sampler();
+    let threads = opts
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("airdrop-run-{i}"))
+        .build()
+        .map_err(|e| CampaignError::Io(format!("cannot start {threads} threads: {e}")))?;
+
+    let pb = if opts.progress {
+        let pb = ProgressBar::with_draw_target(Some(shard_total), ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}, {msg}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        pb
+    } else {
+        ProgressBar::hidden()
+    };
+    pb.set_position(done.count);
+    pb.reset_eta();
+    pb.set_message("failed 0");
+
+    let abort = AtomicBool::new(false);
+    let failed = AtomicU64::new(0);
+    let ran = AtomicU64::new(0);
+    let write_error: Mutex<Option<String>> = Mutex::new(None);
+    let rows_per_part = spec.output.rows_per_part as usize;
+    // Bounded: workers block rather than pile rows up when the disk is slow.
+    let (tx, rx) = sync_channel::<Row>(4 * threads + rows_per_part.min(1024));
+    let dir = &opts.out_dir;
+
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(|| {
+            let mut buf: Vec<Row> = Vec::with_capacity(rows_per_part);
+            let mut parts = 0u64;
+            let mut failed_once = false;
+            let flush = |buf: &mut Vec<Row>, parts: &mut u64| -> Result<(), String> {
+                if buf.is_empty() {
+                    return Ok(());
+                }
+                let res = if opts.fail_writing_part == Some(*parts) {
+                    Err(std::io::Error::new(
+                        std::io::ErrorKind::StorageFull,
+                        "No space left on device (injected by the test hook)",
+                    ))
+                } else {
+                    output::write_part(dir, spec, kind, shard, buf)
+                };
+                let first = buf.iter().map(|r| r.run_id).min().unwrap_or(0);
+                buf.clear();
+                match res {
+                    Ok(_) => {
+                        *parts += 1;
+                        Ok(())
+                    }
+                    Err(e) => Err(format!(
+                        "writing the part starting at run_id {first} in {}: {e}. The {} parts written so far \
+                         stay readable; fix the cause and continue with --resume",
+                        dir.display(),
+                        parts
+                    )),
+                }
+            };
+            for row in rx {
+                if failed_once {
+                    continue; // drain, so no worker blocks on a full channel
+                }
+                buf.push(row);
+                if buf.len() >= rows_per_part {
+                    if let Err(e) = flush(&mut buf, &mut parts) {
+                        *write_error.lock().unwrap() = Some(e);
+                        abort.store(true, Ordering::SeqCst);
+                        failed_once = true;
+                    }
+                }
+            }
+            if !failed_once {
+                if let Err(e) = flush(&mut buf, &mut parts) {
+                    *write_error.lock().unwrap() = Some(e);
+                }
+            }
+        });
+
+        pool.install(|| {
+            (0..shard_total)
+                .into_par_iter()
+                .filter(|j| !done.contains_index(*j))
+                .for_each_with(tx, |tx, j| {
+                    if abort.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    let id = shard.run_id(j);
+                    let row = evaluate_row(spec, &sampler, engine, id, kind);
+                    if !opts.run_delay.is_zero() {
+                        std::thread::sleep(opts.run_delay);
+                    }
+                    let bad = match kind {
+                        Kind::Runs => matches!(
+                            row.summary.status.as_deref(),
+                            Some("failed") | Some("diverged")
+                        ),
+                        Kind::Inputs => row.summary.error.is_some(),
+                    };
+                    if tx.send(row).is_err() {
+                        abort.store(true, Ordering::SeqCst);
+                        return;
+                    }
+                    ran.fetch_add(1, Ordering::Relaxed);
+                    let f = failed.load(Ordering::Relaxed) + bad as u64;
+                    if bad {
+                        failed.fetch_add(1, Ordering::Relaxed);
+                    }
+                    pb.inc(1);
+                    if bad {
+                        pb.set_message(format!("failed {f}"));
+                    }
+                });
+        });
+        // The sender moved into the rayon job is dropped with it; the writer then finishes.
+        writer.join().expect("the writer thread does not panic");
+    });
+    pb.finish_and_clear();
+    let _ = todo;
+    if let Some(e) = write_error.into_inner().unwrap() {
+        return Err(CampaignError::Io(e));
+    }
+    Ok(ran.load(Ordering::Relaxed))
+}

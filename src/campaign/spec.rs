@@ -1,0 +1,647 @@
+//! The campaign spec (`campaigns/*-dispersion.toml`): parsed, validated and probed against the
+//! model builder before any run starts. Every refusal is an [`InputError`] naming the key, the
+//! value and the rule (exit code 2).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use sha2::{Digest, Sha256};
+
+use crate::campaign::dist::{Distribution, ProbeKind};
+use crate::campaign::sampling::{SamplerKind, Sampler, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
+use crate::error::InputError;
+use crate::model::Model;
+use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
+use crate::summary::SUMMARY_FIELDS;
+
+/// Version of the Parquet schema and file metadata written by campaigns.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The default campaign built into the binary.
+pub const BUILTIN_CAMPAIGN_TOML: &str =
+    include_str!("../../campaigns/heavy-cargo-dispersion.toml");
+const BUILTIN_ORIGIN: &str = "built-in heavy-cargo-dispersion.toml";
+
+/// Scenario files a built-in campaign may name (it has no directory to resolve them against).
+const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
+    ("heavy-cargo.toml", HEAVY_CARGO_TOML),
+    ("missile-line-sail.toml", MISSILE_LINE_SAIL_TOML),
+];
+
+/// Default number of rows per Parquet part.
+pub const DEFAULT_ROWS_PER_PART: u64 = 256;
+
+/// One dispersed input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dim {
+    /// Dotted scenario path, e.g. `extraction.traction_ratio`.
+    pub path: String,
+    /// Parquet column: the path with `.` replaced by `_`.
+    pub column: String,
+    /// Unit from the key's suffix ("" dimensionless).
+    pub unit: String,
+    pub dist: Distribution,
+}
+
+/// Output options of `[output]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputOptions {
+    /// Default output directory (relative to the working directory); `out/<name>` if absent.
+    pub dir: Option<PathBuf>,
+    pub rows_per_part: u64,
+}
+
+/// A validated campaign.
+#[derive(Clone, Debug)]
+pub struct CampaignSpec {
+    pub name: String,
+    pub runs: u64,
+    pub seed: u64,
+    pub sampler: SamplerKind,
+    /// Sobol only: Owen scrambling (default true).
+    pub scramble: bool,
+    /// The base scenario, resolved (a file or the inline `[scenario]`).
+    pub base: Scenario,
+    /// Dispersed inputs, sorted by path (this order is the dimension order).
+    pub dims: Vec<Dim>,
+    pub output: OutputOptions,
+    /// The campaign file exactly as given.
+    pub text: String,
+    /// Where it came from (file path or "built-in ...").
+    pub origin: String,
+    /// SHA-256 (hex) of everything that determines the rows; see [`CampaignSpec::canonical`].
+    pub hash: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    campaign: RawCampaign,
+    #[serde(default)]
+    output: Option<RawOutput>,
+    #[serde(default)]
+    dispersion: Option<toml::Table>,
+    #[serde(default)]
+    scenario: Option<toml::Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCampaign {
+    name: String,
+    runs: Option<u64>,
+    seed: u64,
+    sampler: SamplerKind,
+    scramble: Option<bool>,
+    scenario: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOutput {
+    dir: Option<String>,
+    rows_per_part: Option<u64>,
+}
+
+impl CampaignSpec {
+    /// Read and validate a campaign file; a relative `campaign.scenario` is resolved against the
+    /// file's directory.
+    pub fn from_file(path: &Path) -> Result<CampaignSpec, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            InputError::new(path.display().to_string(), "", format!("cannot be read: {e}"))
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        CampaignSpec::parse(&text, &path.display().to_string(), Some(dir))
+    }
+
+    /// The built-in default campaign (heavy-cargo dispersion).
+    pub fn builtin() -> Result<CampaignSpec, InputError> {
+        CampaignSpec::parse(BUILTIN_CAMPAIGN_TOML, BUILTIN_ORIGIN, None)
+    }
+
+    /// Parse and validate. `base_dir` resolves `campaign.scenario`; `None` resolves it among the
+    /// built-in scenario files.
+    pub fn parse(
+        text: &str,
+        origin: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<CampaignSpec, InputError> {
+        let raw: RawSpec = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+        let c = &raw.campaign;
+        if c.name.is_empty()
+            || !c
+                .name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
+            || c.name.starts_with('.')
+        {
+            return Err(InputError::new(
+                "campaign.name",
+                &c.name,
+                "must be non-empty letters, digits, '-', '_' or '.' (it names the output directory)",
+            ));
+        }
+        if c.scramble.is_some() && c.sampler != SamplerKind::Sobol {
+            return Err(InputError::new(
+                "campaign.scramble",
+                c.scramble.unwrap(),
+                "applies to sampler = \"sobol\" only",
+            ));
+        }
+        let base = resolve_base(&raw, origin, base_dir)?;
+        let dims = parse_dims(raw.dispersion.as_ref(), &base, c.sampler)?;
+        let runs = check_runs(c, &dims)?;
+
+        let out = raw.output.as_ref();
+        let rows_per_part = out
+            .and_then(|o| o.rows_per_part)
+            .unwrap_or(DEFAULT_ROWS_PER_PART);
+        if !(1..=1_000_000).contains(&rows_per_part) {
+            return Err(InputError::new(
+                "output.rows_per_part",
+                rows_per_part,
+                "must lie in [1, 1000000]",
+            ));
+        }
+        let dir = out.and_then(|o| o.dir.as_ref()).map(PathBuf::from);
+
+        probe(&base, &dims)?;
+
+        let mut spec = CampaignSpec {
+            name: c.name.clone(),
+            runs,
+            seed: c.seed,
+            sampler: c.sampler,
+            scramble: c.scramble.unwrap_or(true),
+            base,
+            dims,
+            output: OutputOptions { dir, rows_per_part },
+            text: text.to_string(),
+            origin: origin.to_string(),
+            hash: String::new(),
+        };
+        spec.hash = hex(&Sha256::digest(spec.canonical().as_bytes()));
+        Ok(spec)
+    }
+
+    /// The text hashed into `spec_hash`: the sampler, runs, seed, scrambling, the resolved base
+    /// scenario and each dispersion (f64 in shortest round-trip form). Comments, the name and the
+    /// output options do not change results, so they are left out: resuming after editing them is
+    /// allowed.
+    pub fn canonical(&self) -> String {
+        let mut s = format!(
+            "airdrop-campaign schema {SCHEMA_VERSION}\nsampler = {}\nruns = {}\nseed = {}\n",
+            self.sampler.as_str(),
+            self.runs,
+            self.seed
+        );
+        if self.sampler == SamplerKind::Sobol {
+            s.push_str(&format!("scramble = {}\n", self.scramble));
+        }
+        for d in &self.dims {
+            s.push_str(&format!("dim {} = {:?}\n", d.path, d.dist));
+        }
+        s.push_str("[base scenario]\n");
+        s.push_str(&self.base.to_toml_string());
+        s
+    }
+
+    /// The first 8 hex digits of the hash (in file names).
+    pub fn hash8(&self) -> &str {
+        &self.hash[..8]
+    }
+
+    pub fn sampler(&self) -> Sampler {
+        Sampler::new(
+            self.sampler,
+            self.runs,
+            self.seed,
+            self.scramble,
+            self.dims.iter().map(|d| d.dist.clone()).collect(),
+        )
+    }
+
+    /// The default output directory: `[output] dir`, else `out/<name>`.
+    pub fn default_out_dir(&self) -> PathBuf {
+        self.output
+            .dir
+            .clone()
+            .unwrap_or_else(|| Path::new("out").join(&self.name))
+    }
+
+    /// The scenario of one run: the base with each dispersed path set (the single path mechanism).
+    pub fn scenario_for(&self, inputs: &[f64]) -> Result<Scenario, InputError> {
+        apply(&self.base, self.dims.iter().map(|d| d.path.as_str()), inputs)
+    }
+}
+
+/// Set `paths` to `values` on `base`.
+pub fn apply<'a>(
+    base: &Scenario,
+    paths_: impl Iterator<Item = &'a str>,
+    values: &[f64],
+) -> Result<Scenario, InputError> {
+    let mut s = base.clone();
+    for (p, v) in paths_.zip(values) {
+        s = paths::set_f64(&s, p, *v)?;
+    }
+    Ok(s)
+}
+
+fn resolve_base(
+    raw: &RawSpec,
+    origin: &str,
+    base_dir: Option<&Path>,
+) -> Result<Scenario, InputError> {
+    match (&raw.campaign.scenario, &raw.scenario) {
+        (Some(_), Some(_)) | (None, None) => Err(InputError::new(
+            "campaign.scenario",
+            raw.campaign.scenario.as_deref().unwrap_or("(absent)"),
+            "give exactly one of campaign.scenario (a scenario file) and an inline [scenario] table",
+        )),
+        (None, Some(v)) => v.clone().try_into::<Scenario>().map_err(|e| {
+            InputError::new(
+                format!("{origin}: [scenario]"),
+                "",
+                e.to_string().trim_end().to_string(),
+            )
+        }),
+        (Some(file), None) => {
+            let (text, shown) = match base_dir {
+                Some(dir) => {
+                    let p = dir.join(file);
+                    let text = std::fs::read_to_string(&p).map_err(|e| {
+                        InputError::new("campaign.scenario", p.display(), format!("cannot be read: {e}"))
+                    })?;
+                    (text, p.display().to_string())
+                }
+                None => {
+                    let found = BUILTIN_SCENARIOS.iter().find(|(n, _)| *n == file.as_str());
+                    let (_, t) = found.ok_or_else(|| {
+                        InputError::new(
+                            "campaign.scenario",
+                            file,
+                            "a built-in campaign can name heavy-cargo.toml or missile-line-sail.toml",
+                        )
+                    })?;
+                    (t.to_string(), format!("built-in {file}"))
+                }
+            };
+            Scenario::from_toml_str(&text, &shown)
+        }
+    }
+}
+
+/// Flatten `[dispersion]`: a key is a dotted path, quoted (`"bay.friction" = {...}`) or as TOML
+/// dotted keys (`bay.friction = {...}`, i.e. nested tables); a leaf is a table with `dist`.
+fn flatten(
+    table: &toml::Table,
+    prefix: &str,
+    out: &mut BTreeMap<String, toml::Value>,
+) -> Result<(), InputError> {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) if t.contains_key("dist") => {
+                if out.insert(path.clone(), v.clone()).is_some() {
+                    return Err(InputError::new(
+                        format!("dispersion.{path}"),
+                        "",
+                        "is dispersed twice",
+                    ));
+                }
+            }
+            toml::Value::Table(t) => flatten(t, &path, out)?,
+            other => {
+                return Err(InputError::new(
+                    format!("dispersion.{path}"),
+                    other,
+                    "expected a distribution table, e.g. { dist = \"uniform\", low = 0.1, high = 0.2 }",
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+fn is_integer_field(s: &Scenario, path: &str) -> bool {
+    let root = toml::Value::try_from(s).expect("a scenario always serializes");
+    let mut node = &root;
+    for part in path.split('.') {
+        node = match node {
+            toml::Value::Table(t) => match t.get(part) {
+                Some(n) => n,
+                None => return false,
+            },
+            toml::Value::Array(a) => match part.parse::<usize>().ok().and_then(|i| a.get(i)) {
+                Some(n) => n,
+                None => return false,
+            },
+            _ => return false,
+        };
+    }
+    matches!(node, toml::Value::Integer(_))
+}
+
+/// The unit of a scenario key from its suffix (MODEL.md keys carry their unit).
+pub fn unit_of(path: &str) -> &'static str {
+    let key = path
+        .rsplit('.')
+        .find(|p| p.parse::<usize>().is_err())
+        .unwrap_or(path);
+    let suffix = key.rsplit('_').next().unwrap_or("");
+    if key == suffix {
+        return "";
+    }
+    match suffix {
+        "m" => "m",
+        "kg" => "kg",
+        "s" => "s",
+        "n" => "N",
+        "mps" => "m/s",
+        "mps2" => "m/s^2",
+        "deg" => "deg",
+        "dps" => "deg/s",
+        "kmh" => "km/h",
+        "m2" => "m^2",
+        "kgm2" => "kg m^2",
+        "kgm3" => "kg/m^3",
+        _ => "",
+    }
+}
+
+fn parse_dims(
+    table: Option<&toml::Table>,
+    base: &Scenario,
+    sampler: SamplerKind,
+) -> Result<Vec<Dim>, InputError> {
+    let mut flat = BTreeMap::new();
+    if let Some(t) = table {
+        flatten(t, "", &mut flat)?;
+    }
+    let mut dims = Vec::new();
+    let mut columns: BTreeMap<String, String> = SUMMARY_FIELDS
+        .iter()
+        .map(|f| (f.name.to_string(), format!("summary field {}", f.name)))
+        .collect();
+    for name in ["run_id", "seed"] {
+        columns.insert(name.to_string(), format!("column {name}"));
+    }
+    for (path, value) in flat {
+        let key = format!("dispersion.{path}");
+        let dist: Distribution = value.clone().try_into().map_err(|e: toml::de::Error| {
+            InputError::new(&key, &value, e.message().trim_end().to_string())
+        })?;
+        dist.validate(&key)?;
+        paths::check_numeric_path(base, &path)?;
+        let shown = dist.describe();
+        let grid_ok = matches!(
+            dist,
+            Distribution::Linspace { .. }
+                | Distribution::Fixed { .. }
+                | Distribution::Choice { weights: None, .. }
+        );
+        if sampler == SamplerKind::Grid && !grid_ok {
+            return Err(InputError::new(
+                &key,
+                &shown,
+                "sampler = \"grid\" takes linspace, fixed or unweighted choice axes",
+            ));
+        }
+        if sampler != SamplerKind::Grid && matches!(dist, Distribution::Linspace { .. }) {
+            return Err(InputError::new(
+                &key,
+                &shown,
+                "linspace is for sampler = \"grid\" (use uniform, or choice for discrete values)",
+            ));
+        }
+        if is_integer_field(base, &path)
+            && !matches!(
+                dist,
+                Distribution::Fixed { .. }
+                    | Distribution::Choice { .. }
+                    | Distribution::Linspace { .. }
+            )
+        {
+            return Err(InputError::new(
+                &key,
+                &shown,
+                "is an integer field: use fixed, choice or linspace with whole values",
+            ));
+        }
+        let column = path.replace('.', "_");
+        if let Some(other) = columns.insert(column.clone(), format!("dispersion.{path}")) {
+            return Err(InputError::new(
+                &key,
+                &shown,
+                format!("its column name {column} is already taken by {other}"),
+            ));
+        }
+        dims.push(Dim {
+            unit: unit_of(&path).to_string(),
+            path,
+            column,
+            dist,
+        });
+    }
+    if sampler == SamplerKind::Sobol && dims.len() > SOBOL_MAX_DIMS {
+        return Err(InputError::new(
+            "dispersion",
+            dims.len(),
+            format!("sampler = \"sobol\" supports at most {SOBOL_MAX_DIMS} dispersed inputs"),
+        ));
+    }
+    Ok(dims)
+}
+
+fn check_runs(c: &RawCampaign, dims: &[Dim]) -> Result<u64, InputError> {
+    if c.sampler == SamplerKind::Grid {
+        let dists: Vec<Distribution> = dims.iter().map(|d| d.dist.clone()).collect();
+        let size = Sampler::grid_size(&dists).unwrap_or(u64::MAX);
+        if size > MAX_DESIGN_RUNS {
+            return Err(InputError::new(
+                "dispersion",
+                size,
+                format!("a grid may have at most {MAX_DESIGN_RUNS} points"),
+            ));
+        }
+        if let Some(r) = c.runs {
+            if r != size {
+                return Err(InputError::new(
+                    "campaign.runs",
+                    r,
+                    format!("a grid has exactly the product of its axis lengths, {size} runs (or omit runs)"),
+                ));
+            }
+        }
+        return Ok(size);
+    }
+    let runs = c.runs.ok_or_else(|| {
+        InputError::new("campaign.runs", "(missing)", "is required for this sampler")
+    })?;
+    if !(1..=MAX_DESIGN_RUNS).contains(&runs) {
+        return Err(InputError::new(
+            "campaign.runs",
+            runs,
+            format!("must lie in [1, {MAX_DESIGN_RUNS}]"),
+        ));
+    }
+    Ok(runs)
+}
+
+/// A value of each distribution inside its support (for the reference point of the probes).
+fn typical(d: &Distribution) -> f64 {
+    match d {
+        Distribution::Linspace { start, .. } => *start,
+        Distribution::Choice { values, .. } => values[0],
+        _ => d.quantile(0.5),
+    }
+}
+
+/// Refuse distributions that can produce values the model refuses: from a reference scenario
+/// (every dispersed path at a typical value), each dimension's probes are set in turn and the
+/// model is built. An unbounded side is probed at +-1e30: if the builder refuses it, the
+/// parameter is bounded there and the distribution is not.
+fn probe(base: &Scenario, dims: &[Dim]) -> Result<(), InputError> {
+    let typical_values: Vec<f64> = dims.iter().map(|d| typical(&d.dist)).collect();
+    let reference = apply(base, dims.iter().map(|d| d.path.as_str()), &typical_values)?;
+    Model::build(&reference).map_err(|e| {
+        InputError::new(
+            "campaign.scenario",
+            "(base scenario with typical dispersed values)",
+            format!("is refused by the model: {e}"),
+        )
+    })?;
+    for d in dims {
+        for (v, kind) in d.dist.probes() {
+            let verdict = paths::set_f64(&reference, &d.path, v).and_then(|s| Model::build(&s));
+            if let Err(e) = verdict {
+                let what = match kind {
+                    ProbeKind::Attained => format!("can produce {v}"),
+                    ProbeKind::Unbounded => format!(
+                        "is unbounded {} (probed at {v})",
+                        if v > 0.0 && v < 1.0 { "towards 0" } else if v > 0.0 { "above" } else { "below" }
+                    ),
+                };
+                return Err(InputError::new(
+                    format!("dispersion.{}", d.path),
+                    d.dist.describe(),
+                    format!(
+                        "{what}, which the model refuses ({e}); bound the distribution inside the \
+                         parameter's domain (e.g. truncated_normal with low/high, or uniform)"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "[campaign]\nname = \"t\"\nruns = 10\nseed = 1\nsampler = \"random\"\nscenario = \"heavy-cargo.toml\"\n";
+
+    fn parse(extra: &str) -> Result<CampaignSpec, InputError> {
+        CampaignSpec::parse(&format!("{HEAD}{extra}"), "test", None)
+    }
+
+    #[test]
+    fn builtin_campaign_is_valid() {
+        let s = CampaignSpec::builtin().unwrap();
+        assert_eq!(s.name, "heavy-cargo-dispersion");
+        assert!(s.dims.len() >= 6);
+        assert_eq!(s.hash.len(), 64);
+    }
+
+    #[test]
+    fn both_key_styles_name_the_same_path() {
+        let a = parse("[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n").unwrap();
+        let b = parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.15 }\n").unwrap();
+        assert_eq!(a.dims, b.dims);
+        assert_eq!(a.dims[0].column, "bay_friction");
+        assert_eq!(a.hash, b.hash);
+    }
+
+    #[test]
+    fn refusals_name_path_value_and_rule() {
+        let cases = [
+            ("[dispersion]\n\"bay.frictoin\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n", "bay.frictoin", "unknown path"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"normal\", mean = 0.1, sigma = -0.1 }\n", "dispersion.bay.friction", "sigma must be >= 0"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.2, high = 0.1 }\n", "dispersion.bay.friction", "low must be < high"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"choice\", values = [0.1, 0.2], weights = [0.0, 0.0] }\n", "dispersion.bay.friction", "sum to a positive"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, hi = 0.15 }\n", "dispersion.bay.friction", "unknown field"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"gaussian\", mean = 0.1, sigma = 0.1 }\n", "dispersion.bay.friction", "unknown variant"),
+            ("[dispersion]\n\"line.segments\" = { dist = \"uniform\", low = 10, high = 30 }\n", "dispersion.line.segments", "integer field"),
+            ("[dispersion]\n\"bay.friction\" = { dist = \"linspace\", start = 0.1, stop = 0.2, num = 3 }\n", "dispersion.bay.friction", "linspace is for"),
+            // Unbounded below on a quantity the model bounds (the wind amplitude is >= 0).
+            ("[dispersion]\n\"wind.gust_max_mps\" = { dist = \"normal\", mean = 5.0, sigma = 2.0 }\n", "dispersion.wind.gust_max_mps", "unbounded below"),
+            // A support end outside the model's rule.
+            ("[dispersion]\n\"wind.random_max_mps\" = { dist = \"uniform\", low = -1.0, high = 1.0 }\n", "dispersion.wind.random_max_mps", "can produce -1"),
+            ("[dispersion]\n\"environment.drop_altitude_m\" = { dist = \"lognormal\", mu = 6.0, sigma = 0.1 }\n", "dispersion.environment.drop_altitude_m", "unbounded above"),
+        ];
+        for (toml, path, rule) in cases {
+            let e = parse(toml).unwrap_err();
+            assert!(e.path.contains(path), "{toml}: path {} ({e})", e.path);
+            assert!(e.rule.contains(rule), "{toml}: rule {} ({e})", e.rule);
+        }
+        let e = CampaignSpec::parse(
+            "[campaign]\nname = \"t\"\nseed = 1\nsampler = \"random\"\nscenario = \"heavy-cargo.toml\"\n",
+            "test",
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(e.path, "campaign.runs");
+    }
+
+    #[test]
+    fn grid_size_and_runs() {
+        let s = CampaignSpec::parse(
+            "[campaign]\nname = \"g\"\nseed = 1\nsampler = \"grid\"\nscenario = \"heavy-cargo.toml\"\n\
+             [dispersion]\n\"extraction.traction_ratio\" = { dist = \"linspace\", start = 0.1, stop = 4.0, num = 40 }\n\
+             \"bay.friction\" = { dist = \"choice\", values = [0.05, 0.1] }\n",
+            "test",
+            None,
+        )
+        .unwrap();
+        assert_eq!(s.runs, 80);
+        let e = CampaignSpec::parse(
+            "[campaign]\nname = \"g\"\nruns = 3\nseed = 1\nsampler = \"grid\"\nscenario = \"heavy-cargo.toml\"\n\
+             [dispersion]\n\"extraction.traction_ratio\" = { dist = \"linspace\", start = 0.1, stop = 4.0, num = 40 }\n",
+            "test",
+            None,
+        )
+        .unwrap_err();
+        assert!(e.rule.contains("exactly the product"), "{e}");
+    }
+
+    #[test]
+    fn units_from_suffixes() {
+        assert_eq!(unit_of("line.ea_n"), "N");
+        assert_eq!(unit_of("wind.gust_max_mps"), "m/s");
+        assert_eq!(unit_of("bay.friction"), "");
+        assert_eq!(unit_of("extraction.traction_ratio"), "");
+        assert_eq!(unit_of("bay.floor_y_m.2"), "m");
+        assert_eq!(unit_of("payload.angle_of_attack_deg"), "deg");
+    }
+
+    #[test]
+    fn hash_ignores_comments_and_output_options() {
+        let d = "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n";
+        let a = parse(d).unwrap();
+        let b = parse(&format!("# a comment\n[output]\nrows_per_part = 7\n{d}")).unwrap();
+        assert_eq!(a.hash, b.hash);
+        let c = CampaignSpec::parse(&format!("{}{d}", HEAD.replace("seed = 1", "seed = 2")), "t", None).unwrap();
+        assert_ne!(a.hash, c.hash);
+    }
+}

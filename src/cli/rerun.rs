@@ -1,0 +1,147 @@
+//! `airdrop rerun DIR RUN_ID`: rerun one case of a campaign from its recorded inputs (base
+//! scenario and dispersed paths from the file metadata, values and seed from its row) and check
+//! that it reproduces the recorded row.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::CliError;
+use crate::campaign::output::{self, Cell, Kind, Row};
+use crate::campaign::runner::evaluate_physics;
+use crate::campaign::spec::apply;
+use crate::error::InputError;
+use crate::run::{RunTrace, Workspace};
+use crate::scenario::Scenario;
+
+#[derive(Args, Debug)]
+pub struct RerunArgs {
+    /// Campaign output directory.
+    pub dir: PathBuf,
+    /// The run to repeat.
+    pub run_id: u64,
+    /// Write the time history of both phases to this Parquet file.
+    #[arg(long, value_name = "FILE.parquet")]
+    pub trace: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The recorded row of `run_id`: (file, column names, cells, file metadata).
+pub type Recorded = (
+    PathBuf,
+    Vec<String>,
+    Vec<Cell>,
+    std::collections::HashMap<String, String>,
+);
+
+pub fn find_row(dir: &std::path::Path, run_id: u64) -> Result<Recorded, CliError> {
+    let listing = output::list_dir(dir)
+        .map_err(|e| CliError::Io(format!("reading {}: {e}", dir.display())))?;
+    for (path, pn) in &listing.parts {
+        if pn.kind != Kind::Runs {
+            continue;
+        }
+        let io = |e: std::io::Error| CliError::Io(format!("reading {}: {e}", path.display()));
+        let ids = output::read_run_ids(path).map_err(io)?;
+        if let Some(i) = ids.iter().position(|id| *id == run_id) {
+            let (names, mut rows) = output::read_cells(path).map_err(io)?;
+            let md = output::read_metadata(path).map_err(io)?;
+            return Ok((path.clone(), names, rows.swap_remove(i), md));
+        }
+    }
+    Err(InputError::new(
+        "RUN_ID",
+        run_id,
+        format!("no part in {} holds this run", dir.display()),
+    )
+    .into())
+}
+
+pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
+    let (path, names, cells, md) = find_row(&a.dir, a.run_id)?;
+    let bad = |what: &str| CliError::Io(format!("{}: {what}", path.display()));
+    let base_text = md
+        .get("airdrop.base_scenario")
+        .ok_or_else(|| bad("no airdrop.base_scenario metadata"))?;
+    let base = Scenario::from_toml_str(base_text, "recorded base scenario")?;
+    let dispersed: Vec<serde_json::Value> = serde_json::from_str(
+        md.get("airdrop.dispersed")
+            .ok_or_else(|| bad("no airdrop.dispersed metadata"))?,
+    )
+    .map_err(|e| bad(&format!("airdrop.dispersed: {e}")))?;
+    let cell = |name: &str| names.iter().position(|n| n == name).map(|i| &cells[i]);
+    let seed = match cell("seed") {
+        Some(Cell::U64(s)) => *s,
+        _ => return Err(bad("no seed column")),
+    };
+    let mut dims = Vec::new();
+    let mut inputs = Vec::new();
+    for d in &dispersed {
+        let path_ = d["path"].as_str().ok_or_else(|| bad("dispersed path"))?;
+        let column = d["column"].as_str().ok_or_else(|| bad("dispersed column"))?;
+        let v = cell(column)
+            .and_then(Cell::f64)
+            .ok_or_else(|| bad(&format!("no input column {column}")))?;
+        dims.push(crate::campaign::spec::Dim {
+            path: path_.to_string(),
+            column: column.to_string(),
+            unit: d["unit"].as_str().unwrap_or("").to_string(),
+            dist: crate::campaign::dist::Distribution::Fixed { value: v },
+        });
+        inputs.push(v);
+    }
+    let mut ws = Workspace::default();
+    let mut trace = a.trace.as_ref().map(|_| RunTrace::new(1));
+    let scenario = apply(&base, dims.iter().map(|d| d.path.as_str()), &inputs);
+    let summary = match &scenario {
+        Ok(s) => evaluate_physics(s, seed, &mut ws, trace.as_mut()),
+        Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
+    };
+    if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
+        let names: Vec<String> = s.payload.danger_points.iter().map(|d| d.name.clone()).collect();
+        let md = vec![
+            ("airdrop.scenario".to_string(), s.to_toml_string()),
+            ("airdrop.seed".to_string(), seed.to_string()),
+            ("airdrop.run_id".to_string(), a.run_id.to_string()),
+            ("airdrop.engine_version".to_string(), output::ENGINE_VERSION.to_string()),
+        ];
+        crate::output::trace::write_trace(tp, trace, &names, &md)
+            .map_err(|e| CliError::Io(format!("writing trace {}: {e}", tp.display())))?;
+    }
+    let row = Row {
+        run_id: a.run_id,
+        seed,
+        inputs,
+        summary: summary.clone(),
+    };
+    let fresh = output::row_cells(&dims, &row, Kind::Runs);
+    let mut diffs = Vec::new();
+    for (name, c) in &fresh {
+        match cell(name) {
+            Some(old) if old == c => {}
+            old => diffs.push(format!("  {name}: recorded {old:?}, rerun {c:?}")),
+        }
+    }
+    if a.json {
+        println!("{}", summary.to_json());
+    } else {
+        print!("{}", summary.to_text());
+    }
+    if diffs.is_empty() {
+        eprintln!(
+            "run {} rerun from {}: identical to the recorded row",
+            a.run_id,
+            path.display()
+        );
+        Ok(())
+    } else {
+        Err(CliError::Io(format!(
+            "run {} rerun differs from the recorded row in {}:\n{}",
+            a.run_id,
+            path.display(),
+            diffs.join("\n")
+        )))
+    }
+}
