@@ -1,0 +1,113 @@
+//! Helpers shared by the campaign tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use airdrop_mc::campaign::output::{read_cells, Cell};
+use airdrop_mc::campaign::CampaignSpec;
+use sha2::{Digest, Sha256};
+
+pub fn campaigns_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns")
+}
+
+/// A fresh, empty directory under the test target dir.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Parse a spec whose `campaign.scenario` is resolved in `campaigns/`.
+pub fn spec(text: &str) -> CampaignSpec {
+    CampaignSpec::parse(text, "test spec", Some(&campaigns_dir())).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A campaign over heavy cargo with a few dispersed inputs of different distributions.
+pub fn heavy_spec_text(name: &str, runs: u64, sampler: &str, rows_per_part: u64) -> String {
+    format!(
+        r#"[campaign]
+name = "{name}"
+runs = {runs}
+seed = 77
+sampler = "{sampler}"
+scenario = "{scen}"
+
+[output]
+rows_per_part = {rows_per_part}
+
+[dispersion]
+"extraction.traction_ratio" = {{ dist = "uniform", low = 0.1, high = 1.0 }}
+"bay.friction" = {{ dist = "truncated_normal", mean = 0.08, sigma = 0.015, low = 0.05, high = 0.1 }}
+"bay.static_friction" = {{ dist = "triangular", low = 0.1, mode = 0.11, high = 0.14 }}
+"payload.cg_factor" = {{ dist = "choice", values = [0.45, 0.467, 0.48], weights = [1.0, 2.0, 1.0] }}
+"wind.gust_max_mps" = {{ dist = "uniform", low = 0.0, high = 10.0 }}
+"wind.random_max_mps" = {{ dist = "uniform", low = 0.0, high = 1.0 }}
+"line.ea_n" = {{ dist = "lognormal", mu = 9.66, sigma = 0.05 }}
+"#,
+        scen = campaigns_dir().join("heavy-cargo.toml").display()
+    )
+}
+
+/// All rows of every `*.parquet` in `dir` (as DuckDB's `DIR/*.parquet` sees them), sorted by
+/// run_id: (column names, rows).
+pub fn read_dir_table(dir: &Path) -> (Vec<String>, Vec<Vec<Cell>>) {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    files.sort();
+    let mut names: Option<Vec<String>> = None;
+    let mut rows = Vec::new();
+    for f in files {
+        let (n, r) = read_cells(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        if let Some(prev) = &names {
+            assert_eq!(prev, &n, "{} has another schema", f.display());
+        }
+        names = Some(n);
+        rows.extend(r);
+    }
+    let names = names.unwrap_or_default();
+    let id = names.iter().position(|n| n == "run_id").unwrap_or(0);
+    rows.sort_by_key(|r| match r[id] {
+        Cell::I64(v) => v,
+        _ => panic!("run_id is not an integer"),
+    });
+    (names, rows)
+}
+
+/// SHA-256 of the sorted table (names and every cell, f64 by bits).
+pub fn table_hash(dir: &Path) -> (usize, String) {
+    let (names, rows) = read_dir_table(dir);
+    let mut h = Sha256::new();
+    h.update(format!("{names:?}").as_bytes());
+    for r in &rows {
+        h.update(format!("{r:?}\n").as_bytes());
+    }
+    let hex: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    (rows.len(), hex)
+}
+
+/// The run_ids of the table, in order.
+pub fn run_ids(dir: &Path) -> Vec<i64> {
+    let (names, rows) = read_dir_table(dir);
+    let id = names.iter().position(|n| n == "run_id").unwrap();
+    rows.iter()
+        .map(|r| match r[id] {
+            Cell::I64(v) => v,
+            _ => unreachable!(),
+        })
+        .collect()
+}
+
+pub fn parquet_files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".parquet"))
+        .collect();
+    v.sort();
+    v
+}

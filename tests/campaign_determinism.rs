@@ -1,0 +1,103 @@
+//! Results depend only on (spec, run_id): the same campaign with 1 and 2 threads, and as 3
+//! shards sharing a directory, gives identical tables (hash of the table sorted by run_id), for
+//! the physics engine and for a synthetic engine that fills every column kind.
+
+mod campaign_common;
+
+use airdrop_mc::campaign::output::Cell;
+use airdrop_mc::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics, Shard};
+use airdrop_mc::run::Workspace;
+use airdrop_mc::scenario::{paths, Scenario};
+use airdrop_mc::summary::Summary;
+use campaign_common::*;
+
+/// Deterministic outputs computed from the inputs and the seed, touching every kind of column
+/// (doubles, booleans, strings, lists, nulls) and every status.
+struct Synthetic;
+
+impl Engine for Synthetic {
+    fn evaluate(&self, s: &Scenario, seed: u64, _ws: &mut Workspace) -> Summary {
+        let k = paths::get_f64(s, "extraction.traction_ratio").unwrap();
+        let mu = paths::get_f64(s, "bay.friction").unwrap();
+        let status = match seed % 11 {
+            0 => "diverged",
+            1 => "no_exit",
+            _ => "ok",
+        };
+        Summary {
+            status: Some(status.to_string()),
+            error: (status != "ok").then(|| format!("synthetic {status}")),
+            status_sequence: Some("FLAT_FLOOR>TIP_BREAK>CLEAR".to_string()),
+            status_change_times_s: vec![0.0, k, k + mu],
+            departure_time_s: Some(1.0 / k + (seed % 1000) as f64 * 1e-6),
+            danger_clearance_m: Some(k - 0.3),
+            line_sail: (seed % 5 != 0).then_some(seed % 3 == 0),
+            peak_line_tension_n: Some(1e5 * mu),
+            ..Summary::default()
+        }
+    }
+}
+
+fn run_dir(spec: &CampaignSpec, name: &str, threads: usize, shards: u64, engine: &dyn Engine) -> (usize, String) {
+    let dir = fresh_dir(name);
+    for k in 1..=shards {
+        let mut o = Options::new(&dir);
+        o.threads = Some(threads);
+        o.shard = Shard { k, n: shards };
+        let r = run_campaign(spec, &o, engine).unwrap_or_else(|e| panic!("{e}"));
+        assert!(r.manifest.complete, "shard {k}/{shards} complete");
+        assert_eq!(r.manifest.shard_runs, Shard { k, n: shards }.len(spec.runs));
+    }
+    // Every run_id exactly once.
+    let ids = run_ids(&dir);
+    assert_eq!(ids, (0..spec.runs as i64).collect::<Vec<_>>(), "{name}");
+    table_hash(&dir)
+}
+
+fn check_same_everywhere(spec: &CampaignSpec, tag: &str, engine: &dyn Engine) {
+    let one = run_dir(spec, &format!("det-{tag}-1t"), 1, 1, engine);
+    let two = run_dir(spec, &format!("det-{tag}-2t"), 2, 1, engine);
+    let shards = run_dir(spec, &format!("det-{tag}-3s"), 2, 3, engine);
+    assert_eq!(one.0 as u64, spec.runs);
+    assert_eq!(one, two, "{tag}: 1 vs 2 threads");
+    assert_eq!(one, shards, "{tag}: 1 thread vs 3 shards");
+}
+
+#[test]
+fn physics_rows_identical_across_threads_and_shards() {
+    for sampler in ["lhs", "sobol", "random"] {
+        let s = spec(&heavy_spec_text(&format!("det-{sampler}"), 24, sampler, 5));
+        check_same_everywhere(&s, sampler, &Physics);
+    }
+}
+
+#[test]
+fn synthetic_rows_identical_across_threads_and_shards() {
+    let s = spec(&heavy_spec_text("det-syn", 40, "lhs", 6));
+    check_same_everywhere(&s, "syn", &Synthetic);
+}
+
+/// The recorded inputs and seed are the sampler's for that run_id, and the row holds every
+/// summary field under its own name.
+#[test]
+fn rows_hold_the_sampled_inputs_and_seed() {
+    let s = spec(&heavy_spec_text("det-inputs", 12, "sobol", 5));
+    let dir = fresh_dir("det-inputs");
+    run_campaign(&s, &Options::new(&dir), &Synthetic).unwrap();
+    let (names, rows) = read_dir_table(&dir);
+    let sampler = s.sampler();
+    for f in airdrop_mc::summary::SUMMARY_FIELDS {
+        assert!(names.iter().any(|n| n == f.name), "missing column {}", f.name);
+    }
+    assert_eq!(&names[..4], &["run_id", "seed", "status", "error"]);
+    for r in &rows {
+        let Cell::I64(id) = r[0] else { panic!() };
+        let mut inputs = Vec::new();
+        sampler.inputs(id as u64, &mut inputs);
+        assert_eq!(r[1], Cell::U64(sampler.run_seed(id as u64)));
+        for (d, dim) in s.dims.iter().enumerate() {
+            let c = names.iter().position(|n| *n == dim.column).unwrap();
+            assert_eq!(r[c].f64(), Some(inputs[d]), "run {id} {}", dim.path);
+        }
+    }
+}
