@@ -102,9 +102,12 @@ pub fn run_ids(dir: &Path) -> Vec<i64> {
         .collect()
 }
 
+/// Names of the `*.parquet` files in `dir` (none if it does not exist yet).
 pub fn parquet_files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut v: Vec<String> = entries
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .filter(|n| n.ends_with(".parquet"))
         .collect();
