@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Interop check of campaign output with real clients (DuckDB and polars).
+
+Runs a small campaign with the engine, then checks that
+  SELECT count(*), avg(line_sail::INT) FROM 'DIR/*.parquet'
+in DuckDB and the same in polars agree with the engine's own summary (its manifest), and that
+the column types are the natural ones: integers, doubles, booleans, strings, lists of doubles
+(no strings for numbers). Exit code 0 when everything agrees, 1 otherwise.
+
+Usage: scripts/check_interop.py [--bin PATH] [--campaign FILE] [--out DIR]
+"""
+
+import argparse
+import glob
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import duckdb
+import polars as pl
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def fail(msg):
+    print(f"interop check FAILED: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def expected_type(name, dispersed):
+    """The natural type of each column, from the schema in docs/campaigns.md."""
+    ints = {"run_id": "BIGINT", "seed": "UBIGINT"}
+    strings = {"status", "error", "status_sequence", "danger_point"}
+    if name in ints:
+        return ints[name]
+    if name in strings:
+        return "VARCHAR"
+    if name == "line_sail":
+        return "BOOLEAN"
+    if name == "status_change_times_s":
+        return "DOUBLE[]"
+    return "DOUBLE"  # dispersed inputs and every other summary field
+
+
+def same(a, b):
+    if a is None or b is None:
+        return a is None and b is None
+    return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "airdrop"))
+    ap.add_argument("--campaign", default=os.path.join(ROOT, "campaigns", "traction-sweep.toml"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "target", "interop-out"))
+    args = ap.parse_args()
+
+    shutil.rmtree(args.out, ignore_errors=True)
+    r = subprocess.run([args.bin, "run", args.campaign, "--out", args.out, "--quiet"],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        fail(f"engine exited {r.returncode}: {r.stderr}")
+    manifests = glob.glob(os.path.join(args.out, "manifest-*.json"))
+    if len(manifests) != 1:
+        fail(f"expected one manifest, found {manifests}")
+    with open(manifests[0]) as f:
+        m = json.load(f)
+    if not m["complete"]:
+        fail("the campaign is not complete")
+    engine_count = m["rows"]
+    ls = m["line_sail"]
+    engine_avg = ls["hits"] / ls["known"] if ls["known"] else None
+    pattern = os.path.join(args.out, "*.parquet")
+
+    con = duckdb.connect()
+    count, avg = con.execute(
+        f"SELECT count(*), avg(line_sail::INT) FROM '{pattern}'").fetchone()
+    if count != engine_count or not same(avg, engine_avg):
+        fail(f"DuckDB count/avg {count}/{avg} vs engine {engine_count}/{engine_avg}")
+
+    df = pl.read_parquet(pattern)
+    pl_count = df.height
+    pl_avg = df.select(pl.col("line_sail").cast(pl.Int32).mean()).item()
+    if pl_count != engine_count or not same(pl_avg, engine_avg):
+        fail(f"polars count/avg {pl_count}/{pl_avg} vs engine {engine_count}/{engine_avg}")
+
+    # Status counts agree too.
+    duck_status = dict(con.execute(
+        f"SELECT status, count(*) FROM '{pattern}' GROUP BY status").fetchall())
+    if duck_status != m["status_counts"]:
+        fail(f"status counts: DuckDB {duck_status} vs engine {m['status_counts']}")
+
+    # Column types.
+    described = con.execute(f"DESCRIBE SELECT * FROM '{pattern}'").fetchall()
+    dispersed = set(p.replace(".", "_") for p in m["dispersed"])
+    for name, ty, *_ in described:
+        want = expected_type(name, dispersed)
+        if ty != want:
+            fail(f"DuckDB column {name} is {ty}, expected {want}")
+    pl_want = {"BIGINT": pl.Int64, "UBIGINT": pl.UInt64, "VARCHAR": pl.String,
+               "BOOLEAN": pl.Boolean, "DOUBLE": pl.Float64, "DOUBLE[]": pl.List(pl.Float64)}
+    for name, dtype in df.schema.items():
+        want = pl_want[expected_type(name, dispersed)]
+        if dtype != want:
+            fail(f"polars column {name} is {dtype}, expected {want}")
+    # Unique run_ids 0..runs-1.
+    ids = con.execute(f"SELECT min(run_id), max(run_id), count(DISTINCT run_id) FROM '{pattern}'").fetchone()
+    if ids != (0, m["runs"] - 1, m["runs"]):
+        fail(f"run_ids {ids} for {m['runs']} runs")
+    # File metadata: the spec hash and schema version are readable by a client.
+    first = sorted(glob.glob(pattern))[0]
+    kv = {k.decode() if isinstance(k, bytes) else k: v.decode() if isinstance(v, bytes) else v
+          for _, k, v in con.execute(f"SELECT * FROM parquet_kv_metadata('{first}')").fetchall()}
+    if kv.get("airdrop.spec_hash") != m["spec_hash"] or kv.get("airdrop.schema_version") != "1":
+        fail(f"file metadata of {first}: {sorted(kv)}")
+
+
+if __name__ == "__main__":
+    main()
+    print("interop check ok: DuckDB and polars agree with the engine's summary; column types are natural")
