@@ -12,7 +12,11 @@ use campaign_common::*;
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
 
 fn airdrop(args: &[&str], cwd: &Path) -> std::process::Output {
-    Command::new(BIN).args(args).current_dir(cwd).output().unwrap()
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -29,27 +33,43 @@ fn invalid_specs_exit_2_before_any_run() {
             vec!["bay.friction", "sigma must be > 0"],
         ),
         (
-            good.replace("\"wind.gust_max_mps\" = { dist = \"uniform\", low = 0.0, high = 10.0 }",
-                         "\"wind.gust_max_mps\" = { dist = \"normal\", mean = 5.0, sigma = 2.0 }"),
+            good.replace(
+                "\"wind.gust_max_mps\" = { dist = \"uniform\", low = 0.0, high = 10.0 }",
+                "\"wind.gust_max_mps\" = { dist = \"normal\", mean = 5.0, sigma = 2.0 }",
+            ),
             vec!["wind.gust_max_mps", "unbounded below", "must be >= 0"],
         ),
         (
             good.replace("weights = [1.0, 2.0, 1.0]", "weights = [0.0, 0.0, 0.0]"),
             vec!["payload.cg_factor", "positive"],
         ),
-        (good.replace("sampler = \"lhs\"", "sampler = \"halton\""), vec!["unknown variant"]),
+        (
+            good.replace("sampler = \"lhs\"", "sampler = \"halton\""),
+            vec!["unknown variant"],
+        ),
     ];
     for (i, (text, needles)) in cases.iter().enumerate() {
         let spec = base.join(format!("bad{i}.toml"));
         std::fs::write(&spec, text).unwrap();
         let out_dir = base.join(format!("out{i}"));
-        let o = airdrop(&["run", spec.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], &base);
+        let o = airdrop(
+            &[
+                "run",
+                spec.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+            &base,
+        );
         assert_eq!(o.status.code(), Some(2), "case {i}");
         let err = String::from_utf8_lossy(&o.stderr);
         for n in needles {
             assert!(err.contains(n), "case {i}: {n:?} not in {err}");
         }
-        assert!(!out_dir.exists(), "case {i}: nothing is written before the inputs are accepted");
+        assert!(
+            !out_dir.exists(),
+            "case {i}: nothing is written before the inputs are accepted"
+        );
     }
     for bad in [["--shard", "4/3"], ["--shard", "x"], ["--threads", "0"]] {
         let spec = base.join("good.toml");
@@ -67,7 +87,10 @@ fn dry_run_writes_only_the_sampled_inputs() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dir = base.join("out").join("heavy-cargo-dispersion-dry-run");
     let files = parquet_files(&dir);
-    assert!(!files.is_empty() && files.iter().all(|f| f.starts_with("inputs-")), "{files:?}");
+    assert!(
+        !files.is_empty() && files.iter().all(|f| f.starts_with("inputs-")),
+        "{files:?}"
+    );
     let (names, rows) = read_dir_table(&dir);
     let spec = CampaignSpec::builtin().unwrap();
     assert_eq!(rows.len() as u64, spec.runs);
@@ -86,11 +109,27 @@ fn rerun_reproduces_the_recorded_row() {
     let spec = base.join("spec.toml");
     std::fs::write(&spec, heavy_spec_text("cli-rerun", 6, "sobol", 4)).unwrap();
     let dir = base.join("out");
-    let o = airdrop(&["run", spec.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"], &base);
+    let o = airdrop(
+        &[
+            "run",
+            spec.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ],
+        &base,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let trace = base.join("trace.parquet");
     let o = airdrop(
-        &["rerun", dir.to_str().unwrap(), "4", "--json", "--trace", trace.to_str().unwrap()],
+        &[
+            "rerun",
+            dir.to_str().unwrap(),
+            "4",
+            "--json",
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
         &base,
     );
     let err = String::from_utf8_lossy(&o.stderr);
@@ -132,7 +171,14 @@ fn rerun_reproduces_the_recorded_row() {
         r.summary.status = Some("tampered".into());
     }
     std::fs::remove_file(&part).unwrap();
-    airdrop_mc::campaign::output::write_part(&dir, &s, airdrop_mc::campaign::Kind::Runs, airdrop_mc::campaign::Shard::WHOLE, &mut rows).unwrap();
+    airdrop_mc::campaign::output::write_part(
+        &dir,
+        &s,
+        airdrop_mc::campaign::Kind::Runs,
+        airdrop_mc::campaign::Shard::WHOLE,
+        &mut rows,
+    )
+    .unwrap();
     let o = airdrop(&["rerun", dir.to_str().unwrap(), "4"], &base);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("differs"));
@@ -145,7 +191,8 @@ fn shipped_campaigns_are_valid() {
         ("missile-line-sail-dispersion.toml", 3),
         ("traction-sweep.toml", 1),
     ] {
-        let s = CampaignSpec::from_file(&campaigns_dir().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let s = CampaignSpec::from_file(&campaigns_dir().join(file))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
         assert!(s.dims.len() >= min_dims, "{file}");
         if file == "traction-sweep.toml" {
             assert_eq!(s.runs, 40);
@@ -156,7 +203,8 @@ fn shipped_campaigns_are_valid() {
             assert_eq!(x[0], 4.0);
         }
     }
-    let heavy = CampaignSpec::from_file(&campaigns_dir().join("heavy-cargo-dispersion.toml")).unwrap();
+    let heavy =
+        CampaignSpec::from_file(&campaigns_dir().join("heavy-cargo-dispersion.toml")).unwrap();
     for p in [
         "extraction.traction_ratio",
         "bay.friction",
@@ -165,7 +213,10 @@ fn shipped_campaigns_are_valid() {
         "wind.gust_max_mps",
         "wind.random_max_mps",
     ] {
-        assert!(heavy.dims.iter().any(|d| d.path == p), "heavy-cargo dispersion lacks {p}");
+        assert!(
+            heavy.dims.iter().any(|d| d.path == p),
+            "heavy-cargo dispersion lacks {p}"
+        );
     }
     // The built-in default is that file.
     assert_eq!(CampaignSpec::builtin().unwrap().hash, heavy.hash);

@@ -31,14 +31,20 @@ impl Engine for Synthetic {
             status_change_times_s: vec![0.0, k, k + mu],
             departure_time_s: Some(1.0 / k + (seed % 1000) as f64 * 1e-6),
             danger_clearance_m: Some(k - 0.3),
-            line_sail: (seed % 5 != 0).then_some(seed % 3 == 0),
+            line_sail: (!seed.is_multiple_of(5)).then_some(seed.is_multiple_of(3)),
             peak_line_tension_n: Some(1e5 * mu),
             ..Summary::default()
         }
     }
 }
 
-fn run_dir(spec: &CampaignSpec, name: &str, threads: usize, shards: u64, engine: &dyn Engine) -> (usize, String) {
+fn run_dir(
+    spec: &CampaignSpec,
+    name: &str,
+    threads: usize,
+    shards: u64,
+    engine: &dyn Engine,
+) -> (usize, String) {
     let dir = fresh_dir(name);
     for k in 1..=shards {
         let mut o = Options::new(&dir);
@@ -87,7 +93,11 @@ fn rows_hold_the_sampled_inputs_and_seed() {
     let (names, rows) = read_dir_table(&dir);
     let sampler = s.sampler();
     for f in airdrop_mc::summary::SUMMARY_FIELDS {
-        assert!(names.iter().any(|n| n == f.name), "missing column {}", f.name);
+        assert!(
+            names.iter().any(|n| n == f.name),
+            "missing column {}",
+            f.name
+        );
     }
     assert_eq!(&names[..4], &["run_id", "seed", "status", "error"]);
     for r in &rows {

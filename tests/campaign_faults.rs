@@ -47,7 +47,9 @@ fn failed_runs_get_their_rows_and_the_campaign_goes_on() {
     let col = |n: &str| names.iter().position(|x| x == n).unwrap();
     let mut refused = 0;
     for row in &rows {
-        let Cell::I64(id) = row[col("run_id")] else { panic!() };
+        let Cell::I64(id) = row[col("run_id")] else {
+            panic!()
+        };
         let mu = row[col("bay_friction")].f64().unwrap();
         let err = match &row[col("error")] {
             Cell::Str(e) => e.clone(),
@@ -56,13 +58,22 @@ fn failed_runs_get_their_rows_and_the_campaign_goes_on() {
         if mu > 0.09 {
             refused += 1;
             assert_eq!(row[col("status")], Cell::Str("failed".into()));
-            assert!(err.contains("bay.friction") && err.contains("<= 0.09"), "{err}");
+            assert!(
+                err.contains("bay.friction") && err.contains("<= 0.09"),
+                "{err}"
+            );
         } else if id == 5 {
             assert_eq!(row[col("status")], Cell::Str("failed".into()));
-            assert!(err.contains("panic") && err.contains("synthetic bug"), "{err}");
+            assert!(
+                err.contains("panic") && err.contains("synthetic bug"),
+                "{err}"
+            );
         }
     }
-    assert!(refused > 0 && refused < 30, "the hook refuses some draws: {refused}");
+    assert!(
+        refused > 0 && refused < 30,
+        "the hook refuses some draws: {refused}"
+    );
     assert_eq!(r.stats.rows, 30);
     assert_eq!(r.stats.status_counts.values().sum::<u64>(), 30);
 }
@@ -79,7 +90,10 @@ fn disk_full_stops_cleanly_and_resume_finishes() {
     let e = run_campaign(&s, &o, &Physics).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, CampaignError::Io(_)), "{msg}");
-    assert!(msg.contains("No space left") && msg.contains(&dir.display().to_string()), "{msg}");
+    assert!(
+        msg.contains("No space left") && msg.contains(&dir.display().to_string()),
+        "{msg}"
+    );
     assert!(msg.contains("--resume"), "{msg}");
     // What was written stays readable: two whole parts.
     let (_, rows) = read_dir_table(&dir);
@@ -123,7 +137,10 @@ fn shards_share_a_directory_but_not_a_shard() {
     run_campaign(&s, &o1, &Physics).unwrap();
     // ... but shard 2/3 again without --resume is refused, and the unsharded run too.
     o.fail_writing_part = None;
-    assert!(matches!(run_campaign(&s, &o, &Physics), Err(CampaignError::Refused(_))));
+    assert!(matches!(
+        run_campaign(&s, &o, &Physics),
+        Err(CampaignError::Refused(_))
+    ));
     assert!(matches!(
         run_campaign(&s, &Options::new(&dir), &Physics),
         Err(CampaignError::Refused(_))
@@ -163,5 +180,8 @@ fn unwritable_directory_is_a_clear_error() {
     std::fs::write(&file, b"x").unwrap();
     let e = run_campaign(&s, &Options::new(file.join("sub")), &Physics).unwrap_err();
     assert!(matches!(e, CampaignError::Io(_)));
-    assert!(e.to_string().contains("cannot create the output directory"), "{e}");
+    assert!(
+        e.to_string().contains("cannot create the output directory"),
+        "{e}"
+    );
 }

@@ -22,7 +22,15 @@ fn write_spec(dir: &Path) -> std::path::PathBuf {
 
 fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     Command::new(BIN)
-        .args(["run", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"])
+        .args([
+            "run",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "2",
+        ])
         .args(extra)
         .output()
         .unwrap()
@@ -31,7 +39,15 @@ fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 /// Start a slowed campaign and SIGKILL it once at least `min_parts` parts are visible.
 fn start_and_kill(spec: &Path, out: &Path, extra: &[&str], min_parts: usize) {
     let mut child = Command::new(BIN)
-        .args(["run", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"])
+        .args([
+            "run",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "2",
+        ])
         .args(extra)
         .env("AIRDROP_TEST_RUN_DELAY_MS", "20")
         .stdout(Stdio::null())
@@ -41,7 +57,10 @@ fn start_and_kill(spec: &Path, out: &Path, extra: &[&str], min_parts: usize) {
     let t0 = Instant::now();
     while parquet_files(out).len() < min_parts {
         assert!(t0.elapsed() < Duration::from_secs(120), "no parts appeared");
-        assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().unwrap(); // SIGKILL on Unix
@@ -55,17 +74,28 @@ fn kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
     let spec = write_spec(&base);
     let reference = base.join("reference");
     let out = run(&spec, &reference, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (n, want) = table_hash(&reference);
     assert_eq!(n as u64, RUNS);
 
     let dir = base.join("killed");
     start_and_kill(&spec, &dir, &[], 2);
     let (rows_after_kill, _) = table_hash(&dir); // every visible part is complete and readable
-    assert!((rows_after_kill as u64) < RUNS, "the kill landed mid-campaign");
+    assert!(
+        (rows_after_kill as u64) < RUNS,
+        "the kill landed mid-campaign"
+    );
 
     // A leftover temporary file of a killed writer, as a kill during a write leaves it.
-    let hash8 = parquet_files(&dir)[0].split('-').nth(1).unwrap().to_string();
+    let hash8 = parquet_files(&dir)[0]
+        .split('-')
+        .nth(1)
+        .unwrap()
+        .to_string();
     let stray = dir.join(format!("part-{hash8}-s1of1-0000000059.parquet.tmp-999999"));
     std::fs::write(&stray, b"partial").unwrap();
 
@@ -73,12 +103,19 @@ fn kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
     let out = run(&spec, &dir, &[]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(&dir.display().to_string()) && err.contains("--resume"), "{err}");
+    assert!(
+        err.contains(&dir.display().to_string()) && err.contains("--resume"),
+        "{err}"
+    );
 
     // Resume, kill again, resume to the end.
     start_and_kill(&spec, &dir, &["--resume"], parquet_files(&dir).len() + 1);
     let out = run(&spec, &dir, &["--resume"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(!stray.exists(), "the stray temporary file was removed");
     assert_eq!(run_ids(&dir), (0..RUNS as i64).collect::<Vec<_>>());
     assert_eq!(table_hash(&dir), (RUNS as usize, want));
@@ -95,7 +132,12 @@ fn main_job_default_directory_reruns_cleanly() {
     assert!(run(&spec, &dir, &[]).status.success());
     let files = parquet_files(&dir);
     let out = Command::new(BIN)
-        .args(["run", spec.to_str().unwrap(), "--out", dir.to_str().unwrap()])
+        .args([
+            "run",
+            spec.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success());

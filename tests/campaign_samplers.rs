@@ -18,13 +18,39 @@ const N: u64 = 4096;
 
 fn dists() -> Vec<Distribution> {
     vec![
-        Distribution::Uniform { low: -2.0, high: 3.0 },
-        Distribution::Normal { mean: 10.0, sigma: 2.0 },
-        Distribution::TruncatedNormal { mean: 0.08, sigma: 0.015, low: Some(0.05), high: Some(0.1) },
-        Distribution::TruncatedNormal { mean: 1.0, sigma: 1.0, low: Some(2.5), high: None },
-        Distribution::Lognormal { mu: 9.66, sigma: 0.3 },
-        Distribution::Triangular { low: 0.1, mode: 0.11, high: 0.14 },
-        Distribution::Choice { values: vec![0.45, 0.467, 0.48], weights: Some(vec![1.0, 2.0, 1.0]) },
+        Distribution::Uniform {
+            low: -2.0,
+            high: 3.0,
+        },
+        Distribution::Normal {
+            mean: 10.0,
+            sigma: 2.0,
+        },
+        Distribution::TruncatedNormal {
+            mean: 0.08,
+            sigma: 0.015,
+            low: Some(0.05),
+            high: Some(0.1),
+        },
+        Distribution::TruncatedNormal {
+            mean: 1.0,
+            sigma: 1.0,
+            low: Some(2.5),
+            high: None,
+        },
+        Distribution::Lognormal {
+            mu: 9.66,
+            sigma: 0.3,
+        },
+        Distribution::Triangular {
+            low: 0.1,
+            mode: 0.11,
+            high: 0.14,
+        },
+        Distribution::Choice {
+            values: vec![0.45, 0.467, 0.48],
+            weights: Some(vec![1.0, 2.0, 1.0]),
+        },
         Distribution::Fixed { value: 1200.0 },
     ]
 }
@@ -65,16 +91,25 @@ fn moments_and_bounds_under_every_sampler() {
         for (d, xs) in columns(&s, ds.len()).iter().enumerate() {
             let tag = format!("{kind:?} scramble={scramble} {}", ds[d].describe());
             let (lo, hi) = ds[d].support();
-            assert!(xs.iter().all(|x| x.is_finite() && *x >= lo && *x <= hi), "{tag}: bounds");
+            assert!(
+                xs.iter().all(|x| x.is_finite() && *x >= lo && *x <= hi),
+                "{tag}: bounds"
+            );
             if let Distribution::Choice { values, weights } = &ds[d] {
                 let w = weights.clone().unwrap();
                 let total: f64 = w.iter().sum();
-                assert!(xs.iter().all(|x| values.contains(x)), "{tag}: only the values");
+                assert!(
+                    xs.iter().all(|x| values.contains(x)),
+                    "{tag}: only the values"
+                );
                 for (v, wi) in values.iter().zip(&w) {
                     let p = wi / total;
                     let freq = xs.iter().filter(|x| *x == v).count() as f64 / n;
                     let tol = 5.0 * f * (p * (1.0 - p) / n).sqrt();
-                    assert!((freq - p).abs() <= tol, "{tag}: P({v}) {freq} vs {p} (tol {tol})");
+                    assert!(
+                        (freq - p).abs() <= tol,
+                        "{tag}: P({v}) {freq} vs {p} (tol {tol})"
+                    );
                 }
                 continue;
             }
@@ -87,9 +122,15 @@ fn moments_and_bounds_under_every_sampler() {
                 continue;
             }
             let tol_mean = 5.0 * f * (var / n).sqrt();
-            assert!((mean - mu).abs() <= tol_mean, "{tag}: mean {mean} vs {mu} (tol {tol_mean})");
+            assert!(
+                (mean - mu).abs() <= tol_mean,
+                "{tag}: mean {mean} vs {mu} (tol {tol_mean})"
+            );
             let tol_var = 5.0 * f * ((m4 - s2 * s2).max(0.0) / n).sqrt();
-            assert!((s2 - var).abs() <= tol_var, "{tag}: var {s2} vs {var} (tol {tol_var})");
+            assert!(
+                (s2 - var).abs() <= tol_var,
+                "{tag}: var {s2} vs {var} (tol {tol_var})"
+            );
         }
     }
 }
@@ -98,8 +139,17 @@ fn moments_and_bounds_under_every_sampler() {
 /// density (an independent formulation); tolerance: Simpson's h^4 error at 20000 panels.
 #[test]
 fn truncated_normal_moments_match_integration() {
-    for (mean, sigma, low, high) in [(0.08, 0.015, 0.05, 0.1), (1.0, 1.0, 2.5, 12.0), (0.0, 2.0, -1.0, 5.0)] {
-        let d = Distribution::TruncatedNormal { mean, sigma, low: Some(low), high: Some(high) };
+    for (mean, sigma, low, high) in [
+        (0.08, 0.015, 0.05, 0.1),
+        (1.0, 1.0, 2.5, 12.0),
+        (0.0, 2.0, -1.0, 5.0),
+    ] {
+        let d = Distribution::TruncatedNormal {
+            mean,
+            sigma,
+            low: Some(low),
+            high: Some(high),
+        };
         let (m, v) = d.moments().unwrap();
         let k = 20000;
         let h = (high - low) / k as f64;
@@ -122,7 +172,13 @@ fn truncated_normal_moments_match_integration() {
 
 #[test]
 fn lhs_strata_each_hit_once() {
-    let ds = vec![Distribution::Uniform { low: 0.0, high: 1.0 }; 4];
+    let ds = vec![
+        Distribution::Uniform {
+            low: 0.0,
+            high: 1.0
+        };
+        4
+    ];
     for n in [1u64, 2, 7, 64, 1000, 4097] {
         for seed in [0u64, 99] {
             let s = Sampler::new(SamplerKind::Lhs, n, seed, false, ds.clone());
@@ -154,7 +210,13 @@ fn lhs_strata_each_hit_once() {
 
 #[test]
 fn sobol_points_are_balanced() {
-    let ds = vec![Distribution::Uniform { low: 0.0, high: 1.0 }; 6];
+    let ds = vec![
+        Distribution::Uniform {
+            low: 0.0,
+            high: 1.0
+        };
+        6
+    ];
     let m = 10u32;
     let n = 1u64 << m;
     for scramble in [true, false] {
@@ -173,7 +235,10 @@ fn sobol_points_are_balanced() {
                 for p in &pts[..nk] {
                     hits[(p[d] * nk as f64) as usize] += 1;
                 }
-                assert!(hits.iter().all(|c| *c == 1), "scramble {scramble} k {k} dim {d}");
+                assert!(
+                    hits.iter().all(|c| *c == 1),
+                    "scramble {scramble} k {k} dim {d}"
+                );
             }
         }
         // The first two coordinates form a (0, m, 2)-net: one point per elementary box.
@@ -185,7 +250,10 @@ fn sobol_points_are_balanced() {
                 let j = (p[1] * (1u64 << b) as f64) as usize;
                 hits[(i << b) | j] += 1;
             }
-            assert!(hits.iter().all(|c| *c == 1), "scramble {scramble}: boxes 2^{a} x 2^{b}");
+            assert!(
+                hits.iter().all(|c| *c == 1),
+                "scramble {scramble}: boxes 2^{a} x 2^{b}"
+            );
         }
     }
     // Scrambling depends on the campaign seed; plain Sobol does not.
@@ -199,8 +267,15 @@ fn sobol_points_are_balanced() {
 #[test]
 fn grid_is_the_full_factorial_first_axis_slowest() {
     let ds = vec![
-        Distribution::Linspace { start: 0.1, stop: 4.0, num: 40 },
-        Distribution::Choice { values: vec![1.0, 2.0, 3.0], weights: None },
+        Distribution::Linspace {
+            start: 0.1,
+            stop: 4.0,
+            num: 40,
+        },
+        Distribution::Choice {
+            values: vec![1.0, 2.0, 3.0],
+            weights: None,
+        },
         Distribution::Fixed { value: 7.0 },
     ];
     let s = Sampler::new(SamplerKind::Grid, 120, 0, false, ds.clone());
@@ -209,7 +284,10 @@ fn grid_is_the_full_factorial_first_axis_slowest() {
     for id in 0..120 {
         s.inputs(id, &mut x);
         assert_eq!(x[2], 7.0);
-        assert!(seen.insert((x[0].to_bits(), x[1].to_bits())), "duplicate at {id}");
+        assert!(
+            seen.insert((x[0].to_bits(), x[1].to_bits())),
+            "duplicate at {id}"
+        );
         if id == 0 {
             assert_eq!(&x[..2], &[0.1, 1.0]);
         }

@@ -150,7 +150,7 @@ impl Distribution {
                 let a = low.map_or(f64::NEG_INFINITY, |l| (l - mean) / sigma);
                 let b = high.map_or(f64::INFINITY, |h| (h - mean) / sigma);
                 let mass = interval_mass(a, b);
-                if !(mass > 0.0) {
+                if mass.is_nan() || mass <= 0.0 {
                     return bad("the interval [low, high] holds no probability mass of the normal");
                 }
             }
@@ -229,9 +229,11 @@ impl Distribution {
                 }
             }
             Distribution::Choice { values, .. } => values.iter().map(|v| (*v, Attained)).collect(),
-            Distribution::Linspace { .. } => {
-                self.grid_values().into_iter().map(|v| (v, Attained)).collect()
-            }
+            Distribution::Linspace { .. } => self
+                .grid_values()
+                .into_iter()
+                .map(|v| (v, Attained))
+                .collect(),
         }
     }
 
@@ -277,7 +279,10 @@ impl Distribution {
                 let b = high.map_or(f64::INFINITY, |h| (h - mean) / sigma);
                 let x = mean + sigma * truncated_standard_quantile(a, b, u);
                 // Only rounding can leave the interval (by an ulp); this is not clipping.
-                x.clamp(low.unwrap_or(f64::NEG_INFINITY), high.unwrap_or(f64::INFINITY))
+                x.clamp(
+                    low.unwrap_or(f64::NEG_INFINITY),
+                    high.unwrap_or(f64::INFINITY),
+                )
             }
             Distribution::Lognormal { mu, sigma } => (mu + sigma * normal_quantile(u)).exp(),
             Distribution::Triangular { low, mode, high } => {
@@ -322,7 +327,9 @@ impl Distribution {
     pub fn moments(&self) -> Option<(f64, f64)> {
         Some(match self {
             Distribution::Fixed { value } => (*value, 0.0),
-            Distribution::Uniform { low, high } => ((low + high) / 2.0, (high - low).powi(2) / 12.0),
+            Distribution::Uniform { low, high } => {
+                ((low + high) / 2.0, (high - low).powi(2) / 12.0)
+            }
             Distribution::Normal { mean, sigma } => (*mean, sigma * sigma),
             Distribution::TruncatedNormal {
                 mean,
@@ -345,7 +352,10 @@ impl Distribution {
             }
             Distribution::Lognormal { mu, sigma } => {
                 let s2 = sigma * sigma;
-                ((mu + s2 / 2.0).exp(), (s2.exp() - 1.0) * (2.0 * mu + s2).exp())
+                (
+                    (mu + s2 / 2.0).exp(),
+                    (s2.exp() - 1.0) * (2.0 * mu + s2).exp(),
+                )
             }
             Distribution::Triangular { low, mode, high } => {
                 let (a, c, b) = (*low, *mode, *high);
@@ -358,8 +368,12 @@ impl Distribution {
                 let w: Vec<f64> = weights.clone().unwrap_or_else(|| vec![1.0; values.len()]);
                 let total: f64 = w.iter().sum();
                 let m: f64 = values.iter().zip(&w).map(|(v, w)| v * w).sum::<f64>() / total;
-                let v: f64 =
-                    values.iter().zip(&w).map(|(x, w)| w * (x - m).powi(2)).sum::<f64>() / total;
+                let v: f64 = values
+                    .iter()
+                    .zip(&w)
+                    .map(|(x, w)| w * (x - m).powi(2))
+                    .sum::<f64>()
+                    / total;
                 (m, v)
             }
             Distribution::Linspace { .. } => return None,
@@ -495,14 +509,12 @@ fn normal_isf(q: f64) -> f64 {
 /// keeps precision (so bounds many sigma out still sample correctly).
 pub fn truncated_standard_quantile(a: f64, b: f64, u: f64) -> f64 {
     if a >= 0.0 {
+        // Both bounds in the upper tail: work with 1 - Phi, which keeps precision there.
         let qa = normal_sf(a);
         let qb = normal_sf(b);
         normal_isf(qa - u * (qa - qb))
-    } else if b <= 0.0 {
-        let pa = normal_cdf(a);
-        let pb = normal_cdf(b);
-        normal_quantile(pa + u * (pb - pa))
     } else {
+        // Phi itself is precise in the lower tail and in the middle.
         let pa = normal_cdf(a);
         let pb = normal_cdf(b);
         normal_quantile(pa + u * (pb - pa))
@@ -518,14 +530,20 @@ mod tests {
     /// own rounding) relative in the tail that holds the value.
     #[test]
     fn normal_quantile_inverts_the_cdf() {
-        let mut ps = vec![1e-300, 1e-200, 1e-100, 1e-50, 1e-20, 1e-10, 1e-5, 0.01, 0.02425];
+        let mut ps = vec![
+            1e-300, 1e-200, 1e-100, 1e-50, 1e-20, 1e-10, 1e-5, 0.01, 0.02425,
+        ];
         for i in 1..100 {
             ps.push(i as f64 / 100.0);
         }
         ps.extend([0.999, 1.0 - 1e-10]);
         for p in ps {
             let x = normal_quantile(p);
-            let back = if x <= 0.0 { normal_cdf(x) } else { 1.0 - normal_sf(x) };
+            let back = if x <= 0.0 {
+                normal_cdf(x)
+            } else {
+                1.0 - normal_sf(x)
+            };
             let rel = if x <= 0.0 {
                 (back - p).abs() / p
             } else {

@@ -12,8 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{
-    Array, BooleanArray, Float64Array, Int64Array, ListArray, RecordBatch, StringArray,
-    UInt64Array,
+    Array, BooleanArray, Float64Array, Int64Array, ListArray, RecordBatch, StringArray, UInt64Array,
 };
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
@@ -328,7 +327,8 @@ pub fn sync_dir(dir: &Path) {
 
 /// Key-value metadata of a Parquet file.
 pub fn read_metadata(path: &Path) -> io::Result<HashMap<String, String>> {
-    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
     let mut out = HashMap::new();
     if let Some(kv) = b.metadata().file_metadata().key_value_metadata() {
         for e in kv {
@@ -340,7 +340,8 @@ pub fn read_metadata(path: &Path) -> io::Result<HashMap<String, String>> {
 
 /// The run_id column of a part (only that column is decoded).
 pub fn read_run_ids(path: &Path) -> io::Result<Vec<u64>> {
-    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
     let idx = b
         .schema()
         .index_of("run_id")
@@ -383,8 +384,14 @@ impl Cell {
 
 /// All rows of a part: column names and cells.
 pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
-    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
-    let names: Vec<String> = b.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let names: Vec<String> = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
     let reader = b.build().map_err(io::Error::other)?;
     let mut rows = Vec::new();
     for batch in reader {
@@ -451,7 +458,11 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
         .collect();
     entries.sort();
     for p in entries {
-        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string();
+        let name = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_string();
         if name.contains(".tmp-") {
             out.tmp.push(p);
         } else if name.ends_with(".parquet") {
@@ -526,13 +537,17 @@ pub fn accumulate_stats(
     path: &Path,
     stats: &mut crate::campaign::stats::CampaignStats,
 ) -> io::Result<u64> {
-    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
     let schema = b.schema().clone();
     let want: Vec<&str> = ["status", "line_sail", "danger_clearance_m"]
         .into_iter()
         .chain(crate::campaign::stats::MAIN_METRICS.iter().copied())
         .collect();
-    let mut idx: Vec<usize> = want.iter().filter_map(|n| schema.index_of(n).ok()).collect();
+    let mut idx: Vec<usize> = want
+        .iter()
+        .filter_map(|n| schema.index_of(n).ok())
+        .collect();
     idx.sort();
     idx.dedup();
     let mask = ProjectionMask::roots(b.parquet_schema(), idx);
@@ -544,7 +559,10 @@ pub fn accumulate_stats(
         stats.rows += batch.num_rows() as u64;
         let col = |name: &str| batch.column_by_name(name).cloned();
         if let Some(c) = col("status") {
-            let a = c.as_any().downcast_ref::<StringArray>().map(|a| a.to_owned());
+            let a = c
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .map(|a| a.to_owned());
             if let Some(a) = a {
                 for i in 0..a.len() {
                     let k = if a.is_null(i) { "(null)" } else { a.value(i) };
@@ -555,9 +573,7 @@ pub fn accumulate_stats(
         if let Some(c) = col("line_sail") {
             if let Some(a) = c.as_any().downcast_ref::<BooleanArray>() {
                 for i in 0..a.len() {
-                    stats
-                        .line_sail
-                        .add((!a.is_null(i)).then(|| a.value(i)));
+                    stats.line_sail.add((!a.is_null(i)).then(|| a.value(i)));
                 }
             }
         }

@@ -87,7 +87,9 @@ thread_local! {
 pub fn evaluate_guarded(engine: &dyn Engine, scenario: &Scenario, seed: u64) -> Summary {
     WORKSPACE.with(|ws| {
         let mut ws = ws.borrow_mut();
-        match catch_unwind(AssertUnwindSafe(|| engine.evaluate(scenario, seed, &mut ws))) {
+        match catch_unwind(AssertUnwindSafe(|| {
+            engine.evaluate(scenario, seed, &mut ws)
+        })) {
             Ok(s) => s,
             Err(p) => {
                 // The workspace may be half-updated: start the next run from a fresh one.
@@ -212,19 +214,30 @@ impl Report {
             self.dir.display()
         );
         if self.was_complete {
-            title.push_str("\nalready complete: nothing to run (the rows are identical whatever the run)");
+            title.push_str(
+                "\nalready complete: nothing to run (the rows are identical whatever the run)",
+            );
         } else {
             let secs = self.elapsed.as_secs_f64();
             title.push_str(&format!(
                 "\nran {} runs in {:.1} s ({:.1} runs/s); {} were already done",
                 self.ran,
                 secs,
-                if secs > 0.0 { self.ran as f64 / secs } else { 0.0 },
+                if secs > 0.0 {
+                    self.ran as f64 / secs
+                } else {
+                    0.0
+                },
                 self.already_done
             ));
         }
         if self.kind == Kind::Inputs {
-            let refused = self.stats.status_counts.get("refused").copied().unwrap_or(0);
+            let refused = self
+                .stats
+                .status_counts
+                .get("refused")
+                .copied()
+                .unwrap_or(0);
             return format!(
                 "{title}\nsampled {} runs; {} draws refused by the model (see the error column)\n",
                 self.stats.rows, refused
@@ -315,9 +328,8 @@ fn scan(
                 ),
             ));
         }
-        let md = read_metadata(path).map_err(|e| {
-            CampaignError::Io(format!("reading {}: {e}", path.display()))
-        })?;
+        let md = read_metadata(path)
+            .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
         if md.get("airdrop.spec_hash").map(String::as_str) != Some(spec.hash.as_str()) {
             return Err(refuse(
                 dir,
@@ -328,7 +340,10 @@ fn scan(
                 ),
             ));
         }
-        let version = md.get("airdrop.engine_version").cloned().unwrap_or_default();
+        let version = md
+            .get("airdrop.engine_version")
+            .cloned()
+            .unwrap_or_default();
         if version != ENGINE_VERSION {
             return Err(refuse(
                 dir,
@@ -373,7 +388,11 @@ fn scan(
     // Temporary files of this shard are leftovers of a killed writer (we hold the shard lock).
     let own = format!("{}-{}-{}-", kind.prefix(), spec.hash8(), shard.tag());
     let own_manifest = manifest_path(dir, spec, kind, shard);
-    let own_manifest = own_manifest.file_name().unwrap().to_string_lossy().to_string();
+    let own_manifest = own_manifest
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .to_string();
     for t in &listing.tmp {
         let name = t.file_name().unwrap().to_string_lossy();
         if name.starts_with(&own) || name.starts_with(&own_manifest) {
@@ -436,7 +455,11 @@ fn shard_stats(parts: &[(PathBuf, u64)], kind: Kind) -> Result<CampaignStats, Ca
                 let err = names.iter().position(|n| n == "error").unwrap_or(0);
                 for r in rows {
                     stats.rows += 1;
-                    let k = if r[err] == output::Cell::Null { "accepted" } else { "refused" };
+                    let k = if r[err] == output::Cell::Null {
+                        "accepted"
+                    } else {
+                        "refused"
+                    };
                     *stats.status_counts.entry(k.to_string()).or_insert(0) += 1;
                 }
             }
@@ -453,7 +476,11 @@ pub fn run_campaign(
 ) -> Result<Report, CampaignError> {
     let start = Instant::now();
     let dir = &opts.out_dir;
-    let kind = if opts.dry_run { Kind::Inputs } else { Kind::Runs };
+    let kind = if opts.dry_run {
+        Kind::Inputs
+    } else {
+        Kind::Runs
+    };
     let shard = opts.shard;
     std::fs::create_dir_all(dir).map_err(|e| {
         CampaignError::Io(format!(

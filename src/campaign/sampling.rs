@@ -155,9 +155,9 @@ impl Sampler {
 
     /// Number of points of a grid (product of the axis lengths).
     pub fn grid_size(dists: &[Distribution]) -> Option<u64> {
-        dists.iter().try_fold(1u64, |acc, d| {
-            acc.checked_mul(d.grid_values().len() as u64)
-        })
+        dists
+            .iter()
+            .try_fold(1u64, |acc, d| acc.checked_mul(d.grid_values().len() as u64))
     }
 }
 
@@ -254,7 +254,11 @@ fn sobol_directions() -> &'static Vec<[u32; 32]> {
             }
             out.push(v);
         }
-        assert_eq!(out.len(), SOBOL_MAX_DIMS, "the embedded table has 256 dimensions");
+        assert_eq!(
+            out.len(),
+            SOBOL_MAX_DIMS,
+            "the embedded table has 256 dimensions"
+        );
         out
     })
 }

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
 use crate::campaign::dist::{Distribution, ProbeKind};
-use crate::campaign::sampling::{SamplerKind, Sampler, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
+use crate::campaign::sampling::{Sampler, SamplerKind, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
 use crate::error::InputError;
 use crate::model::Model;
 use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
@@ -19,8 +19,7 @@ use crate::summary::SUMMARY_FIELDS;
 pub const SCHEMA_VERSION: u32 = 1;
 
 /// The default campaign built into the binary.
-pub const BUILTIN_CAMPAIGN_TOML: &str =
-    include_str!("../../campaigns/heavy-cargo-dispersion.toml");
+pub const BUILTIN_CAMPAIGN_TOML: &str = include_str!("../../campaigns/heavy-cargo-dispersion.toml");
 const BUILTIN_ORIGIN: &str = "built-in heavy-cargo-dispersion.toml";
 
 /// Scenario files a built-in campaign may name (it has no directory to resolve them against).
@@ -109,7 +108,11 @@ impl CampaignSpec {
     /// file's directory.
     pub fn from_file(path: &Path) -> Result<CampaignSpec, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
-            InputError::new(path.display().to_string(), "", format!("cannot be read: {e}"))
+            InputError::new(
+                path.display().to_string(),
+                "",
+                format!("cannot be read: {e}"),
+            )
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         CampaignSpec::parse(&text, &path.display().to_string(), Some(dir))
@@ -142,10 +145,10 @@ impl CampaignSpec {
                 "must be non-empty letters, digits, '-', '_' or '.' (it names the output directory)",
             ));
         }
-        if c.scramble.is_some() && c.sampler != SamplerKind::Sobol {
+        if let (Some(scramble), false) = (c.scramble, c.sampler == SamplerKind::Sobol) {
             return Err(InputError::new(
                 "campaign.scramble",
-                c.scramble.unwrap(),
+                scramble,
                 "applies to sampler = \"sobol\" only",
             ));
         }
@@ -232,7 +235,11 @@ impl CampaignSpec {
 
     /// The scenario of one run: the base with each dispersed path set (the single path mechanism).
     pub fn scenario_for(&self, inputs: &[f64]) -> Result<Scenario, InputError> {
-        apply(&self.base, self.dims.iter().map(|d| d.path.as_str()), inputs)
+        apply(
+            &self.base,
+            self.dims.iter().map(|d| d.path.as_str()),
+            inputs,
+        )
     }
 }
 
@@ -317,13 +324,11 @@ fn flatten(
                 }
             }
             toml::Value::Table(t) => flatten(t, &path, out)?,
-            other => {
-                return Err(InputError::new(
-                    format!("dispersion.{path}"),
-                    other,
-                    "expected a distribution table, e.g. { dist = \"uniform\", low = 0.1, high = 0.2 }",
-                ))
-            }
+            other => return Err(InputError::new(
+                format!("dispersion.{path}"),
+                other,
+                "expected a distribution table, e.g. { dist = \"uniform\", low = 0.1, high = 0.2 }",
+            )),
         }
     }
     Ok(())
@@ -525,7 +530,13 @@ fn probe(base: &Scenario, dims: &[Dim]) -> Result<(), InputError> {
                     ProbeKind::Attained => format!("can produce {v}"),
                     ProbeKind::Unbounded => format!(
                         "is unbounded {} (probed at {v})",
-                        if v > 0.0 && v < 1.0 { "towards 0" } else if v > 0.0 { "above" } else { "below" }
+                        if v > 0.0 && v < 1.0 {
+                            "towards 0"
+                        } else if v > 0.0 {
+                            "above"
+                        } else {
+                            "below"
+                        }
                     ),
                 };
                 return Err(InputError::new(
@@ -566,8 +577,13 @@ mod tests {
 
     #[test]
     fn both_key_styles_name_the_same_path() {
-        let a = parse("[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n").unwrap();
-        let b = parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.15 }\n").unwrap();
+        let a = parse(
+            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n",
+        )
+        .unwrap();
+        let b =
+            parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.15 }\n")
+                .unwrap();
         assert_eq!(a.dims, b.dims);
         assert_eq!(a.dims[0].column, "bay_friction");
         assert_eq!(a.hash, b.hash);
@@ -637,11 +653,17 @@ mod tests {
 
     #[test]
     fn hash_ignores_comments_and_output_options() {
-        let d = "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n";
+        let d =
+            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n";
         let a = parse(d).unwrap();
         let b = parse(&format!("# a comment\n[output]\nrows_per_part = 7\n{d}")).unwrap();
         assert_eq!(a.hash, b.hash);
-        let c = CampaignSpec::parse(&format!("{}{d}", HEAD.replace("seed = 1", "seed = 2")), "t", None).unwrap();
+        let c = CampaignSpec::parse(
+            &format!("{}{d}", HEAD.replace("seed = 1", "seed = 2")),
+            "t",
+            None,
+        )
+        .unwrap();
         assert_ne!(a.hash, c.hash);
     }
 }

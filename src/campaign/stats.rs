@@ -74,7 +74,11 @@ impl Sketch {
             return;
         }
         let i = (a.ln() / ln_gamma()).ceil() as i32;
-        let map = if x > 0.0 { &mut self.pos } else { &mut self.neg };
+        let map = if x > 0.0 {
+            &mut self.pos
+        } else {
+            &mut self.neg
+        };
         *map.entry(i).or_insert(0) += 1;
     }
 
@@ -197,7 +201,10 @@ impl CampaignStats {
             s.pop();
         }
         s.push('\n');
-        s.push_str(&format!("line-sail probability: {}\n", self.line_sail.render()));
+        s.push_str(&format!(
+            "line-sail probability: {}\n",
+            self.line_sail.render()
+        ));
         s.push_str(&format!(
             "danger-point strike probability (danger_clearance_m < 0): {}\n",
             self.danger_strike.render()
@@ -214,7 +221,9 @@ impl CampaignStats {
         for (name, sk) in &self.metrics {
             s.push_str(&format!("  {:<24} {:>7}", name, sk.count()));
             for p in PERCENTILES {
-                let v = sk.quantile(*p).map_or("-".to_string(), |x| format!("{x:.5}"));
+                let v = sk
+                    .quantile(*p)
+                    .map_or("-".to_string(), |x| format!("{x:.5}"));
                 s.push_str(&format!(" {v:>12}"));
             }
             s.push('\n');

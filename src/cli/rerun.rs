@@ -80,7 +80,9 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
     let mut inputs = Vec::new();
     for d in &dispersed {
         let path_ = d["path"].as_str().ok_or_else(|| bad("dispersed path"))?;
-        let column = d["column"].as_str().ok_or_else(|| bad("dispersed column"))?;
+        let column = d["column"]
+            .as_str()
+            .ok_or_else(|| bad("dispersed column"))?;
         let v = cell(column)
             .and_then(Cell::f64)
             .ok_or_else(|| bad(&format!("no input column {column}")))?;
@@ -100,12 +102,20 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
-        let names: Vec<String> = s.payload.danger_points.iter().map(|d| d.name.clone()).collect();
+        let names: Vec<String> = s
+            .payload
+            .danger_points
+            .iter()
+            .map(|d| d.name.clone())
+            .collect();
         let md = vec![
             ("airdrop.scenario".to_string(), s.to_toml_string()),
             ("airdrop.seed".to_string(), seed.to_string()),
             ("airdrop.run_id".to_string(), a.run_id.to_string()),
-            ("airdrop.engine_version".to_string(), output::ENGINE_VERSION.to_string()),
+            (
+                "airdrop.engine_version".to_string(),
+                output::ENGINE_VERSION.to_string(),
+            ),
         ];
         crate::output::trace::write_trace(tp, trace, &names, &md)
             .map_err(|e| CliError::Io(format!("writing trace {}: {e}", tp.display())))?;
