@@ -110,6 +110,18 @@ def main():
     ids = con.execute(f"SELECT min(run_id), max(run_id), count(DISTINCT run_id) FROM '{pattern}'").fetchone()
     if ids != (0, m["runs"] - 1, m["runs"]):
         fail(f"run_ids {ids} for {m['runs']} runs")
+    # The worked queries of docs/campaigns.md run on this output.
+    with open(os.path.join(ROOT, "docs", "campaigns.md")) as f:
+        doc = f.read()
+    queries = [block.split("```", 1)[0] for block in doc.split("```sql\n")[1:]]
+    if len(queries) != 3:
+        fail(f"expected three worked queries in docs/campaigns.md, found {len(queries)}")
+    for q in queries:
+        try:
+            con.execute(q.replace("'DIR/*.parquet'", f"'{pattern}'")).fetchall()
+        except Exception as e:  # noqa: BLE001 (report any client error)
+            fail(f"worked query failed: {e}\n{q}")
+
     # File metadata: the spec hash and schema version are readable by a client.
     first = sorted(glob.glob(pattern))[0]
     kv = {k.decode() if isinstance(k, bytes) else k: v.decode() if isinstance(v, bytes) else v

@@ -24,7 +24,9 @@ pub fn spec(text: &str) -> CampaignSpec {
     CampaignSpec::parse(text, "test spec", Some(&campaigns_dir())).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A campaign over heavy cargo with a few dispersed inputs of different distributions.
+/// A campaign over heavy cargo with a few dispersed inputs of different distributions, all
+/// bounded inside the model's domains (an unbounded one would be refused by the probes once the
+/// physics bounds its parameter, e.g. line EA by the step's stability limit).
 pub fn heavy_spec_text(name: &str, runs: u64, sampler: &str, rows_per_part: u64) -> String {
     format!(
         r#"[campaign]
@@ -44,7 +46,7 @@ rows_per_part = {rows_per_part}
 "payload.cg_factor" = {{ dist = "choice", values = [0.45, 0.467, 0.48], weights = [1.0, 2.0, 1.0] }}
 "wind.gust_max_mps" = {{ dist = "uniform", low = 0.0, high = 10.0 }}
 "wind.random_max_mps" = {{ dist = "uniform", low = 0.0, high = 1.0 }}
-"line.ea_n" = {{ dist = "lognormal", mu = 9.66, sigma = 0.05 }}
+"line.ea_n" = {{ dist = "uniform", low = 14500.0, high = 16500.0 }}
 "#,
         scen = campaigns_dir().join("heavy-cargo.toml").display()
     )
