@@ -111,3 +111,73 @@ fn rows_hold_the_sampled_inputs_and_seed() {
         }
     }
 }
+
+/// The end-of-campaign summary agrees with the table it summarises: status counts, the two
+/// proportions (and their Wilson intervals), and percentiles within the sketch's accuracy.
+#[test]
+fn summary_agrees_with_the_table() {
+    use airdrop_mc::campaign::stats::{wilson, SKETCH_ALPHA, Z95};
+    let s = spec(&heavy_spec_text("det-summary", 64, "lhs", 10));
+    let dir = fresh_dir("det-summary");
+    let r = run_campaign(&s, &Options::new(&dir), &Synthetic).unwrap();
+    let (names, rows) = read_dir_table(&dir);
+    let col = |n: &str| names.iter().position(|x| x == n).unwrap();
+    let mut statuses = std::collections::BTreeMap::new();
+    let (mut sail, mut sail_known, mut strike, mut strike_known) = (0, 0, 0, 0);
+    let mut dep = Vec::new();
+    for row in &rows {
+        if let Cell::Str(st) = &row[col("status")] {
+            *statuses.entry(st.clone()).or_insert(0u64) += 1;
+        }
+        if let Cell::Bool(b) = row[col("line_sail")] {
+            sail_known += 1;
+            sail += b as u64;
+        }
+        if let Some(c) = row[col("danger_clearance_m")].f64() {
+            strike_known += 1;
+            strike += (c < 0.0) as u64;
+        }
+        if let Some(t) = row[col("departure_time_s")].f64() {
+            dep.push(t);
+        }
+    }
+    assert_eq!(r.stats.status_counts, statuses);
+    assert!(statuses.len() >= 3, "the synthetic engine produces several statuses");
+    assert_eq!((r.stats.line_sail.hits, r.stats.line_sail.known), (sail, sail_known));
+    assert_eq!((r.stats.danger_strike.hits, r.stats.danger_strike.known), (strike, strike_known));
+    assert!(sail > 0 && sail < sail_known && strike > 0 && strike < strike_known);
+    let text = r.render();
+    let (lo, hi) = wilson(sail, sail_known, Z95).unwrap();
+    assert!(text.contains(&format!("[{lo:.4}, {hi:.4}]")), "{text}");
+    dep.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let exact = dep[(0.5 * (dep.len() - 1) as f64).floor() as usize];
+    let (_, sk) = r.stats.metrics.iter().find(|(n, _)| *n == "departure_time_s").unwrap();
+    let est = sk.quantile(0.5).unwrap();
+    assert!((est - exact).abs() <= SKETCH_ALPHA * exact.abs() * (1.0 + 1e-9), "{est} vs {exact}");
+    // The manifest says the same.
+    assert_eq!(r.manifest.status_counts, statuses);
+    assert_eq!(r.manifest.rows, 64);
+}
+
+/// Field metadata carries units; file metadata the spec, its hash, versions and schema version.
+#[test]
+fn parts_carry_units_and_campaign_metadata() {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let s = spec(&heavy_spec_text("det-meta", 5, "random", 5));
+    let dir = fresh_dir("det-meta");
+    run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
+    let part = dir.join(&parquet_files(&dir)[0]);
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&part).unwrap()).unwrap();
+    let schema = b.schema();
+    let unit = |n: &str| schema.field_with_name(n).unwrap().metadata()["unit"].clone();
+    assert_eq!(unit("line_ea_n"), "N");
+    assert_eq!(unit("wind_gust_max_mps"), "m/s");
+    assert_eq!(unit("departure_time_s"), "s");
+    assert_eq!(unit("peak_line_tension_n"), "N");
+    let md = airdrop_mc::campaign::output::read_metadata(&part).unwrap();
+    assert_eq!(md["airdrop.campaign_spec"], s.text);
+    assert_eq!(md["airdrop.spec_hash"], s.hash);
+    assert_eq!(md["airdrop.schema_version"], "1");
+    assert_eq!(md["airdrop.engine_version"], env!("CARGO_PKG_VERSION"));
+    assert!(!md["airdrop.git_revision"].is_empty());
+}

@@ -48,8 +48,8 @@ const SOBOL_KEY_STREAM: u64 = 0x534F_424C_0000_0000;
 
 /// Number of Sobol dimensions available (the embedded Joe-Kuo table).
 pub const SOBOL_MAX_DIMS: usize = 256;
-/// Largest number of runs of an LHS or Sobol design (32-bit indices).
-pub const MAX_DESIGN_RUNS: u64 = 1 << 32;
+/// Largest number of runs of a campaign (LHS and Sobol index runs with 32 bits).
+pub const MAX_DESIGN_RUNS: u64 = u32::MAX as u64;
 
 /// Samples the inputs of any run of one campaign.
 #[derive(Clone, Debug)]
