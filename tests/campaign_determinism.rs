@@ -142,18 +142,35 @@ fn summary_agrees_with_the_table() {
         }
     }
     assert_eq!(r.stats.status_counts, statuses);
-    assert!(statuses.len() >= 3, "the synthetic engine produces several statuses");
-    assert_eq!((r.stats.line_sail.hits, r.stats.line_sail.known), (sail, sail_known));
-    assert_eq!((r.stats.danger_strike.hits, r.stats.danger_strike.known), (strike, strike_known));
+    assert!(
+        statuses.len() >= 3,
+        "the synthetic engine produces several statuses"
+    );
+    assert_eq!(
+        (r.stats.line_sail.hits, r.stats.line_sail.known),
+        (sail, sail_known)
+    );
+    assert_eq!(
+        (r.stats.danger_strike.hits, r.stats.danger_strike.known),
+        (strike, strike_known)
+    );
     assert!(sail > 0 && sail < sail_known && strike > 0 && strike < strike_known);
     let text = r.render();
     let (lo, hi) = wilson(sail, sail_known, Z95).unwrap();
     assert!(text.contains(&format!("[{lo:.4}, {hi:.4}]")), "{text}");
     dep.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let exact = dep[(0.5 * (dep.len() - 1) as f64).floor() as usize];
-    let (_, sk) = r.stats.metrics.iter().find(|(n, _)| *n == "departure_time_s").unwrap();
+    let (_, sk) = r
+        .stats
+        .metrics
+        .iter()
+        .find(|(n, _)| *n == "departure_time_s")
+        .unwrap();
     let est = sk.quantile(0.5).unwrap();
-    assert!((est - exact).abs() <= SKETCH_ALPHA * exact.abs() * (1.0 + 1e-9), "{est} vs {exact}");
+    assert!(
+        (est - exact).abs() <= SKETCH_ALPHA * exact.abs() * (1.0 + 1e-9),
+        "{est} vs {exact}"
+    );
     // The manifest says the same.
     assert_eq!(r.manifest.status_counts, statuses);
     assert_eq!(r.manifest.rows, 64);

@@ -20,7 +20,11 @@ fn keys(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
     match v {
         toml::Value::Table(t) => {
             for (k, v) in t {
-                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 keys(v, &p, out);
             }
         }
@@ -58,8 +62,14 @@ fn every_scenario_key_is_documented() {
     );
     all.sort();
     all.dedup();
-    let missing: Vec<&String> = all.iter().filter(|k| !d.contains(&format!("`{k}`"))).collect();
-    assert!(missing.is_empty(), "undocumented scenario keys: {missing:?}");
+    let missing: Vec<&String> = all
+        .iter()
+        .filter(|k| !d.contains(&format!("`{k}`")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "undocumented scenario keys: {missing:?}"
+    );
 }
 
 #[test]

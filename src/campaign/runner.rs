@@ -599,9 +599,15 @@ fn execute(
         let pb = ProgressBar::with_draw_target(Some(shard_total), ProgressDrawTarget::stderr());
         pb.set_style(
             ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}, {msg}",
+                "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {rate}, ETA {eta}, {msg}",
             )
             .expect("a valid template")
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.1} runs/s", s.per_sec());
+                },
+            )
             .progress_chars("=> "),
         );
         pb
