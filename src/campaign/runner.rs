@@ -574,6 +574,36 @@ pub fn run_campaign(
     })
 }
 
+/// An I/O error with its causes. The Parquet writer can hide the OS error (disk full comes out
+/// as "transport error"), so on failure a small probe write in the directory names the cause.
+fn describe_io(e: &std::io::Error, dir: &Path) -> String {
+    let mut msg = e.to_string();
+    let mut cause: Option<&(dyn std::error::Error + 'static)> =
+        e.get_ref().and_then(|inner| inner.source());
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
+        cause = c.source();
+    }
+    if e.raw_os_error().is_none() {
+        let probe = dir.join(format!(".probe-{}", std::process::id()));
+        let r = (|| {
+            use std::io::Write;
+            let mut f = File::create(&probe)?;
+            f.write_all(&[0u8; 1 << 20])?;
+            f.sync_all()
+        })();
+        let _ = std::fs::remove_file(&probe);
+        if let Err(pe) = r {
+            msg.push_str(&format!(" (the directory refuses writes: {pe})"));
+        }
+    }
+    msg
+}
+
 /// Evaluate the missing runs of the shard and stream their rows into parts.
 fn execute(
     spec: &CampaignSpec,
@@ -652,9 +682,10 @@ fn execute(
                         Ok(())
                     }
                     Err(e) => Err(format!(
-                        "writing the part starting at run_id {first} in {}: {e}. The {} parts written so far \
+                        "writing the part starting at run_id {first} in {}: {}. The {} parts written so far \
                          stay readable; fix the cause and continue with --resume",
                         dir.display(),
+                        describe_io(&e, dir),
                         parts
                     )),
                 }
