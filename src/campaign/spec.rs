@@ -515,21 +515,34 @@ fn typical(d: &Distribution) -> f64 {
 fn probe(base: &Scenario, dims: &[Dim]) -> Result<(), InputError> {
     let typical_values: Vec<f64> = dims.iter().map(|d| typical(&d.dist)).collect();
     let reference = apply(base, dims.iter().map(|d| d.path.as_str()), &typical_values)?;
-    Model::build(&reference).map_err(|e| {
-        InputError::new(
+    Model::build(&reference).map_err(|e| match dims.iter().position(|d| d.path == e.path) {
+        Some(i) => InputError::new(
+            format!("dispersion.{}", dims[i].path),
+            dims[i].dist.describe(),
+            format!(
+                "its typical value {} is refused by the model ({} {})",
+                typical_values[i], e.path, e.rule
+            ),
+        ),
+        None => InputError::new(
             "campaign.scenario",
-            "(base scenario with typical dispersed values)",
+            "(the base scenario with the dispersed inputs at typical values)",
             format!("is refused by the model: {e}"),
-        )
+        ),
     })?;
     for d in dims {
         for (v, kind) in d.dist.probes() {
             let verdict = paths::set_f64(&reference, &d.path, v).and_then(|s| Model::build(&s));
             if let Err(e) = verdict {
+                let shown = if v != 0.0 && (v.abs() >= 1e15 || v.abs() < 1e-4) {
+                    format!("{v:e}")
+                } else {
+                    v.to_string()
+                };
                 let what = match kind {
-                    ProbeKind::Attained => format!("can produce {v}"),
+                    ProbeKind::Attained => format!("can produce {shown}"),
                     ProbeKind::Unbounded => format!(
-                        "is unbounded {} (probed at {v})",
+                        "is unbounded {} (probed at {shown})",
                         if v > 0.0 && v < 1.0 {
                             "towards 0"
                         } else if v > 0.0 {
@@ -539,12 +552,18 @@ fn probe(base: &Scenario, dims: &[Dim]) -> Result<(), InputError> {
                         }
                     ),
                 };
+                // The refusal's own value is the probe; its path and rule say why.
+                let why = if e.path == d.path {
+                    format!("{} {}", e.path, e.rule)
+                } else {
+                    e.to_string()
+                };
                 return Err(InputError::new(
                     format!("dispersion.{}", d.path),
                     d.dist.describe(),
                     format!(
-                        "{what}, which the model refuses ({e}); bound the distribution inside the \
-                         parameter's domain (e.g. truncated_normal with low/high, or uniform)"
+                        "{what}, which the model refuses ({why}); bound the distribution inside \
+                         the parameter's domain (e.g. truncated_normal with low/high, or uniform)"
                     ),
                 ));
             }
