@@ -160,11 +160,11 @@ impl CampaignSpec {
         let rows_per_part = out
             .and_then(|o| o.rows_per_part)
             .unwrap_or(DEFAULT_ROWS_PER_PART);
-        if !(1..=1_000_000).contains(&rows_per_part) {
+        if !(1..=65_536).contains(&rows_per_part) {
             return Err(InputError::new(
                 "output.rows_per_part",
                 rows_per_part,
-                "must lie in [1, 1000000]",
+                "must lie in [1, 65536] (a part's rows are held in memory)",
             ));
         }
         let dir = out.and_then(|o| o.dir.as_ref()).map(PathBuf::from);
