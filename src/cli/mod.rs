@@ -2,6 +2,8 @@
 //! the value and the rule; nothing is written before the inputs are accepted.
 
 pub mod plot;
+pub mod rerun;
+pub mod run;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,10 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Draw every chart a trace file or a campaign directory supports (PNG or SVG).
     Plot(plot::PlotArgs),
+    /// Run a Monte Carlo campaign (or one shard of it) into a directory of Parquet parts.
+    Run(run::RunArgs),
+    /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
+    Rerun(rerun::RerunArgs),
 }
 
 /// Run the CLI; returns the process exit code.
@@ -40,6 +46,8 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Plot(a) => plot::plot(&a),
+        Command::Run(a) => run::run(&a),
+        Command::Rerun(a) => rerun::rerun(&a),
     };
     match result {
         Ok(()) => 0,
