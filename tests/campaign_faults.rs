@@ -185,3 +185,37 @@ fn unwritable_directory_is_a_clear_error() {
         "{e}"
     );
 }
+
+/// Three shards running at the same time in one directory give the unsharded table.
+#[test]
+fn concurrent_shards_in_one_directory() {
+    let s = spec(&heavy_spec_text("faults-concurrent", 30, "sobol", 4));
+    let whole = fresh_dir("faults-concurrent-whole");
+    run_campaign(&s, &Options::new(&whole), &Physics).unwrap();
+    let dir = fresh_dir("faults-concurrent");
+    std::thread::scope(|sc| {
+        for k in 1..=3 {
+            let (s, dir) = (&s, &dir);
+            sc.spawn(move || {
+                let mut o = Options::new(dir);
+                o.shard = Shard { k, n: 3 };
+                o.threads = Some(1);
+                run_campaign(s, &o, &Physics).unwrap_or_else(|e| panic!("shard {k}: {e}"));
+            });
+        }
+    });
+    assert_eq!(table_hash(&dir), table_hash(&whole));
+}
+
+/// A second process on the same shard is refused while the first holds the shard lock.
+#[test]
+fn one_process_per_shard() {
+    let s = spec(&heavy_spec_text("faults-lock", 4, "lhs", 4));
+    let dir = fresh_dir("faults-lock");
+    let lock = std::fs::File::create(dir.join(format!(".lock-part-{}-s1of1", s.hash8()))).unwrap();
+    lock.try_lock().unwrap(); // stands for another process running shard 1/1
+    let e = run_campaign(&s, &Options::new(&dir), &Physics).unwrap_err();
+    assert!(e.to_string().contains("another airdrop process"), "{e}");
+    drop(lock);
+    run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
+}
