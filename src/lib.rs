@@ -19,3 +19,4 @@ pub mod run;
 pub mod scenario;
 pub mod solver;
 pub mod summary;
+pub mod surrogate;

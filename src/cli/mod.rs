@@ -2,6 +2,7 @@
 //! the value and the rule; nothing is written before the inputs are accepted.
 
 pub mod simulate;
+pub mod surrogate;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one run (phase 1, then phase 2) and print its summary.
     Simulate(simulate::SimulateArgs),
+    /// Status recogniser and pitch-history surrogate: train, eval, predict.
+    Surrogate(surrogate::SurrogateArgs),
 }
 
 /// Run the CLI; returns the process exit code.
@@ -36,6 +39,7 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
+        Command::Surrogate(a) => surrogate::surrogate(&a),
     };
     match result {
         Ok(()) => 0,
