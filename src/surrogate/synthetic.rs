@@ -31,8 +31,8 @@ pub struct SyntheticOptions {
     pub not_ok_every: usize,
     /// Relative amplitude jitter j.
     pub amplitude_jitter: f64,
-    /// False: the amplitude no longer depends on K (a negative control: the pitch history then
-    /// carries no information on the traction-ratio class beyond the onset time).
+    /// False: the pitch history is computed as for K = 2 whatever K is (a negative control: it
+    /// then carries no information on the traction-ratio class; the sequence still follows K).
     pub pitch_depends_on_k: bool,
 }
 
@@ -123,13 +123,11 @@ pub fn write_synthetic_campaign(dir: &Path, o: &SyntheticOptions) -> std::io::Re
         let mut max_pitch = Vec::new();
         for &&(_, _, k, mu, cg, u, ok) in &mine {
             if ok {
-                let a = if o.pitch_depends_on_k {
-                    amplitude_deg(k)
-                } else {
-                    20.0
-                } * (1.0 + o.amplitude_jitter * u);
+                // The negative control computes the pitch as for K = 2 whatever K is.
+                let k_pitch = if o.pitch_depends_on_k { k } else { 2.0 };
+                let a = amplitude_deg(k_pitch) * (1.0 + o.amplitude_jitter * u);
                 let p: Vec<f64> = (0..o.points)
-                    .map(|i| pitch_deg(a, k, mu, cg, i as f64 / (o.points - 1) as f64))
+                    .map(|i| pitch_deg(a, k_pitch, mu, cg, i as f64 / (o.points - 1) as f64))
                     .collect();
                 max_pitch.push(Some(p.iter().fold(0.0_f64, |m, v| m.max(v.abs()))));
                 cols_pitch.push(p);
