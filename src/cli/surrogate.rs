@@ -178,6 +178,13 @@ pub fn surrogate(a: &SurrogateArgs) -> Result<(), CliError> {
                 .collect::<Result<Vec<_>, _>>()?;
             let pr = predict(&model, &sets)?;
             if p.json {
+                // The text form carries the warning itself; JSON keeps stdout one object.
+                for o in &pr.outside_training_range {
+                    eprintln!(
+                        "warning: {} = {} lies outside the training range [{}, {}]",
+                        o.input, o.value, o.min, o.max
+                    );
+                }
                 println!("{}", pr.to_json());
             } else {
                 print!("{}", pr.to_text());
