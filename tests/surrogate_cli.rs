@@ -187,3 +187,39 @@ fn bad_train_inputs_write_nothing() {
     assert!(!model.exists());
     assert!(!d.join("nodir").exists());
 }
+
+#[test]
+fn the_model_file_depends_on_the_data_and_seed_only() {
+    // Same data and seed: the same bytes, whatever the thread count (the project's rule:
+    // results depend only on inputs and seed). The networks are small enough that candle's
+    // matrix products do not split their sums over threads.
+    let d = temp_dir("threads");
+    let camp = d.join("camp");
+    let c = camp.to_str().unwrap();
+    ok(&["surrogate", "synthetic", c]);
+    let mut files = Vec::new();
+    for threads in ["1", "2", "2"] {
+        let f = d.join(format!("m{}.json", files.len()));
+        let o = Command::new(env!("CARGO_BIN_EXE_airdrop"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["surrogate", "train", c, "--out", f.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        files.push(std::fs::read(&f).unwrap());
+    }
+    assert!(files[1] == files[2], "same thread count, different model");
+    assert!(files[0] == files[1], "1 and 2 threads, different model");
+    // Another seed is another model.
+    let f = d.join("seed7.json");
+    ok(&[
+        "surrogate",
+        "train",
+        c,
+        "--out",
+        f.to_str().unwrap(),
+        "--seed",
+        "7",
+    ]);
+    assert!(std::fs::read(&f).unwrap() != files[0]);
+}
