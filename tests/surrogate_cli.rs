@@ -128,6 +128,21 @@ fn train_eval_predict_round_trip() {
     assert!(j["status_sequence"].is_string());
     assert!(err.contains("outside the training range"), "{err}");
 
+    // Another campaign: eval says the split is not the training split.
+    let other = d.join("other");
+    ok(&[
+        "surrogate",
+        "synthetic",
+        other.to_str().unwrap(),
+        "--seed",
+        "99",
+    ]);
+    let (out, _) = ok(&["surrogate", "eval", m, other.to_str().unwrap()]);
+    assert!(
+        out.contains("not the one the model was trained on"),
+        "{out}"
+    );
+
     // Refusals name the input.
     refused(
         &["surrogate", "predict", m, "--set", "bay.frictoin=0.1"],

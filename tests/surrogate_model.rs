@@ -239,3 +239,51 @@ fn predict_flags_inputs_outside_the_training_ranges() {
     assert_eq!(e.path, "bay.frictoin");
     assert!(e.rule.contains("not an input"), "{e}");
 }
+
+#[test]
+fn a_fixed_size_list_history_reads_like_a_list() {
+    // The campaign may write the history as FixedSizeList<Float64>(P) instead of List.
+    use arrow_array::builder::{FixedSizeListBuilder, Float64Builder};
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+    use std::sync::Arc;
+    let n = 12;
+    let p = 5;
+    let mut b = FixedSizeListBuilder::new(Float64Builder::new(), p as i32);
+    for i in 0..n {
+        for j in 0..p {
+            b.values().append_value((i * 10 + j) as f64);
+        }
+        b.append(true);
+    }
+    let cols: Vec<(&str, ArrayRef)> = vec![
+        (
+            "run_id",
+            Arc::new(UInt64Array::from((0..n as u64).rev().collect::<Vec<_>>())),
+        ),
+        ("status", Arc::new(StringArray::from(vec!["ok"; n]))),
+        (
+            "extraction_traction_ratio",
+            Arc::new(Float64Array::from(
+                (0..n).map(|i| 0.2 * i as f64 + 0.1).collect::<Vec<_>>(),
+            )),
+        ),
+        (
+            "status_sequence",
+            Arc::new(StringArray::from(vec!["HEEL>CLEAR"; n])),
+        ),
+        ("pitch_history_deg", Arc::new(b.finish())),
+    ];
+    let batch = RecordBatch::try_from_iter(cols).unwrap();
+    let d = temp("fixed");
+    let f = std::fs::File::create(d.join("part-0.parquet")).unwrap();
+    let mut w = parquet::arrow::ArrowWriter::try_new(f, batch.schema(), None).unwrap();
+    w.write(&batch).unwrap();
+    w.close().unwrap();
+    let ds = load_campaign(&d, None).unwrap();
+    assert_eq!(ds.len(), n);
+    assert_eq!(ds.pitch_points(), p);
+    // Rows were written in descending run id: the reader orders them, values travel along.
+    assert_eq!(ds.run_ids[0], 0);
+    assert_eq!(ds.pitch_deg[0], [110.0, 111.0, 112.0, 113.0, 114.0]);
+    assert_eq!(ds.traction_ratio[0], 0.2 * 11.0 + 0.1);
+}
