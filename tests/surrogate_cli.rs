@@ -108,7 +108,7 @@ fn train_eval_predict_round_trip() {
         "bay.friction=0.1",
     ]);
     assert!(
-        out.contains("warning: extraction_traction_ratio = 9 lies outside the training range"),
+        out.contains("warning: extraction.traction_ratio = 9 lies outside the training range"),
         "{out}"
     );
     let (out, err) = ok(&[
@@ -123,7 +123,7 @@ fn train_eval_predict_round_trip() {
     assert_eq!(j["pitch_history_deg"].as_array().unwrap().len(), 64);
     assert_eq!(
         j["outside_training_range"][0]["input"],
-        "extraction_traction_ratio"
+        "extraction.traction_ratio"
     );
     assert!(j["status_sequence"].is_string());
     assert!(err.contains("outside the training range"), "{err}");

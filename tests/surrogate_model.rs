@@ -212,7 +212,7 @@ fn predict_flags_inputs_outside_the_training_ranges() {
     let (_, m) = trained();
     let inside = predict(m, &[("extraction.traction_ratio".into(), 3.0)]).unwrap();
     assert!(inside.outside_training_range.is_empty());
-    assert_eq!(inside.defaulted, ["bay_friction", "payload_cg_factor"]);
+    assert_eq!(inside.defaulted, ["bay.friction", "payload.cg_factor"]);
     assert_eq!(inside.pitch_history_deg.len(), 64);
     // K = 3 is nose up (positive amplitude) in the stand-in, with the HEEL sequence (K >= 2.5).
     assert!(
@@ -232,7 +232,7 @@ fn predict_flags_inputs_outside_the_training_ranges() {
     assert_eq!(outside.outside_training_range.len(), 1);
     assert_eq!(
         outside.outside_training_range[0].input,
-        "extraction_traction_ratio"
+        "extraction.traction_ratio"
     );
     assert!(outside.to_text().contains("outside the training range"));
     let e = input_error(predict(m, &[("bay.frictoin".into(), 0.1)]));

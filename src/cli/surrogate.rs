@@ -138,7 +138,7 @@ pub fn surrogate(a: &SurrogateArgs) -> Result<(), CliError> {
             );
             println!(
                 "inputs: {}; pitch history: {} points; {} traction-ratio classes, {} status sequences",
-                model.input_names.join(", "),
+                model.input_paths.join(", "),
                 model.pitch_points,
                 model.spec.k_classes(),
                 model.sequence_classes.len()

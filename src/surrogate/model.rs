@@ -13,7 +13,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::data::{Dataset, Split};
+use super::data::{scenario_path_of_column, Dataset, Split};
 use super::frechet::discrete_frechet_1d;
 use super::mlp::{self, Heads, Mlp, MlpWeights, Schedule, Targets, TrainingLog};
 use super::spec::{column_of_path, SurrogateSpec};
@@ -39,6 +39,8 @@ pub struct SurrogateModel {
     pub rows_test: usize,
     /// Input columns (dotted paths with `.` replaced by `_`).
     pub input_names: Vec<String>,
+    /// The same inputs as dotted scenario paths (what `predict --set` takes and shows).
+    pub input_paths: Vec<String>,
     pub input_mean: Vec<f64>,
     pub input_std: Vec<f64>,
     /// Training ranges (training rows), for the out-of-range warning.
@@ -262,6 +264,14 @@ pub fn train_models(ds: &Dataset) -> Result<SurrogateModel, SurrogateError> {
         rows_validation: split.validation.len(),
         rows_test: split.test.len(),
         input_names: ds.input_names.clone(),
+        input_paths: match &spec.inputs {
+            Some(paths) => paths.clone(),
+            None => ds
+                .input_names
+                .iter()
+                .map(|n| scenario_path_of_column(n).unwrap_or_else(|| n.clone()))
+                .collect(),
+        },
         input_mean,
         input_std,
         input_min,
@@ -690,7 +700,7 @@ pub struct OutOfRange {
 /// What `predict` returns.
 #[derive(Serialize, Clone, Debug, PartialEq)]
 pub struct Prediction {
-    /// The inputs used, in the model's order (column names).
+    /// The inputs used, in the model's order (dotted paths).
     pub inputs: Vec<(String, f64)>,
     /// Inputs not given, set to their training median.
     pub defaulted: Vec<String>,
@@ -712,14 +722,14 @@ pub fn predict(
         let j = model
             .input_names
             .iter()
-            .position(|n| *n == c)
+            .position(|n| *n == c || *n == *path)
             .ok_or_else(|| {
                 SurrogateError::Input(InputError::new(
                     path,
                     value,
                     format!(
                         "is not an input of this surrogate (its inputs: {})",
-                        model.input_names.join(", ")
+                        model.input_paths.join(", ")
                     ),
                 ))
             })?;
@@ -739,16 +749,16 @@ pub fn predict(
         .enumerate()
         .filter(|&(j, &v)| v < model.input_min[j] || v > model.input_max[j])
         .map(|(j, &v)| OutOfRange {
-            input: model.input_names[j].clone(),
+            input: model.input_paths[j].clone(),
             value: v,
             min: model.input_min[j],
             max: model.input_max[j],
         })
         .collect();
     Ok(Prediction {
-        inputs: model.input_names.iter().cloned().zip(x).collect(),
+        inputs: model.input_paths.iter().cloned().zip(x).collect(),
         defaulted: model
-            .input_names
+            .input_paths
             .iter()
             .zip(&given)
             .filter(|(_, g)| !**g)
