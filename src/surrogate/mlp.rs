@@ -332,3 +332,147 @@ pub fn train(
         },
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Second formulation of the forward pass: plain f64 loops over the stored weights.
+    fn forward_f64(w: &MlpWeights, x: &[f64]) -> Vec<f64> {
+        let mut h = x.to_vec();
+        for (i, l) in w.layers.iter().enumerate() {
+            let mut o = l.bias.clone();
+            for r in 0..l.out_dim {
+                for c in 0..l.in_dim {
+                    o[r] += l.weight[r * l.in_dim + c] * h[c];
+                }
+            }
+            if i + 1 < w.layers.len() {
+                o.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+            h = o;
+        }
+        h
+    }
+
+    #[test]
+    fn forward_pass_matches_plain_loops() {
+        let net = Mlp::init(&[5, 7, 3], 11).unwrap();
+        let w = net.weights().unwrap();
+        let rows: Vec<Vec<f32>> = (0..4)
+            .map(|i| (0..5).map(|j| ((i * 5 + j) as f32 * 0.37).sin()).collect())
+            .collect();
+        let out = net.predict(&rows).unwrap();
+        for (r, o) in rows.iter().zip(&out) {
+            let x: Vec<f64> = r.iter().map(|&v| v as f64).collect();
+            let want = forward_f64(&w, &x);
+            // f32 sums of <= 7 terms of order 1: a few f32 ulps (1e-7 each) per layer.
+            for (a, b) in o.iter().zip(&want) {
+                assert!((*a as f64 - b).abs() < 1e-5, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn init_is_seeded_and_he_bounded() {
+        let a = Mlp::init(&[16, 8, 2], 3).unwrap().weights().unwrap();
+        let b = Mlp::init(&[16, 8, 2], 3).unwrap().weights().unwrap();
+        let c = Mlp::init(&[16, 8, 2], 4).unwrap().weights().unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        for l in &a.layers {
+            let bound = (6.0 / l.in_dim as f64).sqrt();
+            assert!(l.weight.iter().all(|w| w.abs() <= bound));
+            assert!(l.bias.iter().all(|&b| b == 0.0));
+        }
+    }
+
+    #[test]
+    fn loss_is_mse_plus_cross_entropy_per_head() {
+        // Two rows, a 2-wide regression block and heads of 3 and 2 classes, by hand in f64.
+        let out = [
+            vec![0.5f32, -1.0, 1.0, 2.0, 0.0, 0.3, -0.3],
+            vec![0.0, 2.0, -1.0, 0.0, 1.0, 1.0, 0.0],
+        ];
+        let reg = [vec![1.0f32, -1.0], vec![0.5, 1.0]];
+        let (c1, c2) = ([1usize, 2], [0usize, 1]);
+        let heads = Heads {
+            regression: 2,
+            classes: vec![3, 2],
+        };
+        let t = Targets::new(Some(&reg), &[&c1, &c2]).unwrap();
+        let l = loss(&matrix(&out).unwrap(), &heads, &t)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap() as f64;
+        let mut mse = 0.0;
+        for r in 0..2 {
+            for k in 0..2 {
+                mse += (out[r][k] as f64 - reg[r][k] as f64).powi(2);
+            }
+        }
+        mse /= 4.0;
+        let ce = |logits: &[f32], c: usize| -> f64 {
+            let z: f64 = logits.iter().map(|&v| (v as f64).exp()).sum();
+            z.ln() - logits[c] as f64
+        };
+        let ce1 = (ce(&out[0][2..5], c1[0]) + ce(&out[1][2..5], c1[1])) / 2.0;
+        let ce2 = (ce(&out[0][5..7], c2[0]) + ce(&out[1][5..7], c2[1])) / 2.0;
+        // f32 evaluation of terms of order 1: 1e-6 is about ten f32 ulps.
+        assert!((l - (mse + ce1 + ce2)).abs() < 1e-6, "{l}");
+        // Row 0: head 1 is (1, 2, 0), head 2 (0.3, -0.3); row 1: (-1, 0, 1) and (1, 0).
+        assert_eq!(argmax_heads(&out, &heads), vec![vec![1, 0], vec![2, 0]]);
+        let p = softmax_head(&out[0], &heads, 1);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!((p[0] - 1.0 / (1.0 + (-0.6f64).exp())).abs() < 1e-7);
+    }
+
+    #[test]
+    fn training_learns_and_keeps_the_best_validation_weights() {
+        // A learnable problem: class = sign of x0 + x1. Full batch, 40 train, 20 validation.
+        let pts = |n: usize, off: usize| -> (Vec<Vec<f32>>, Vec<usize>) {
+            let x: Vec<Vec<f32>> = (0..n)
+                .map(|i| {
+                    let t = (i + off) as f32;
+                    vec![(t * 0.71).sin(), (t * 1.37).cos()]
+                })
+                .collect();
+            let c = x.iter().map(|r| usize::from(r[0] + r[1] > 0.0)).collect();
+            (x, c)
+        };
+        let (xt, ct) = pts(40, 0);
+        let (xv, cv) = pts(20, 1000);
+        let heads = Heads {
+            regression: 0,
+            classes: vec![2],
+        };
+        let tt = Targets::new(None, &[&ct]).unwrap();
+        let tv = Targets::new(None, &[&cv]).unwrap();
+        let (xt, xv) = (matrix(&xt).unwrap(), matrix(&xv).unwrap());
+        let net = Mlp::init(&[2, 16, 2], 5).unwrap();
+        let l0 = loss(&net.forward(&xv).unwrap(), &heads, &tv)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap() as f64;
+        let schedule = Schedule {
+            learning_rate: 0.02,
+            max_epochs: 400,
+            patience: 50,
+        };
+        let (net, log) = train(net, &heads, (&xt, &tt), (&xv, &tv), schedule).unwrap();
+        let lv = loss(&net.forward(&xv).unwrap(), &heads, &tv)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap() as f64;
+        // The returned weights are those of the best epoch: their validation loss is the
+        // logged best, recomputed bit for bit.
+        assert_eq!(lv, log.best_validation_loss);
+        assert!(lv < 0.5 * l0, "validation loss {l0} -> {lv}");
+        let acc = argmax_heads(&net.predict(&pts(20, 1000).0).unwrap(), &heads)
+            .iter()
+            .zip(&cv)
+            .filter(|(p, c)| p[0] == **c)
+            .count();
+        assert!(acc >= 18, "{acc} of 20");
+    }
+}

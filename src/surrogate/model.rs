@@ -854,3 +854,30 @@ pub struct PitchSummary {
     pub start_deg: f64,
     pub end_deg: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_interpolate_between_order_statistics() {
+        assert_eq!(percentile(&[4.0, 1.0, 3.0, 2.0], 0.5), 2.5);
+        assert_eq!(percentile(&[5.0, 1.0, 3.0], 0.5), 3.0);
+        let v: Vec<f64> = (1..=10).map(f64::from).collect();
+        // h = 0.9 * 9 = 8.1: 9 + 0.1 * (10 - 9).
+        assert!((percentile(&v, 0.9) - 9.1).abs() < 1e-12);
+        assert_eq!(percentile(&v, 1.0), 10.0);
+        assert!(percentile(&[], 0.5).is_nan());
+    }
+
+    #[test]
+    fn confusion_counts_truth_by_prediction() {
+        let c = Confusion::new(
+            vec!["a".into(), "b".into(), "c".into()],
+            &[0, 0, 1, 2, 2, 2],
+            &[0, 1, 1, 2, 0, 2],
+        );
+        assert_eq!(c.counts, vec![vec![1, 1, 0], vec![0, 1, 0], vec![1, 0, 2]]);
+        assert!((c.accuracy() - 4.0 / 6.0).abs() < 1e-15);
+    }
+}
