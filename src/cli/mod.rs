@@ -5,6 +5,7 @@ pub mod plot;
 pub mod rerun;
 pub mod run;
 pub mod simulate;
+pub mod surrogate;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +32,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
     Rerun(rerun::RerunArgs),
+    /// Status recogniser and pitch-history surrogate: train, eval, predict.
+    Surrogate(surrogate::SurrogateArgs),
 }
 
 /// Run the CLI; returns the process exit code.
@@ -48,6 +51,7 @@ pub fn main() -> i32 {
         Command::Plot(a) => plot::plot(&a),
         Command::Run(a) => run::run(&a),
         Command::Rerun(a) => rerun::rerun(&a),
+        Command::Surrogate(a) => surrogate::surrogate(&a),
     };
     match result {
         Ok(()) => 0,
