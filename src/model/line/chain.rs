@@ -69,6 +69,13 @@ pub struct Scratch {
     /// Tension vector of segment k (towards node k), N/|l| times (r_k - r_k-1).
     pub seg_gx: Vec<f64>,
     pub seg_gy: Vec<f64>,
+    /// Per node: normal and tangential relative air velocity (vectors and magnitudes).
+    pub vnx: Vec<f64>,
+    pub vny: Vec<f64>,
+    pub vtx: Vec<f64>,
+    pub vty: Vec<f64>,
+    pub vn: Vec<f64>,
+    pub vt: Vec<f64>,
     /// Tension of segment k (index 0 unused).
     pub tension: Vec<f64>,
     pub wind_x: Vec<f64>,
@@ -134,6 +141,12 @@ impl ChainParams {
             &mut scratch.seg_len,
             &mut scratch.seg_gx,
             &mut scratch.seg_gy,
+            &mut scratch.vnx,
+            &mut scratch.vny,
+            &mut scratch.vtx,
+            &mut scratch.vty,
+            &mut scratch.vn,
+            &mut scratch.vt,
             &mut scratch.tension,
             &mut scratch.wind_x,
         ] {
@@ -173,6 +186,38 @@ fn coefficients(p: &ChainParams, m: usize, vn: f64, vt: f64) -> (f64, f64) {
         }
         DragCoefficients::Constant { normal, tangential } => (normal, tangential),
     }
+}
+
+/// Split the relative air velocity (ux, uy) of node i along the tangent (tx, ty) (not
+/// normalised): normal and tangential vectors and magnitudes. A zero tangent (coincident
+/// neighbours, measure zero) has no direction: all of the relative velocity is then normal.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn tangent_split(
+    tx: f64,
+    ty: f64,
+    ux: f64,
+    uy: f64,
+    i: usize,
+    vnx: &mut [f64],
+    vny: &mut [f64],
+    vtx: &mut [f64],
+    vty: &mut [f64],
+    vn: &mut [f64],
+    vt: &mut [f64],
+) {
+    let tl2 = (tx * tx + ty * ty).max(f64::MIN_POSITIVE);
+    let itl = 1.0 / tl2.sqrt();
+    let (tx, ty) = (tx * itl, ty * itl);
+    let c = ux * tx + uy * ty;
+    let (ax, ay) = (c * tx, c * ty);
+    let (nx, ny) = (ux - ax, uy - ay);
+    vtx[i] = ax;
+    vty[i] = ay;
+    vnx[i] = nx;
+    vny[i] = ny;
+    vn[i] = (nx * nx + ny * ny).sqrt();
+    vt[i] = c.abs();
 }
 
 /// Tension of a tension-only spring-damper of rest length `l0` (1/l0 = `inv_l0`), current
@@ -257,59 +302,84 @@ pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut 
     }
 
     // Line and canopy nodes: segment forces, plus drag from the adjacent deployed
-    // half-segments.
+    // half-segments. Pass 1 (branch-free, vectorisable): unit tangent and the normal and
+    // tangential relative velocities per node. Pass 2: coefficients and forces.
+    if nd >= 1 {
+        let (px1, py1) = (&px[..nd + 2], &py[..nd + 2]);
+        let (vx1, vy1, wx1) = (&vx[..=nd], &vy[..=nd], &wind_x[..=nd]);
+        let vnx = &mut s.vnx[..=nd];
+        let vny = &mut s.vny[..=nd];
+        let vtx = &mut s.vtx[..=nd];
+        let vty = &mut s.vty[..=nd];
+        let vn = &mut s.vn[..=nd];
+        let vt = &mut s.vt[..=nd];
+        #[allow(clippy::range_plus_one)]
+        for i in 1..nd + 1 {
+            // Interior: r_{i+1} - r_{i-1}; the last deployed node is overwritten below.
+            let tx = px1[i + 1] - px1[i - 1];
+            let ty = py1[i + 1] - py1[i - 1];
+            tangent_split(
+                tx,
+                ty,
+                wx1[i] - vx1[i],
+                -vy1[i],
+                i,
+                vnx,
+                vny,
+                vtx,
+                vty,
+                vn,
+                vt,
+            );
+        }
+        // One-sided tangent at the last deployed node.
+        let tx = px1[nd] - px1[nd - 1];
+        let ty = py1[nd] - py1[nd - 1];
+        tangent_split(
+            tx,
+            ty,
+            wx1[nd] - vx1[nd],
+            -vy1[nd],
+            nd,
+            vnx,
+            vny,
+            vtx,
+            vty,
+            vn,
+            vt,
+        );
+    }
     {
         let seg_len = &s.seg_len[..nd + 2];
         let gxs = &s.seg_gx[..nd + 2];
         let gys = &s.seg_gy[..nd + 2];
         let mat = &p.seg_mat[..=nd];
-        let (px1, py1) = (&px[..nd + 2], &py[..nd + 2]);
-        let (vx1, vy1, wx1) = (&vx[..=nd], &vy[..=nd], &wind_x[..=nd]);
+        let (vnx, vny, vtx, vty) = (&s.vnx[..=nd], &s.vny[..=nd], &s.vtx[..=nd], &s.vty[..=nd]);
+        let (vn, vt) = (&s.vn[..=nd], &s.vt[..=nd]);
         let (fx1, fy1) = (&mut fx[..=nd], &mut fy[..=nd]);
         for i in 1..=nd {
-            let mut ax = gxs[i + 1] - gxs[i];
-            let mut ay = gys[i + 1] - gys[i];
-            let (tx, ty) = if i < nd {
-                (px1[i + 1] - px1[i - 1], py1[i + 1] - py1[i - 1])
+            let ml = mat[i] as usize;
+            let sl = 0.5 * seg_len[i];
+            let (mr, sr) = if i < nd {
+                (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
             } else {
-                (px1[i] - px1[i - 1], py1[i] - py1[i - 1])
+                (ml, 0.0)
             };
-            let tl2 = tx * tx + ty * ty;
-            if tl2 > 0.0 {
-                let itl = 1.0 / tl2.sqrt();
-                let (tx, ty) = (tx * itl, ty * itl);
-                let ux = wx1[i] - vx1[i];
-                let uy = -vy1[i];
-                let vt = ux * tx + uy * ty;
-                let (vtx, vty) = (vt * tx, vt * ty);
-                let (vnx, vny) = (ux - vtx, uy - vty);
-                let vn = (vnx * vnx + vny * vny).sqrt();
-                let avt = vt.abs();
-                let ml = mat[i] as usize;
-                let sl = 0.5 * seg_len[i];
-                let (mr, sr) = if i < nd {
-                    (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
-                } else {
-                    (ml, 0.0)
-                };
-                let (an, at) = if ml == mr {
-                    let (cn, ct) = coefficients(p, ml, vn, avt);
-                    let f = p.mat_half_rho_d[ml] * (sl + sr);
-                    (cn * f, ct * f)
-                } else {
-                    let (cnl, ctl) = coefficients(p, ml, vn, avt);
-                    let (cnr, ctr) = coefficients(p, mr, vn, avt);
-                    let fl = p.mat_half_rho_d[ml] * sl;
-                    let fr = p.mat_half_rho_d[mr] * sr;
-                    (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
-                };
-                let an = an * vn;
-                let at = at * avt;
-                ax += an * vnx + at * vtx;
-                ay += an * vny + at * vty;
-            }
-            fx1[i] += ax;
-            fy1[i] += ay;
+            let (an, at) = if ml == mr {
+                let (cn, ct) = coefficients(p, ml, vn[i], vt[i]);
+                let f = p.mat_half_rho_d[ml] * (sl + sr);
+                (cn * f, ct * f)
+            } else {
+                let (cnl, ctl) = coefficients(p, ml, vn[i], vt[i]);
+                let (cnr, ctr) = coefficients(p, mr, vn[i], vt[i]);
+                let fl = p.mat_half_rho_d[ml] * sl;
+                let fr = p.mat_half_rho_d[mr] * sr;
+                (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
+            };
+            let an = an * vn[i];
+            let at = at * vt[i];
+            fx1[i] += gxs[i + 1] - gxs[i] + an * vnx[i] + at * vtx[i];
+            fy1[i] += gys[i + 1] - gys[i] + an * vny[i] + at * vty[i];
         }
     }
 
