@@ -417,3 +417,35 @@ fn missile_parameters_match_the_reference() {
     let total: f64 = m.node_mass_kg.iter().sum();
     assert!((total - (1088.435 + 30.0 + 80.0)).abs() < 1e-9);
 }
+
+/// After extraction the bridle's rest length is known only at hand-over: the stability limit is
+/// re-checked then. A chute 1 mm beyond the bag makes the bridle the stiffest spring: the run
+/// fails naming the bridle and the limit, or runs at the limit with `reduce_line_dt`.
+#[test]
+fn bridle_stability_is_rechecked_at_hand_over() {
+    let s = Scenario::heavy_cargo();
+    let (env, m) = build(&s);
+    let mut h = heavy_handover(&s, &env);
+    h.chute_bay_m = [h.cg_bay_m[0] + 0.011, h.cg_bay_m[1]];
+    let o = run_heavy(&s, &h);
+    assert_eq!(o.status, RunStatus::Failed);
+    let msg = o.error.unwrap();
+    println!("{msg}");
+    assert!(
+        msg.contains("solver.line_dt_s") && msg.contains("bridle"),
+        "{msg}"
+    );
+    let lim = m.stability_limit(0.001);
+    // The message's 7 significant figures agree with the limit at the nominal 1 mm.
+    assert!(msg.contains(&format!("{:.6e}", lim.dt_max_s)), "{msg}");
+    let mut r = s.clone();
+    r.solver.reduce_line_dt = true;
+    let mut ws = LineWorkspace::default();
+    let (env, m) = build(&r);
+    ws.begin(&m, &env, &WindField::calm(), Some(&h)).unwrap();
+    assert!((ws.bridle_rest_length_m() - 0.001).abs() < 1e-12);
+    assert_eq!(
+        ws.dt_s(),
+        m.stability_limit(ws.bridle_rest_length_m()).dt_max_s
+    );
+}
