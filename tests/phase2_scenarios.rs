@@ -449,3 +449,43 @@ fn bridle_stability_is_rechecked_at_hand_over() {
         m.stability_limit(ws.bridle_rest_length_m()).dt_max_s
     );
 }
+
+/// The wind enters every aerodynamic force through the relative velocity: a uniform headwind
+/// w (the gust plateau covering the whole fall) with the payload flying at V - w over the
+/// ground is the calm case at V, seen from a moving frame (Galilean invariance). Every
+/// phase-2 summary field must agree within 1%. The runs differ by round-off only, but round-off
+/// is amplified by the once-per-step release check and the snatch: a 1e-14 relative nudge of
+/// the airspeed alone moves the fields by up to 0.4% (printed). The test has power: dropping
+/// the wind from the pilot's drag alone moves the fields by 2-6%.
+#[test]
+fn uniform_wind_is_galilean() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let w = 20.0;
+    let v = env.airspeed_mps;
+    let calm = line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        None,
+    );
+    let mut s2 = s.clone();
+    s2.environment.mach = Some((v - w) / env.air.speed_of_sound_mps);
+    let (env2, m2) = build(&s2);
+    // Plateau from H/2 = 800 m to 3H/4 = 1200 m: the whole fall from 1000 m.
+    let head = WindField::new(w, 0.0, 1600.0, 0.0, 0.5, 1);
+    assert_eq!(head.velocity_x(0.0, 1000.0), -w);
+    let windy = line::simulate(&m2, &env2, &head, None, &mut LineWorkspace::default(), None);
+    let mut s3 = s.clone();
+    s3.environment.mach = Some(s.environment.mach.unwrap() * (1.0 + 1e-14));
+    let nudged = run_free(&s3);
+    for (name, d) in field_changes(&calm, &nudged) {
+        println!("nudge: {name} differs by {d:.2e}");
+    }
+    for (name, d) in field_changes(&calm, &windy) {
+        println!("galilean: {name} differs by {d:.2e}");
+        assert!(d < 0.01, "{name} differs by {d}");
+    }
+}
