@@ -489,3 +489,15 @@ fn uniform_wind_is_galilean() {
         assert!(d < 0.01, "{name} differs by {d}");
     }
 }
+
+#[test]
+#[ignore]
+fn print_limits() {
+    for s in [Scenario::heavy_cargo(), Scenario::missile_line_sail()] {
+        let (_, m) = build(&s);
+        println!(
+            "{}: {:.4e} s, {}",
+            s.name, m.stability.dt_max_s, m.stability.description
+        );
+    }
+}

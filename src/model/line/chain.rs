@@ -216,7 +216,8 @@ fn tangent_split(
     vty[i] = ay;
     vnx[i] = nx;
     vny[i] = ny;
-    vn[i] = (nx * nx + ny * ny).sqrt();
+    // In the plane |v_N| = |u x t| for a unit t: no square root.
+    vn[i] = (ux * ty - uy * tx).abs();
     vt[i] = c.abs();
 }
 
