@@ -490,6 +490,7 @@ fn uniform_wind_is_galilean() {
     }
 }
 
+/// Prints the shipped scenarios' stability limits (quoted in docs/model.md).
 #[test]
 #[ignore]
 fn print_limits() {
