@@ -358,7 +358,8 @@ pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut 
         let (vnx, vny, vtx, vty) = (&s.vnx[..=nd], &s.vny[..=nd], &s.vtx[..=nd], &s.vty[..=nd]);
         let (vn, vt) = (&s.vn[..=nd], &s.vt[..=nd]);
         let (fx1, fy1) = (&mut fx[..=nd], &mut fy[..=nd]);
-        for i in 1..=nd {
+        #[allow(clippy::range_plus_one)]
+        for i in 1..nd + 1 {
             let ml = mat[i] as usize;
             let sl = 0.5 * seg_len[i];
             let (mr, sr) = if i < nd {
