@@ -502,3 +502,85 @@ fn print_limits() {
         );
     }
 }
+
+/// The missile's slender-body force at t = 0, computed here by hand from the scenario
+/// (Jorgensen normal force on the nose-up side, axial force along -e_b, the pull-out
+/// resistance towards the bag, gravity), against the payload's specific force in the trace.
+/// The relative air velocity is -V0 e_x, so e_b = (cos a, sin a) and the normal (-sin a, cos a).
+/// Bound 1e-9: the same formula in a different order of operations.
+#[test]
+fn slender_body_force_at_release_matches_a_hand_computation() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let mut tr = Trace::new(1_000_000);
+    line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        Some(&mut tr),
+    );
+    let r0 = &tr.rows[0];
+    assert_eq!((r0.t_s, r0.node), (0.0, 0));
+    let a = 20f64.to_radians();
+    let (d, l) = (0.457, 3.657);
+    let s_ref = std::f64::consts::PI * d * d / 4.0;
+    let cn = (2.0 * a).sin() * (a / 2.0).cos() + 0.65 * 1.2 * (d * l / s_ref) * a.sin().powi(2);
+    let q = 0.5 * env.air.density_kgm3 * env.airspeed_mps.powi(2);
+    let (fn_, fa, fp) = (q * s_ref * cn, q * s_ref * 0.5, 150.0);
+    let fx = -fn_ * a.sin() - (fa + fp) * a.cos();
+    let fy = fn_ * a.cos() - (fa + fp) * a.sin();
+    let m0 = 1088.435 + 0.5 * 30.0 / 40.0;
+    let g = 9.80665;
+    println!(
+        "payload specific force at t = 0: ({:.6}, {:.6}) g, by hand ({:.6}, {:.6}) g",
+        r0.overload_x_g,
+        r0.overload_y_g,
+        fx / (m0 * g),
+        fy / (m0 * g)
+    );
+    assert!(rel(r0.overload_x_g, fx / (m0 * g)) < 1e-9);
+    assert!(rel(r0.overload_y_g, fy / (m0 * g)) < 1e-9);
+}
+
+/// The pilot's drag area ramps from zero over `pilot.fill_time_s`: at t = 0 the pilot (on an
+/// unstretched bridle) feels nothing but gravity, while fully open it decelerates at
+/// 1/2 rho V_rel^2 C_A A0 / m.
+#[test]
+fn pilot_drag_ramps_over_the_fill_time() {
+    let s = Scenario::missile_line_sail();
+    let pilot_row0 = |s: &Scenario| {
+        let (env, m) = build(s);
+        let mut tr = Trace::new(1_000_000);
+        line::simulate(
+            &m,
+            &env,
+            &WindField::calm(),
+            None,
+            &mut LineWorkspace::default(),
+            Some(&mut tr),
+        );
+        let n = (m.segments() + 3) as u32;
+        let r = tr
+            .rows
+            .iter()
+            .find(|r| r.t_s == 0.0 && r.node == n - 1)
+            .unwrap()
+            .clone();
+        (env, r)
+    };
+    let (env, open) = pilot_row0(&s);
+    let (_, ramped) = pilot_row0(&with(&s, &[("pilot.fill_time_s", 0.1)]));
+    assert_eq!((ramped.overload_x_g, ramped.overload_y_g), (0.0, 0.0));
+    // Fully open: drag along the relative wind of the pilot, V0 e_x - v_ej e_b.
+    let a = 20f64.to_radians();
+    let v = [env.airspeed_mps - 30.0 * a.cos(), -30.0 * a.sin()];
+    let speed = v[0].hypot(v[1]);
+    let area = 0.8 * std::f64::consts::PI * 1.524f64.powi(2) / 4.0;
+    let f = 0.5 * env.air.density_kgm3 * speed * speed * area;
+    let m = 8.0 + 0.25;
+    let expect = f / (m * 9.80665);
+    let got = open.overload_x_g.hypot(open.overload_y_g);
+    assert!(rel(got, expect) < 1e-9, "{got} vs {expect}");
+}
