@@ -417,3 +417,170 @@ fn missile_parameters_match_the_reference() {
     let total: f64 = m.node_mass_kg.iter().sum();
     assert!((total - (1088.435 + 30.0 + 80.0)).abs() < 1e-9);
 }
+
+/// After extraction the bridle's rest length is known only at hand-over: the stability limit is
+/// re-checked then. A chute 1 mm beyond the bag makes the bridle the stiffest spring: the run
+/// fails naming the bridle and the limit, or runs at the limit with `reduce_line_dt`.
+#[test]
+fn bridle_stability_is_rechecked_at_hand_over() {
+    let s = Scenario::heavy_cargo();
+    let (env, m) = build(&s);
+    let mut h = heavy_handover(&s, &env);
+    h.chute_bay_m = [h.cg_bay_m[0] + 0.011, h.cg_bay_m[1]];
+    let o = run_heavy(&s, &h);
+    assert_eq!(o.status, RunStatus::Failed);
+    let msg = o.error.unwrap();
+    println!("{msg}");
+    assert!(
+        msg.contains("solver.line_dt_s") && msg.contains("bridle"),
+        "{msg}"
+    );
+    let lim = m.stability_limit(0.001);
+    // The message's 7 significant figures agree with the limit at the nominal 1 mm.
+    assert!(msg.contains(&format!("{:.6e}", lim.dt_max_s)), "{msg}");
+    let mut r = s.clone();
+    r.solver.reduce_line_dt = true;
+    let mut ws = LineWorkspace::default();
+    let (env, m) = build(&r);
+    ws.begin(&m, &env, &WindField::calm(), Some(&h)).unwrap();
+    assert!((ws.bridle_rest_length_m() - 0.001).abs() < 1e-12);
+    assert_eq!(
+        ws.dt_s(),
+        m.stability_limit(ws.bridle_rest_length_m()).dt_max_s
+    );
+}
+
+/// The wind enters every aerodynamic force through the relative velocity: a uniform headwind
+/// w (the gust plateau covering the whole fall) with the payload flying at V - w over the
+/// ground is the calm case at V, seen from a moving frame (Galilean invariance). Every
+/// phase-2 summary field must agree within 1%. The runs differ by round-off only, but round-off
+/// is amplified by the once-per-step release check and the snatch: a 1e-14 relative nudge of
+/// the airspeed alone moves the fields by up to 0.4% (printed). The test has power: dropping
+/// the wind from the pilot's drag alone moves the fields by 2-6%.
+#[test]
+fn uniform_wind_is_galilean() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let w = 20.0;
+    let v = env.airspeed_mps;
+    let calm = line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        None,
+    );
+    let mut s2 = s.clone();
+    s2.environment.mach = Some((v - w) / env.air.speed_of_sound_mps);
+    let (env2, m2) = build(&s2);
+    // Plateau from H/2 = 800 m to 3H/4 = 1200 m: the whole fall from 1000 m.
+    let head = WindField::new(w, 0.0, 1600.0, 0.0, 0.5, 1);
+    assert_eq!(head.velocity_x(0.0, 1000.0), -w);
+    let windy = line::simulate(&m2, &env2, &head, None, &mut LineWorkspace::default(), None);
+    let mut s3 = s.clone();
+    s3.environment.mach = Some(s.environment.mach.unwrap() * (1.0 + 1e-14));
+    let nudged = run_free(&s3);
+    for (name, d) in field_changes(&calm, &nudged) {
+        println!("nudge: {name} differs by {d:.2e}");
+    }
+    for (name, d) in field_changes(&calm, &windy) {
+        println!("galilean: {name} differs by {d:.2e}");
+        assert!(d < 0.01, "{name} differs by {d}");
+    }
+}
+
+/// Prints the shipped scenarios' stability limits (quoted in docs/model.md).
+#[test]
+#[ignore]
+fn print_limits() {
+    for s in [Scenario::heavy_cargo(), Scenario::missile_line_sail()] {
+        let (_, m) = build(&s);
+        println!(
+            "{}: {:.4e} s, {}",
+            s.name, m.stability.dt_max_s, m.stability.description
+        );
+    }
+}
+
+/// The missile's slender-body force at t = 0, computed here by hand from the scenario
+/// (Jorgensen normal force on the nose-up side, axial force along -e_b, the pull-out
+/// resistance towards the bag, gravity), against the payload's specific force in the trace.
+/// The relative air velocity is -V0 e_x, so e_b = (cos a, sin a) and the normal (-sin a, cos a).
+/// Bound 1e-9: the same formula in a different order of operations.
+#[test]
+fn slender_body_force_at_release_matches_a_hand_computation() {
+    let s = Scenario::missile_line_sail();
+    let (env, m) = build(&s);
+    let mut tr = Trace::new(1_000_000);
+    line::simulate(
+        &m,
+        &env,
+        &WindField::calm(),
+        None,
+        &mut LineWorkspace::default(),
+        Some(&mut tr),
+    );
+    let r0 = &tr.rows[0];
+    assert_eq!((r0.t_s, r0.node), (0.0, 0));
+    let a = 20f64.to_radians();
+    let (d, l) = (0.457, 3.657);
+    let s_ref = std::f64::consts::PI * d * d / 4.0;
+    let cn = (2.0 * a).sin() * (a / 2.0).cos() + 0.65 * 1.2 * (d * l / s_ref) * a.sin().powi(2);
+    let q = 0.5 * env.air.density_kgm3 * env.airspeed_mps.powi(2);
+    let (fn_, fa, fp) = (q * s_ref * cn, q * s_ref * 0.5, 150.0);
+    let fx = -fn_ * a.sin() - (fa + fp) * a.cos();
+    let fy = fn_ * a.cos() - (fa + fp) * a.sin();
+    let m0 = 1088.435 + 0.5 * 30.0 / 40.0;
+    let g = 9.80665;
+    println!(
+        "payload specific force at t = 0: ({:.6}, {:.6}) g, by hand ({:.6}, {:.6}) g",
+        r0.overload_x_g,
+        r0.overload_y_g,
+        fx / (m0 * g),
+        fy / (m0 * g)
+    );
+    assert!(rel(r0.overload_x_g, fx / (m0 * g)) < 1e-9);
+    assert!(rel(r0.overload_y_g, fy / (m0 * g)) < 1e-9);
+}
+
+/// The pilot's drag area ramps from zero over `pilot.fill_time_s`: at t = 0 the pilot (on an
+/// unstretched bridle) feels nothing but gravity, while fully open it decelerates at
+/// 1/2 rho V_rel^2 C_A A0 / m.
+#[test]
+fn pilot_drag_ramps_over_the_fill_time() {
+    let s = Scenario::missile_line_sail();
+    let pilot_row0 = |s: &Scenario| {
+        let (env, m) = build(s);
+        let mut tr = Trace::new(1_000_000);
+        line::simulate(
+            &m,
+            &env,
+            &WindField::calm(),
+            None,
+            &mut LineWorkspace::default(),
+            Some(&mut tr),
+        );
+        let n = (m.segments() + 3) as u32;
+        let r = tr
+            .rows
+            .iter()
+            .find(|r| r.t_s == 0.0 && r.node == n - 1)
+            .unwrap()
+            .clone();
+        (env, r)
+    };
+    let (env, open) = pilot_row0(&s);
+    let (_, ramped) = pilot_row0(&with(&s, &[("pilot.fill_time_s", 0.1)]));
+    assert_eq!((ramped.overload_x_g, ramped.overload_y_g), (0.0, 0.0));
+    // Fully open: drag along the relative wind of the pilot, V0 e_x - v_ej e_b.
+    let a = 20f64.to_radians();
+    let v = [env.airspeed_mps - 30.0 * a.cos(), -30.0 * a.sin()];
+    let speed = v[0].hypot(v[1]);
+    let area = 0.8 * std::f64::consts::PI * 1.524f64.powi(2) / 4.0;
+    let f = 0.5 * env.air.density_kgm3 * speed * speed * area;
+    let m = 8.0 + 0.25;
+    let expect = f / (m * 9.80665);
+    let got = open.overload_x_g.hypot(open.overload_y_g);
+    assert!(rel(got, expect) < 1e-9, "{got} vs {expect}");
+}
