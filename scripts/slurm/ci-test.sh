@@ -7,7 +7,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 airdrop=${AIRDROP:-$repo/target/release/airdrop}
-campaign=${1:-$repo/campaigns/slurm-smoke.toml}
+campaign=${1:-$repo/tests/fixtures/slurm-smoke.toml}
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   echo "installing slurm-wlm and munge from Debian"

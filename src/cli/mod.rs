@@ -1,10 +1,12 @@
 //! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
 //! the value and the rule; nothing is written before the inputs are accepted.
 
+pub mod merge;
 pub mod plot;
 pub mod rerun;
 pub mod run;
 pub mod simulate;
+pub mod status;
 pub mod surrogate;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +34,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
     Rerun(rerun::RerunArgs),
+    /// Is a campaign complete? Missing, duplicated and failed run_ids, and its summary.
+    Status(status::StatusArgs),
+    /// Merge a campaign's parts into one Parquet file sorted by run_id.
+    Merge(merge::MergeArgs),
     /// Status recogniser and pitch-history surrogate: train, eval, predict.
     Surrogate(surrogate::SurrogateArgs),
 }
@@ -51,6 +57,8 @@ pub fn main() -> i32 {
         Command::Plot(a) => plot::plot(&a),
         Command::Run(a) => run::run(&a),
         Command::Rerun(a) => rerun::rerun(&a),
+        Command::Status(a) => status::status(&a),
+        Command::Merge(a) => merge::merge(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
     };
     match result {

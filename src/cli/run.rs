@@ -27,6 +27,10 @@ pub struct RunArgs {
     /// Run only shard K of N (run_ids with run_id % N == K - 1); shards share a directory.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// With JOB_COMPLETION_INDEX in the environment (a Kubernetes Indexed Job): the number of
+    /// shards; this process runs shard JOB_COMPLETION_INDEX + 1 of N.
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u64>,
     /// Continue a campaign in DIR: run the run_ids of this shard that no part holds yet.
     #[arg(long)]
     pub resume: bool,
@@ -43,10 +47,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         Some(p) => CampaignSpec::from_file(p)?,
         None => CampaignSpec::builtin()?,
     };
-    let shard = match &a.shard {
-        None => Shard::WHOLE,
-        Some(s) => Shard::parse(s).map_err(|rule| InputError::new("--shard", s, rule))?,
-    };
+    let shard = shard_of(a.shard.as_deref(), a.shard_count, |k| std::env::var(k).ok())?;
     if a.threads == Some(0) {
         return Err(InputError::new("--threads", 0, "must be >= 1").into());
     }
@@ -88,4 +89,152 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         print!("{}", report.render());
     }
     Ok(())
+}
+
+/// The shard this process runs: `--shard K/N`; else a Slurm job array's task
+/// (`SLURM_ARRAY_TASK_ID` - `SLURM_ARRAY_TASK_MIN` + 1 of `SLURM_ARRAY_TASK_COUNT`); else, with
+/// `--shard-count N`, a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` + 1 of N; else the whole
+/// campaign. So a job script is one line.
+pub fn shard_of(
+    shard: Option<&str>,
+    shard_count: Option<u64>,
+    env: impl Fn(&str) -> Option<String>,
+) -> Result<Shard, InputError> {
+    let num = |name: &str, v: &str| -> Result<u64, InputError> {
+        v.trim()
+            .parse()
+            .map_err(|_| InputError::new(name, v, "must be a whole number"))
+    };
+    if let Some(s) = shard {
+        if let Some(n) = shard_count {
+            return Err(InputError::new(
+                "--shard-count",
+                n,
+                "give either --shard K/N or --shard-count N, not both",
+            ));
+        }
+        return Shard::parse(s).map_err(|rule| InputError::new("--shard", s, rule));
+    }
+    if let Some(n) = shard_count {
+        if n == 0 {
+            return Err(InputError::new("--shard-count", 0, "must be >= 1"));
+        }
+        let idx = env("JOB_COMPLETION_INDEX").ok_or_else(|| {
+            InputError::new(
+                "JOB_COMPLETION_INDEX",
+                "(unset)",
+                "--shard-count needs the Indexed Job's JOB_COMPLETION_INDEX in the environment",
+            )
+        })?;
+        let i = num("JOB_COMPLETION_INDEX", &idx)?;
+        if i >= n {
+            return Err(InputError::new(
+                "JOB_COMPLETION_INDEX",
+                i,
+                format!("must be below --shard-count {n}"),
+            ));
+        }
+        return Ok(Shard { k: i + 1, n });
+    }
+    if let Some(id) = env("SLURM_ARRAY_TASK_ID") {
+        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
+        let count = env("SLURM_ARRAY_TASK_COUNT").ok_or_else(|| {
+            InputError::new(
+                "SLURM_ARRAY_TASK_COUNT",
+                "(unset)",
+                "a Slurm array task needs SLURM_ARRAY_TASK_COUNT",
+            )
+        })?;
+        let n = num("SLURM_ARRAY_TASK_COUNT", &count)?;
+        let min = match env("SLURM_ARRAY_TASK_MIN") {
+            Some(m) => num("SLURM_ARRAY_TASK_MIN", &m)?,
+            None => 0,
+        };
+        if id < min || id - min >= n {
+            return Err(InputError::new(
+                "SLURM_ARRAY_TASK_ID",
+                id,
+                format!(
+                    "must lie in [{min}, {}]: submit a contiguous array, e.g. --array=0-{}",
+                    min + n.saturating_sub(1),
+                    n.saturating_sub(1)
+                ),
+            ));
+        }
+        return Ok(Shard { k: id - min + 1, n });
+    }
+    Ok(Shard::WHOLE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| {
+            vars.iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    }
+
+    #[test]
+    fn explicit_shard_wins_over_the_environment() {
+        let e = env(&[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(
+            shard_of(Some("2/5"), None, &e).unwrap(),
+            Shard { k: 2, n: 5 }
+        );
+    }
+
+    #[test]
+    fn slurm_array_task_maps_to_one_based_shard() {
+        let e = env(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(shard_of(None, None, &e).unwrap(), Shard { k: 1, n: 4 });
+        let e = env(&[
+            ("SLURM_ARRAY_TASK_ID", "7"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "4"),
+        ]);
+        assert_eq!(shard_of(None, None, &e).unwrap(), Shard { k: 4, n: 4 });
+        // A non-contiguous array cannot be mapped onto shards.
+        let e = env(&[
+            ("SLURM_ARRAY_TASK_ID", "9"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        let err = shard_of(None, None, &e).unwrap_err();
+        assert_eq!(err.path, "SLURM_ARRAY_TASK_ID");
+        let e = env(&[("SLURM_ARRAY_TASK_ID", "1")]);
+        assert_eq!(
+            shard_of(None, None, &e).unwrap_err().path,
+            "SLURM_ARRAY_TASK_COUNT"
+        );
+    }
+
+    #[test]
+    fn indexed_job_needs_a_count_and_the_index() {
+        let e = env(&[("JOB_COMPLETION_INDEX", "2")]);
+        assert_eq!(shard_of(None, Some(8), &e).unwrap(), Shard { k: 3, n: 8 });
+        // Without --shard-count the index alone is not used.
+        assert_eq!(shard_of(None, None, &e).unwrap(), Shard::WHOLE);
+        let none = env(&[]);
+        assert_eq!(
+            shard_of(None, Some(8), &none).unwrap_err().path,
+            "JOB_COMPLETION_INDEX"
+        );
+        let e = env(&[("JOB_COMPLETION_INDEX", "8")]);
+        assert!(shard_of(None, Some(8), &e).is_err());
+        assert!(shard_of(Some("1/2"), Some(2), &none).is_err());
+    }
+
+    #[test]
+    fn no_shard_anywhere_is_the_whole_campaign() {
+        assert_eq!(shard_of(None, None, env(&[])).unwrap(), Shard::WHOLE);
+    }
 }

@@ -1,0 +1,353 @@
+//! A campaign's results gathered from any set of part files: one directory written by one
+//! process, by many shards, or assembled from several machines, or one merged file. Used by
+//! `airdrop status` (completeness: every run_id exactly once) and `airdrop merge` (one file
+//! sorted by run_id, metadata kept).
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::{Array, Int64Array, RecordBatch, StringArray, UInt64Array};
+use arrow_schema::Schema;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use sha2::{Digest, Sha256};
+
+use crate::campaign::output::{self, read_metadata, Cell, Kind};
+use crate::campaign::stats::CampaignStats;
+use crate::output::table::{tmp_path, writer_properties};
+
+/// Why a set of files cannot be read as one campaign.
+#[derive(Debug)]
+pub enum CollectError {
+    /// The input is not a campaign (no parts, foreign files, mixed campaigns): exit code 2.
+    Refused(String),
+    /// Reading or writing failed: exit code 1.
+    Io(String),
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> CollectError {
+    CollectError::Io(format!("{}: {e}", path.display()))
+}
+
+/// The part files of one campaign, checked to belong together.
+#[derive(Clone, Debug)]
+pub struct Parts {
+    pub files: Vec<PathBuf>,
+    /// Key-value metadata of the first file (the campaign spec, its hash, versions).
+    pub metadata: HashMap<String, String>,
+    pub spec_hash: String,
+    pub campaign_name: String,
+    /// Number of runs the campaign spec asks for.
+    pub runs: u64,
+}
+
+/// Find the result parts of `input` (a campaign directory or one `.parquet` file) and check that
+/// they are all results of one campaign (one spec hash).
+pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
+    let files: Vec<PathBuf> = if input.is_dir() {
+        let listing = output::list_dir(input).map_err(|e| io_err(input, e))?;
+        if let Some(f) = listing.foreign.first() {
+            return Err(CollectError::Refused(format!(
+                "{}: {} is not a part file of a campaign (expected part-<hash>-s<K>of<N>-<id>.parquet)",
+                input.display(),
+                f.display()
+            )));
+        }
+        listing
+            .parts
+            .into_iter()
+            .filter(|(_, n)| n.kind == Kind::Runs)
+            .map(|(p, _)| p)
+            .collect()
+    } else if input.is_file() {
+        vec![input.to_path_buf()]
+    } else {
+        return Err(CollectError::Refused(format!(
+            "{}: no such directory or file",
+            input.display()
+        )));
+    };
+    if files.is_empty() {
+        return Err(CollectError::Refused(format!(
+            "{}: holds no result parts (part-*.parquet) of a campaign",
+            input.display()
+        )));
+    }
+    let metadata = read_metadata(&files[0]).map_err(|e| io_err(&files[0], e))?;
+    let get = |md: &HashMap<String, String>, k: &str, f: &Path| {
+        md.get(k).cloned().ok_or_else(|| {
+            CollectError::Refused(format!(
+                "{}: no `{k}` metadata: not written by airdrop run",
+                f.display()
+            ))
+        })
+    };
+    let spec_hash = get(&metadata, "airdrop.spec_hash", &files[0])?;
+    let campaign_name = get(&metadata, "airdrop.campaign_name", &files[0])?;
+    let runs: u64 = get(&metadata, "airdrop.runs", &files[0])?
+        .parse()
+        .map_err(|_| CollectError::Refused(format!("{}: bad airdrop.runs", files[0].display())))?;
+    if get(&metadata, "airdrop.kind", &files[0])? != Kind::Runs.as_str() {
+        return Err(CollectError::Refused(format!(
+            "{}: holds sampled inputs of a dry run, not results",
+            files[0].display()
+        )));
+    }
+    for f in &files[1..] {
+        let md = read_metadata(f).map_err(|e| io_err(f, e))?;
+        let h = get(&md, "airdrop.spec_hash", f)?;
+        if h != spec_hash {
+            return Err(CollectError::Refused(format!(
+                "{}: parts of different campaigns: {} has spec hash {} but {} has {}",
+                input.display(),
+                files[0].display(),
+                &spec_hash[..8.min(spec_hash.len())],
+                f.display(),
+                &h[..8.min(h.len())]
+            )));
+        }
+    }
+    Ok(Parts {
+        files,
+        metadata,
+        spec_hash,
+        campaign_name,
+        runs,
+    })
+}
+
+/// Completeness of a campaign's results.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Completeness {
+    pub campaign_name: String,
+    pub spec_hash: String,
+    pub parts: usize,
+    /// Runs the spec asks for.
+    pub runs: u64,
+    /// Rows found (duplicates counted).
+    pub rows: u64,
+    /// Every run_id in 0..runs present exactly once, and nothing else.
+    pub complete: bool,
+    pub missing_run_ids: Vec<u64>,
+    /// run_ids present more than once.
+    pub duplicate_run_ids: Vec<u64>,
+    /// run_ids outside 0..runs.
+    pub unexpected_run_ids: Vec<u64>,
+    /// Runs whose status is not `ok`: (run_id, status, error).
+    pub failed: Vec<FailedRun>,
+    /// SHA-256 over every cell of the table sorted by run_id (columns by name), bit-exact:
+    /// two results with the same hash hold the same rows.
+    pub content_sha256: String,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FailedRun {
+    pub run_id: u64,
+    pub status: String,
+    pub error: Option<String>,
+}
+
+/// Read every part of `parts`: completeness, failed runs, statistics and the content hash.
+pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), CollectError> {
+    let mut count = vec![0u32; parts.runs as usize];
+    let mut unexpected = Vec::new();
+    let mut rows = 0u64;
+    let mut failed = Vec::new();
+    let mut stats = CampaignStats::default();
+    // (run_id, cells) of every row, for the content hash.
+    let mut table: Vec<(u64, Vec<(String, Cell)>)> = Vec::new();
+    for f in &parts.files {
+        output::accumulate_stats(f, &mut stats).map_err(|e| io_err(f, e))?;
+        let (names, cells) = output::read_cells(f).map_err(|e| io_err(f, e))?;
+        let col = |n: &str| names.iter().position(|x| x == n);
+        let (Some(id_col), Some(status_col)) = (col("run_id"), col("status")) else {
+            return Err(CollectError::Refused(format!(
+                "{}: no run_id or status column",
+                f.display()
+            )));
+        };
+        let error_col = col("error");
+        for row in cells {
+            rows += 1;
+            let id = match &row[id_col] {
+                Cell::U64(v) => *v,
+                Cell::I64(v) if *v >= 0 => *v as u64,
+                other => {
+                    return Err(CollectError::Refused(format!(
+                        "{}: run_id {other:?} is not a run id",
+                        f.display()
+                    )))
+                }
+            };
+            if id < parts.runs {
+                count[id as usize] += 1;
+            } else {
+                unexpected.push(id);
+            }
+            let status = match &row[status_col] {
+                Cell::Str(s) => s.clone(),
+                _ => "(null)".to_string(),
+            };
+            if status != "ok" {
+                let error = error_col.and_then(|c| match &row[c] {
+                    Cell::Str(s) => Some(s.clone()),
+                    _ => None,
+                });
+                failed.push(FailedRun {
+                    run_id: id,
+                    status,
+                    error,
+                });
+            }
+            let mut named: Vec<(String, Cell)> = names.iter().cloned().zip(row).collect();
+            named.sort_by(|a, b| a.0.cmp(&b.0));
+            table.push((id, named));
+        }
+    }
+    table.sort_by_key(|(id, _)| *id);
+    let mut h = Sha256::new();
+    for (_, row) in &table {
+        for (name, cell) in row {
+            h.update(name.as_bytes());
+            h.update(b"=");
+            h.update(format!("{cell:?}").as_bytes());
+            h.update(b";");
+        }
+        h.update(b"\n");
+    }
+    failed.sort_by_key(|f| f.run_id);
+    unexpected.sort_unstable();
+    let missing: Vec<u64> = (0..parts.runs)
+        .filter(|&i| count[i as usize] == 0)
+        .collect();
+    let duplicate: Vec<u64> = (0..parts.runs).filter(|&i| count[i as usize] > 1).collect();
+    let c = Completeness {
+        campaign_name: parts.campaign_name.clone(),
+        spec_hash: parts.spec_hash.clone(),
+        parts: parts.files.len(),
+        runs: parts.runs,
+        rows,
+        complete: missing.is_empty() && duplicate.is_empty() && unexpected.is_empty(),
+        missing_run_ids: missing,
+        duplicate_run_ids: duplicate,
+        unexpected_run_ids: unexpected,
+        failed,
+        content_sha256: crate::campaign::spec::hex(&h.finalize()),
+    };
+    Ok((c, stats))
+}
+
+/// Write every row of `parts` into one Parquet file at `out`, sorted by run_id, with the first
+/// part's schema (field units) and key-value metadata (`airdrop.shard` becomes `merged`).
+/// Rows that appear more than once must be identical; one copy is kept.
+pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
+    let mut schema: Option<Arc<Schema>> = None;
+    let mut batches: Vec<RecordBatch> = Vec::new();
+    for f in &parts.files {
+        let b = ParquetRecordBatchReaderBuilder::try_new(File::open(f).map_err(|e| io_err(f, e))?)
+            .map_err(|e| io_err(f, e))?;
+        let s = b.schema().clone();
+        match &schema {
+            None => schema = Some(s.clone()),
+            Some(first) => {
+                if first.fields() != s.fields() {
+                    return Err(CollectError::Refused(format!(
+                        "{}: its columns differ from {}",
+                        f.display(),
+                        parts.files[0].display()
+                    )));
+                }
+            }
+        }
+        for batch in b.build().map_err(|e| io_err(f, e))? {
+            batches.push(batch.map_err(|e| io_err(f, e))?);
+        }
+    }
+    let schema = schema.expect("find_parts returns at least one file");
+    let all = arrow_select::concat::concat_batches(&schema, &batches)
+        .map_err(|e| CollectError::Io(e.to_string()))?;
+    let id_col = all
+        .column_by_name("run_id")
+        .ok_or_else(|| CollectError::Refused("no run_id column".into()))?;
+    let ids: Vec<u64> = if let Some(a) = id_col.as_any().downcast_ref::<UInt64Array>() {
+        a.values().to_vec()
+    } else if let Some(a) = id_col.as_any().downcast_ref::<Int64Array>() {
+        a.values().iter().map(|&v| v as u64).collect()
+    } else {
+        return Err(CollectError::Refused(
+            "run_id is not an integer column".into(),
+        ));
+    };
+    let mut order: Vec<u32> = (0..all.num_rows() as u32).collect();
+    order.sort_by_key(|&i| ids[i as usize]);
+    // Duplicates: keep one copy, refuse if the copies differ.
+    let mut keep: Vec<u32> = Vec::with_capacity(order.len());
+    for &i in &order {
+        if let Some(&last) = keep.last() {
+            if ids[last as usize] == ids[i as usize] {
+                let a = all.slice(last as usize, 1);
+                let b = all.slice(i as usize, 1);
+                if a != b {
+                    return Err(CollectError::Refused(format!(
+                        "run_id {} appears twice with different rows",
+                        ids[i as usize]
+                    )));
+                }
+                continue;
+            }
+        }
+        keep.push(i);
+    }
+    let indices = arrow_array::UInt32Array::from(keep);
+    let sorted = arrow_select::take::take_record_batch(&all, &indices)
+        .map_err(|e| CollectError::Io(e.to_string()))?;
+    let mut md: Vec<(String, String)> = parts
+        .metadata
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .filter(|(k, _)| k != "ARROW:schema")
+        .collect();
+    md.sort();
+    for (k, v) in md.iter_mut() {
+        if k == "airdrop.shard" {
+            *v = "merged".into();
+        }
+    }
+    md.push(("airdrop.merged_parts".into(), parts.files.len().to_string()));
+    let tmp = tmp_path(out);
+    let result = (|| -> Result<(), CollectError> {
+        let file = File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+        let mut w = ArrowWriter::try_new(file, schema.clone(), Some(writer_properties(&md)))
+            .map_err(|e| io_err(&tmp, e))?;
+        w.write(&sorted).map_err(|e| io_err(&tmp, e))?;
+        let file = w.into_inner().map_err(|e| io_err(&tmp, e))?;
+        file.sync_all().map_err(|e| io_err(&tmp, e))?;
+        std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map(|_| sorted.num_rows() as u64)
+}
+
+/// The status column of a merged file, for tests.
+pub fn statuses(path: &Path) -> Result<Vec<String>, CollectError> {
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path).map_err(|e| io_err(path, e))?)
+            .map_err(|e| io_err(path, e))?;
+    let mut out = Vec::new();
+    for batch in b.build().map_err(|e| io_err(path, e))? {
+        let batch = batch.map_err(|e| io_err(path, e))?;
+        if let Some(a) = batch
+            .column_by_name("status")
+            .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
+        {
+            for i in 0..a.len() {
+                out.push(a.value(i).to_string());
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,94 @@
+//! `airdrop status DIR`: is the campaign complete (every run_id exactly once)? Which run_ids are
+//! missing, duplicated or failed; and the campaign summary. Works on any directory of parts
+//! (one process, shards, or parts gathered from several machines) and on a merged file.
+//! Exit code 0 when complete, 1 when not, 2 when DIR is not a campaign.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::CliError;
+use crate::campaign::collect::{completeness, find_parts, CollectError};
+
+#[derive(Args, Debug)]
+pub struct StatusArgs {
+    /// Campaign output directory, or a merged .parquet file.
+    pub dir: PathBuf,
+    /// Print one JSON object (completeness, missing, failed, content hash).
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(crate) fn collect_error(e: CollectError) -> CliError {
+    match e {
+        CollectError::Refused(s) => CliError::Input(crate::error::InputError::new("DIR", "", s)),
+        CollectError::Io(s) => CliError::Io(s),
+    }
+}
+
+/// Show at most this many ids per list in the text output (all of them are in --json).
+const SHOW: usize = 20;
+
+fn list(ids: &[u64]) -> String {
+    if ids.is_empty() {
+        return "none".into();
+    }
+    let mut s: Vec<String> = ids.iter().take(SHOW).map(|i| i.to_string()).collect();
+    if ids.len() > SHOW {
+        s.push(format!("... ({} in all)", ids.len()));
+    }
+    s.join(", ")
+}
+
+pub fn status(a: &StatusArgs) -> Result<(), CliError> {
+    let parts = find_parts(&a.dir).map_err(collect_error)?;
+    let (c, stats) = completeness(&parts).map_err(collect_error)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string(&c).map_err(|e| CliError::Io(e.to_string()))?
+        );
+    } else {
+        let title = format!(
+            "campaign {} (spec {}) in {}: {} part file(s), {} row(s) for {} runs\n\
+             complete: {}\nmissing run_ids: {}\nduplicate run_ids: {}\nunexpected run_ids: {}\n\
+             failed runs: {}{}\ncontent sha256: {}",
+            c.campaign_name,
+            &c.spec_hash[..8.min(c.spec_hash.len())],
+            a.dir.display(),
+            c.parts,
+            c.rows,
+            c.runs,
+            if c.complete { "yes" } else { "no" },
+            list(&c.missing_run_ids),
+            list(&c.duplicate_run_ids),
+            list(&c.unexpected_run_ids),
+            c.failed.len(),
+            c.failed
+                .iter()
+                .take(SHOW)
+                .map(|f| format!(
+                    "\n  run {}: {}{}",
+                    f.run_id,
+                    f.status,
+                    f.error
+                        .as_deref()
+                        .map(|e| format!(" ({e})"))
+                        .unwrap_or_default()
+                ))
+                .collect::<String>(),
+            c.content_sha256
+        );
+        print!("{}", stats.render(&title));
+    }
+    if c.complete {
+        Ok(())
+    } else {
+        Err(CliError::Io(format!(
+            "campaign incomplete: {} missing, {} duplicated, {} unexpected run_ids",
+            c.missing_run_ids.len(),
+            c.duplicate_run_ids.len(),
+            c.unexpected_run_ids.len()
+        )))
+    }
+}
