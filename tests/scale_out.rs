@@ -286,3 +286,37 @@ fn status_refuses_what_is_not_a_campaign() {
     );
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// The shipped job scripts only use flags that `airdrop run` has, and pass the shard through
+/// the environment (no hard-coded --shard).
+#[test]
+fn shipped_job_scripts_use_existing_flags() {
+    let help = ok(&airdrop(&["run", "--help"], &[]));
+    let root = env!("CARGO_MANIFEST_DIR");
+    let yaml = std::fs::read_to_string(format!("{root}/scripts/k8s/campaign-job.yaml")).unwrap();
+    let sbatch = std::fs::read_to_string(format!("{root}/scripts/slurm/campaign.sbatch")).unwrap();
+    // The container's command list, and the sbatch script's exec line.
+    let k8s_cmd = &yaml[yaml.find("\"run\"").expect("the Job runs airdrop run")..];
+    let k8s_cmd = &k8s_cmd[..k8s_cmd.find(']').unwrap()];
+    let slurm_cmd = sbatch
+        .lines()
+        .find(|l| l.trim_start().starts_with("exec ") && l.contains(" run "))
+        .expect("the sbatch script execs airdrop run");
+    for (f, cmd) in [
+        ("campaign-job.yaml", k8s_cmd),
+        ("campaign.sbatch", slurm_cmd),
+    ] {
+        let mut flags = 0;
+        for w in cmd.split(|c: char| c.is_whitespace() || c == '"' || c == ',') {
+            if w.starts_with("--") && w.len() > 2 {
+                flags += 1;
+                assert!(help.contains(w), "{f}: `airdrop run` has no flag {w}");
+                assert_ne!(
+                    w, "--shard",
+                    "{f}: the shard must come from the environment"
+                );
+            }
+        }
+        assert!(flags >= 2, "{f}: found only {flags} flags in {cmd}");
+    }
+}

@@ -1,8 +1,8 @@
 # A campaign as a Kubernetes Indexed Job: N pods, each running one shard (its index from
 # JOB_COMPLETION_INDEX) into a shared ReadWriteMany volume. A pod that dies is retried by the Job
-# controller with the same index, and `--resume` finishes its shard. When the Job completes, run
-#   kubectl run airdrop-status --rm -i --image=... -- airdrop status /data/out
-# (or the `check` Job below) to confirm every run_id is present exactly once.
+# controller with the same index, and `--resume` finishes its shard. When the Job completes,
+# apply campaign-check.yaml (a Job running `airdrop status /data/out`) to confirm every run_id is
+# present exactly once.
 #
 # Replace the image with one that has the `airdrop` binary and the campaign file (e.g. built
 # with `cargo build --release` and copied into a debian:bookworm-slim image).
@@ -32,23 +32,3 @@ spec:
         - name: data
           persistentVolumeClaim:
             claimName: airdrop-campaign-data   # ReadWriteMany
----
-# Completeness check, to apply once the campaign Job has completed.
-apiVersion: batch/v1
-kind: Job
-metadata:
-  name: airdrop-campaign-check
-spec:
-  template:
-    spec:
-      restartPolicy: Never
-      containers:
-        - name: status
-          image: registry.example.org/airdrop-mc:latest
-          command: ["airdrop", "status", "/data/out"]
-          volumeMounts:
-            - { name: data, mountPath: /data }
-      volumes:
-        - name: data
-          persistentVolumeClaim:
-            claimName: airdrop-campaign-data
