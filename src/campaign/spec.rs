@@ -597,11 +597,11 @@ mod tests {
     #[test]
     fn both_key_styles_name_the_same_path() {
         let a = parse(
-            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n",
+            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.1 }\n",
         )
         .unwrap();
         let b =
-            parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.15 }\n")
+            parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.1 }\n")
                 .unwrap();
         assert_eq!(a.dims, b.dims);
         assert_eq!(a.dims[0].column, "bay_friction");
@@ -673,7 +673,7 @@ mod tests {
     #[test]
     fn hash_ignores_comments_and_output_options() {
         let d =
-            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n";
+            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.1 }\n";
         let a = parse(d).unwrap();
         let b = parse(&format!("# a comment\n[output]\nrows_per_part = 7\n{d}")).unwrap();
         assert_eq!(a.hash, b.hash);
