@@ -158,11 +158,15 @@ pub struct Row {
     pub inputs: Vec<f64>,
     /// For dry runs only `status` (null) and `error` (the builder's refusal) are used.
     pub summary: Summary,
+    /// Phase 1's pitch on the campaign's tau grid (`[surrogate] pitch_history_points`); empty
+    /// when the run has no phase 1 (refused inputs, a scenario without extraction).
+    pub pitch_history_deg: Vec<f64>,
 }
 
 /// The columns of a part: run_id, seed, status, error, the dispersed inputs, then (runs only)
-/// every other summary field in `SUMMARY_FIELDS` order.
-pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind) -> Vec<Column> {
+/// every other summary field in `SUMMARY_FIELDS` order, and `pitch_history_deg` when
+/// `pitch_history` (the campaign keeps it).
+pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind, pitch_history: bool) -> Vec<Column> {
     let mut cols = vec![
         Column::new(
             "run_id",
@@ -242,12 +246,19 @@ pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind) -> Vec<Column> {
         };
         cols.push(Column::new(spec_f.name, spec_f.unit, data));
     }
+    if pitch_history {
+        cols.push(Column::new(
+            crate::surrogate::data::PITCH_COLUMN,
+            "deg",
+            ColumnData::ListF64(rows.iter().map(|r| r.pitch_history_deg.clone()).collect()),
+        ));
+    }
     cols
 }
 
 /// One row as (column name, cell), exactly as `columns` would write it (rerun compares these).
-pub fn row_cells(dims: &[Dim], row: &Row, kind: Kind) -> Vec<(String, Cell)> {
-    columns(dims, std::slice::from_ref(row), kind)
+pub fn row_cells(dims: &[Dim], row: &Row, kind: Kind, pitch_history: bool) -> Vec<(String, Cell)> {
+    columns(dims, std::slice::from_ref(row), kind, pitch_history)
         .into_iter()
         .map(|c| {
             let cell = match c.data {
@@ -312,7 +323,8 @@ pub fn write_part(
         first_run_id: rows[0].run_id,
     };
     let path = dir.join(name.file_name());
-    let cols = columns(&spec.dims, rows, kind);
+    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
+    let cols = columns(&spec.dims, rows, kind, pitch);
     write_parquet(&path, &cols, &file_metadata(spec, kind, shard))?;
     sync_dir(dir);
     Ok(path)

@@ -27,7 +27,7 @@ use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
 use crate::error::InputError;
 use crate::model::Model;
-use crate::run::{self, RunStatus, RunTrace, Workspace};
+use crate::run::{self, RunRecorder, RunStatus, RunTrace, Workspace};
 use crate::scenario::Scenario;
 use crate::summary::Summary;
 
@@ -35,6 +35,19 @@ use crate::summary::Summary;
 /// reach paths the placeholder physics cannot (refusals, divergence, panics).
 pub trait Engine: Sync {
     fn evaluate(&self, scenario: &Scenario, seed: u64, ws: &mut Workspace) -> Summary;
+
+    /// [`Engine::evaluate`], also keeping what `rec` asks for (pitch history, trace). An engine
+    /// that records nothing leaves `rec` reset (no history, no trace).
+    fn evaluate_recorded(
+        &self,
+        scenario: &Scenario,
+        seed: u64,
+        ws: &mut Workspace,
+        rec: &mut RunRecorder,
+    ) -> Summary {
+        rec.reset();
+        self.evaluate(scenario, seed, ws)
+    }
 }
 
 /// The engine: `Model::build`, then `run::run` (a refused draw becomes a `failed` row).
@@ -43,6 +56,20 @@ pub struct Physics;
 impl Engine for Physics {
     fn evaluate(&self, scenario: &Scenario, seed: u64, ws: &mut Workspace) -> Summary {
         evaluate_physics(scenario, seed, ws, None)
+    }
+
+    fn evaluate_recorded(
+        &self,
+        scenario: &Scenario,
+        seed: u64,
+        ws: &mut Workspace,
+        rec: &mut RunRecorder,
+    ) -> Summary {
+        rec.reset();
+        match Model::build(scenario) {
+            Ok(model) => run::run_recorded(&model, seed, ws, rec),
+            Err(e) => failed_summary(e.to_string()),
+        }
     }
 }
 
@@ -81,23 +108,78 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 thread_local! {
     /// One workspace per worker thread, reused across runs.
     static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::default());
+    /// One recorder per worker thread (pitch history, kept trace), reused across runs.
+    static RECORDER: RefCell<RunRecorder> = RefCell::new(RunRecorder::new(None, None));
 }
 
 /// Evaluate `engine` on `scenario`, turning a panic into a `failed` row (the campaign goes on).
 pub fn evaluate_guarded(engine: &dyn Engine, scenario: &Scenario, seed: u64) -> Summary {
+    let mut rec = RunRecorder::new(None, None);
+    evaluate_guarded_recorded(engine, scenario, seed, &mut rec)
+}
+
+/// [`evaluate_guarded`] keeping what `rec` asks for (reset on a panic).
+pub fn evaluate_guarded_recorded(
+    engine: &dyn Engine,
+    scenario: &Scenario,
+    seed: u64,
+    rec: &mut RunRecorder,
+) -> Summary {
     WORKSPACE.with(|ws| {
         let mut ws = ws.borrow_mut();
         match catch_unwind(AssertUnwindSafe(|| {
-            engine.evaluate(scenario, seed, &mut ws)
+            engine.evaluate_recorded(scenario, seed, &mut ws, rec)
         })) {
             Ok(s) => s,
             Err(p) => {
                 // The workspace may be half-updated: start the next run from a fresh one.
                 *ws = Workspace::default();
+                rec.reset();
                 failed_summary(format!("internal error (panic): {}", panic_message(&*p)))
             }
         }
     })
+}
+
+/// The trace file of one run kept by a campaign.
+pub fn trace_path(dir: &Path, run_id: u64) -> PathBuf {
+    dir.join(TRACES_DIR).join(format!("run-{run_id}.parquet"))
+}
+
+/// Subdirectory of kept traces.
+pub const TRACES_DIR: &str = "traces";
+
+/// Write the recorded trace of one run (atomically: a temporary name, then a rename), with the
+/// run's scenario in the metadata as `simulate --trace` writes it.
+fn write_run_trace(
+    dir: &Path,
+    spec: &CampaignSpec,
+    run_id: u64,
+    seed: u64,
+    scenario: &Scenario,
+    rec: &RunRecorder,
+) -> std::io::Result<()> {
+    let names: Vec<String> = scenario
+        .payload
+        .danger_points
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    let md = vec![
+        ("airdrop.scenario".to_string(), scenario.to_toml_string()),
+        ("airdrop.seed".to_string(), seed.to_string()),
+        ("airdrop.run_id".to_string(), run_id.to_string()),
+        ("airdrop.spec_hash".to_string(), spec.hash.clone()),
+        (
+            "airdrop.trace_every_steps".to_string(),
+            rec.trace.line.every_steps.to_string(),
+        ),
+        (
+            "airdrop.engine_version".to_string(),
+            ENGINE_VERSION.to_string(),
+        ),
+    ];
+    crate::output::trace::write_trace(&trace_path(dir, run_id), &rec.trace, &names, &md)
 }
 
 /// The row of one run: its inputs from the sampler, then the engine (or, for a dry run, only
@@ -109,6 +191,20 @@ pub fn evaluate_row(
     run_id: u64,
     kind: Kind,
 ) -> Row {
+    evaluate_row_keeping(spec, sampler, engine, run_id, kind, None)
+        .expect("no trace is written without a directory")
+}
+
+/// [`evaluate_row`], and with `trace_dir` (the campaign directory) and `[output] keep_traces`
+/// also the run's trace in `trace_dir/traces/` (Err: the trace could not be written).
+pub fn evaluate_row_keeping(
+    spec: &CampaignSpec,
+    sampler: &crate::campaign::sampling::Sampler,
+    engine: &dyn Engine,
+    run_id: u64,
+    kind: Kind,
+    trace_dir: Option<&Path>,
+) -> Result<Row, String> {
     let seed = sampler.run_seed(run_id);
     let mut inputs = Vec::with_capacity(spec.dims.len());
     sampler.inputs(run_id, &mut inputs);
@@ -122,14 +218,47 @@ pub fn evaluate_row(
                 ..Summary::default()
             },
         },
-        (Kind::Runs, Ok(s)) => evaluate_guarded(engine, &s, seed),
+        (Kind::Runs, Ok(s)) => {
+            let pitch_points = spec.surrogate.pitch_history_points;
+            let trace_every = trace_dir.and(spec.output.trace_every_steps);
+            return RECORDER.with(|rec| {
+                let mut rec = rec.borrow_mut();
+                rec.pitch_points = pitch_points;
+                rec.trace_every_steps = trace_every;
+                let summary = evaluate_guarded_recorded(engine, &s, seed, &mut rec);
+                if let (Some(dir), true) = (trace_dir, rec.has_trace) {
+                    write_run_trace(dir, spec, run_id, seed, &s, &rec).map_err(|e| {
+                        format!(
+                            "writing the trace of run_id {run_id} in {}: {}",
+                            dir.join(TRACES_DIR).display(),
+                            describe_io(&e, dir)
+                        )
+                    })?;
+                }
+                // Capacity is kept for the next run; the row owns a copy.
+                let pitch_history_deg = if rec.has_pitch {
+                    rec.pitch_history_deg.clone()
+                } else {
+                    Vec::new()
+                };
+                rec.reset();
+                Ok(Row {
+                    run_id,
+                    seed,
+                    inputs,
+                    summary,
+                    pitch_history_deg,
+                })
+            });
+        }
     };
-    Row {
+    Ok(Row {
         run_id,
         seed,
         inputs,
         summary,
-    }
+        pitch_history_deg: Vec::new(),
+    })
 }
 
 /// How to run.
@@ -399,6 +528,20 @@ fn scan(
             let _ = std::fs::remove_file(t);
         }
     }
+    // Temporary traces of this shard's runs: leftovers of a killed worker (a finished trace is
+    // renamed into place, so `run-<id>.parquet` is never half-written).
+    if let Ok(rd) = std::fs::read_dir(dir.join(TRACES_DIR)) {
+        for e in rd.filter_map(Result::ok) {
+            let name = e.file_name().to_string_lossy().to_string();
+            let id = name
+                .split_once(".parquet.tmp-")
+                .and_then(|(stem, _)| stem.strip_prefix("run-"))
+                .and_then(|id| id.parse::<u64>().ok());
+            if id.is_some_and(|id| shard.contains(id)) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
     Ok((done, mine))
 }
 
@@ -656,6 +799,16 @@ fn execute(
     // Bounded: workers block rather than pile rows up when the disk is slow.
     let (tx, rx) = sync_channel::<Row>(4 * threads + rows_per_part.min(1024));
     let dir = &opts.out_dir;
+    let trace_dir = match (kind, spec.output.trace_every_steps) {
+        (Kind::Runs, Some(_)) => {
+            let t = dir.join(TRACES_DIR);
+            std::fs::create_dir_all(&t).map_err(|e| {
+                CampaignError::Io(format!("cannot create {}: {e}", t.display()))
+            })?;
+            Some(dir.as_path())
+        }
+        _ => None,
+    };
 
     std::thread::scope(|scope| {
         let writer = scope.spawn(|| {
@@ -719,7 +872,17 @@ fn execute(
                         return;
                     }
                     let id = shard.run_id(j);
-                    let row = evaluate_row(spec, &sampler, engine, id, kind);
+                    let row = match evaluate_row_keeping(spec, &sampler, engine, id, kind, trace_dir) {
+                        Ok(row) => row,
+                        Err(e) => {
+                            let mut w = write_error.lock().unwrap();
+                            if w.is_none() {
+                                *w = Some(e);
+                            }
+                            abort.store(true, Ordering::SeqCst);
+                            return;
+                        }
+                    };
                     if !opts.run_delay.is_zero() {
                         std::thread::sleep(opts.run_delay);
                     }

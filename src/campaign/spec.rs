@@ -14,6 +14,7 @@ use crate::error::InputError;
 use crate::model::Model;
 use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
 use crate::summary::SUMMARY_FIELDS;
+use crate::surrogate::spec::SurrogateSpec;
 
 /// Version of the Parquet schema and file metadata written by campaigns.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -27,6 +28,10 @@ const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("heavy-cargo.toml", HEAVY_CARGO_TOML),
     ("missile-line-sail.toml", MISSILE_LINE_SAIL_TOML),
 ];
+
+/// Default decimation of kept traces: every 10th step and every event (heavy cargo: 20 ms in
+/// phase 1, 1 ms in phase 2; a chart's pixel spans more than that).
+pub const DEFAULT_TRACE_EVERY_STEPS: u64 = 10;
 
 /// Default number of rows per Parquet part.
 pub const DEFAULT_ROWS_PER_PART: u64 = 256;
@@ -49,6 +54,9 @@ pub struct OutputOptions {
     /// Default output directory (relative to the working directory); `out/<name>` if absent.
     pub dir: Option<PathBuf>,
     pub rows_per_part: u64,
+    /// Write each run's trace to `DIR/traces/run-<run_id>.parquet` (`simulate --trace` format),
+    /// every `trace_every_steps` steps and every event; `None`: no traces.
+    pub trace_every_steps: Option<usize>,
 }
 
 /// A validated campaign.
@@ -65,6 +73,9 @@ pub struct CampaignSpec {
     /// Dispersed inputs, sorted by path (this order is the dimension order).
     pub dims: Vec<Dim>,
     pub output: OutputOptions,
+    /// The `[surrogate]` table (defaults when absent); its `pitch_history_points` makes the
+    /// campaign keep the column `pitch_history_deg`.
+    pub surrogate: SurrogateSpec,
     /// The campaign file exactly as given.
     pub text: String,
     /// Where it came from (file path or "built-in ...").
@@ -83,6 +94,9 @@ struct RawSpec {
     dispersion: Option<toml::Table>,
     #[serde(default)]
     scenario: Option<toml::Value>,
+    /// Read by [`SurrogateSpec::from_campaign_toml`] (its own refusals name `surrogate.KEY`).
+    #[serde(default, rename = "surrogate")]
+    _surrogate: Option<toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -101,6 +115,8 @@ struct RawCampaign {
 struct RawOutput {
     dir: Option<String>,
     rows_per_part: Option<u64>,
+    keep_traces: Option<bool>,
+    trace_every_steps: Option<u64>,
 }
 
 impl CampaignSpec {
@@ -168,6 +184,27 @@ impl CampaignSpec {
             ));
         }
         let dir = out.and_then(|o| o.dir.as_ref()).map(PathBuf::from);
+        let keep_traces = out.and_then(|o| o.keep_traces).unwrap_or(false);
+        let trace_every = out.and_then(|o| o.trace_every_steps);
+        let trace_every_steps = match (keep_traces, trace_every) {
+            (false, Some(n)) => {
+                return Err(InputError::new(
+                    "output.trace_every_steps",
+                    n,
+                    "applies only with keep_traces = true",
+                ))
+            }
+            (true, Some(n)) if !(1..=1_000_000).contains(&n) => {
+                return Err(InputError::new(
+                    "output.trace_every_steps",
+                    n,
+                    "must lie in [1, 1000000]",
+                ))
+            }
+            (true, n) => Some(n.unwrap_or(DEFAULT_TRACE_EVERY_STEPS) as usize),
+            (false, None) => None,
+        };
+        let surrogate = SurrogateSpec::from_campaign_toml(text, origin)?;
 
         probe(&base, &dims)?;
 
@@ -179,7 +216,12 @@ impl CampaignSpec {
             scramble: c.scramble.unwrap_or(true),
             base,
             dims,
-            output: OutputOptions { dir, rows_per_part },
+            output: OutputOptions {
+                dir,
+                rows_per_part,
+                trace_every_steps,
+            },
+            surrogate,
             text: text.to_string(),
             origin: origin.to_string(),
             hash: String::new(),
@@ -204,6 +246,11 @@ impl CampaignSpec {
         }
         for d in &self.dims {
             s.push_str(&format!("dim {} = {:?}\n", d.path, d.dist));
+        }
+        // The pitch history is a column of the rows (absent: the hash of a campaign without
+        // it is unchanged). The other [surrogate] keys only steer training.
+        if let Some(p) = self.surrogate.pitch_history_points {
+            s.push_str(&format!("pitch_history_points = {p}\n"));
         }
         s.push_str("[base scenario]\n");
         s.push_str(&self.base.to_toml_string());
@@ -394,7 +441,7 @@ fn parse_dims(
         .iter()
         .map(|f| (f.name.to_string(), format!("summary field {}", f.name)))
         .collect();
-    for name in ["run_id", "seed"] {
+    for name in ["run_id", "seed", crate::surrogate::data::PITCH_COLUMN] {
         columns.insert(name.to_string(), format!("column {name}"));
     }
     for (path, value) in flat {

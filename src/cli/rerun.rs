@@ -11,7 +11,10 @@ use crate::campaign::output::{self, Cell, Kind, Row};
 use crate::campaign::runner::evaluate_physics;
 use crate::campaign::spec::apply;
 use crate::error::InputError;
-use crate::run::{RunTrace, Workspace};
+use crate::campaign::{Engine, Physics};
+use crate::run::{RunRecorder, RunTrace, Workspace};
+use crate::surrogate::data::SPEC_METADATA_KEY;
+use crate::surrogate::spec::SurrogateSpec;
 use crate::scenario::Scenario;
 
 #[derive(Args, Debug)]
@@ -94,11 +97,29 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         });
         inputs.push(v);
     }
+    // The campaign's pitch-history option, so the rerun row has the same columns.
+    let pitch_points = match md.get(SPEC_METADATA_KEY) {
+        Some(text) => SurrogateSpec::from_campaign_toml(text, SPEC_METADATA_KEY)?.pitch_history_points,
+        None => None,
+    };
     let mut ws = Workspace::default();
     let mut trace = a.trace.as_ref().map(|_| RunTrace::new(1));
     let scenario = apply(&base, dims.iter().map(|d| d.path.as_str()), &inputs);
+    let mut pitch_history_deg = Vec::new();
     let summary = match &scenario {
-        Ok(s) => evaluate_physics(s, seed, &mut ws, trace.as_mut()),
+        Ok(s) => {
+            let summary = evaluate_physics(s, seed, &mut ws, trace.as_mut());
+            if pitch_points.is_some() {
+                // A second, recorded run of the same case for the history (the summary of
+                // either is the same: tracing only reads the state).
+                let mut rec = RunRecorder::new(pitch_points, None);
+                Physics.evaluate_recorded(s, seed, &mut ws, &mut rec);
+                if rec.has_pitch {
+                    pitch_history_deg = rec.pitch_history_deg.clone();
+                }
+            }
+            summary
+        }
         Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
@@ -125,8 +146,9 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         seed,
         inputs,
         summary: summary.clone(),
+        pitch_history_deg,
     };
-    let fresh = output::row_cells(&dims, &row, Kind::Runs);
+    let fresh = output::row_cells(&dims, &row, Kind::Runs, pitch_points.is_some());
     let mut diffs = Vec::new();
     for (name, c) in &fresh {
         match cell(name) {

@@ -9,7 +9,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use arrow_array::{
-    Array, ArrayRef, FixedSizeListArray, Float64Array, LargeStringArray, ListArray, StringArray,
+    Array, ArrayRef, FixedSizeListArray, Float64Array, Int64Array, LargeStringArray, ListArray, StringArray,
     UInt64Array,
 };
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
@@ -152,13 +152,25 @@ fn read_part(path: &Path) -> Result<(Option<String>, Raw), SurrogateError> {
         let batch = batch.map_err(|e| io(&e))?;
         let schema = batch.schema();
         let col = |name: &str| schema.index_of(name).ok().map(|i| batch.column(i).clone());
+        // The campaign runner writes run_id as Int64 (never negative); UInt64 is accepted too.
         let run_id = col("run_id")
             .and_then(|a| {
-                a.as_any()
-                    .downcast_ref::<UInt64Array>()
-                    .map(|a| a.values().to_vec())
+                if let Some(u) = a.as_any().downcast_ref::<UInt64Array>() {
+                    return Some(u.values().to_vec());
+                }
+                let i = a.as_any().downcast_ref::<Int64Array>()?;
+                if i.null_count() > 0 || i.values().iter().any(|&v| v < 0) {
+                    return None;
+                }
+                Some(i.values().iter().map(|&v| v as u64).collect())
             })
-            .ok_or_else(|| bad(&shown, "", "needs a UInt64 column run_id"))?;
+            .ok_or_else(|| {
+                bad(
+                    &shown,
+                    "",
+                    "needs a run_id column (UInt64, or Int64 without nulls or negatives)",
+                )
+            })?;
         let status = col("status")
             .as_ref()
             .and_then(strings)
