@@ -179,7 +179,12 @@ impl RunRecorder {
 /// The pitch history does not depend on the trace decimation: phase 1 is then traced at every
 /// step (and every event) and the kept trace is decimated afterwards exactly as the trace hook
 /// would have (every `trace_every_steps`-th step row, every event row).
-pub fn run_recorded(model: &Model, seed: u64, ws: &mut Workspace, rec: &mut RunRecorder) -> Summary {
+pub fn run_recorded(
+    model: &Model,
+    seed: u64,
+    ws: &mut Workspace,
+    rec: &mut RunRecorder,
+) -> Summary {
     rec.reset();
     if !rec.is_active() {
         return run(model, seed, ws, None);
@@ -190,13 +195,7 @@ pub fn run_recorded(model: &Model, seed: u64, ws: &mut Workspace, rec: &mut RunR
     rec.trace.extraction.every_steps = if rec.pitch_points.is_some() { 1 } else { every };
     rec.trace.line.every_steps = every;
     let line_trace = rec.trace_every_steps.map(|_| &mut rec.trace.line);
-    let (summary, end) = run_phases(
-        model,
-        seed,
-        ws,
-        Some(&mut rec.trace.extraction),
-        line_trace,
-    );
+    let (summary, end) = run_phases(model, seed, ws, Some(&mut rec.trace.extraction), line_trace);
     if let (Some(points), Some(end)) = (rec.pitch_points, end) {
         rec.t_s.clear();
         rec.pitch_deg.clear();

@@ -58,14 +58,33 @@ fn pitch_history_is_phase_one_pitch_on_the_tau_grid() {
         let scenario = s.scenario_for(&inputs).unwrap();
         let model = Model::build(&scenario).unwrap();
         let mut tr = RunTrace::new(1);
-        run(&model, sampler.run_seed(id as u64), &mut Workspace::default(), Some(&mut tr));
+        run(
+            &model,
+            sampler.run_seed(id as u64),
+            &mut Workspace::default(),
+            Some(&mut tr),
+        );
         let t: Vec<f64> = tr.extraction.rows.iter().map(|r| r.t_s).collect();
         let p: Vec<f64> = tr.extraction.rows.iter().map(|r| r.theta_deg).collect();
         let mut want = Vec::new();
-        assert!(resample_onto_tau(&t, &p, *t.last().unwrap(), points, &mut want));
+        assert!(resample_onto_tau(
+            &t,
+            &p,
+            *t.last().unwrap(),
+            points,
+            &mut want
+        ));
         assert_eq!(h, &bits(&want), "run {id}");
-        assert_eq!(h[0], p[0].to_bits(), "run {id}: starts at the initial pitch");
-        assert_eq!(h[points - 1], p.last().unwrap().to_bits(), "run {id}: ends at t_end");
+        assert_eq!(
+            h[0],
+            p[0].to_bits(),
+            "run {id}: starts at the initial pitch"
+        );
+        assert_eq!(
+            h[points - 1],
+            p.last().unwrap().to_bits(),
+            "run {id}: ends at t_end"
+        );
         let max = r[maxp].f64().unwrap();
         assert!(
             h.iter().all(|b| f64::from_bits(*b).abs() <= max),
@@ -149,7 +168,12 @@ fn traces_are_kept_per_run_as_simulate_writes_them() {
         let scenario = s.scenario_for(&inputs).unwrap();
         let model = Model::build(&scenario).unwrap();
         let mut tr = RunTrace::new(every as usize);
-        run(&model, sampler.run_seed(id), &mut Workspace::default(), Some(&mut tr));
+        run(
+            &model,
+            sampler.run_seed(id),
+            &mut Workspace::default(),
+            Some(&mut tr),
+        );
         let want = dir.join(format!("want-{id}.trace"));
         let names: Vec<String> = scenario
             .payload
@@ -174,17 +198,28 @@ fn plot_draws_the_sweep_charts_of_kept_traces() {
     run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
     let out = fresh_dir("keep-plot-charts");
     let st = std::process::Command::new(env!("CARGO_BIN_EXE_airdrop"))
-        .args(["plot", dir.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "plot",
+            dir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let files: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .collect();
     for chart in ["sweep_pitch", "sweep_phase_plane", "sweep_cg"] {
         assert!(
-            files.iter().any(|f| f.starts_with(chart) && f.ends_with(".png")),
+            files
+                .iter()
+                .any(|f| f.starts_with(chart) && f.ends_with(".png")),
             "no {chart} in {files:?}\n{}",
             String::from_utf8_lossy(&st.stdout)
         );
@@ -199,7 +234,9 @@ fn resume_leaves_no_half_trace() {
     let s = spec(&grid_text("keep-resume", 10));
     let dir = fresh_dir("keep-resume");
     run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
-    let before: Vec<_> = (0..3).map(|id| trace_cells(&trace_path(&dir, id))).collect();
+    let before: Vec<_> = (0..3)
+        .map(|id| trace_cells(&trace_path(&dir, id)))
+        .collect();
     // As if killed: the part holding runs 2.. is gone, run 2's trace is half-written.
     let parts = parquet_files(&dir);
     assert_eq!(parts.len(), 2);
@@ -228,16 +265,15 @@ fn resume_leaves_no_half_trace() {
 fn options_are_checked_and_hashed() {
     let base = heavy_spec_text("keep-opts", 4, "random", 5);
     let parse = |extra: &str| {
-        CampaignSpec::parse(
-            &format!("{base}{extra}"),
-            "test",
-            Some(&campaigns_dir()),
-        )
+        CampaignSpec::parse(&format!("{base}{extra}"), "test", Some(&campaigns_dir()))
     };
     let e = parse("").unwrap();
     let cases = [
         (
-            base.replace("rows_per_part = 5", "rows_per_part = 5\ntrace_every_steps = 3"),
+            base.replace(
+                "rows_per_part = 5",
+                "rows_per_part = 5\ntrace_every_steps = 3",
+            ),
             "output.trace_every_steps",
             "keep_traces",
         ),
@@ -267,8 +303,9 @@ fn options_are_checked_and_hashed() {
     }
     let p = parse("[surrogate]\npitch_history_points = 8\n").unwrap();
     assert_ne!(p.hash, e.hash);
-    let bins = parse("[surrogate]\npitch_history_points = 8\ntraction_ratio_bins = [0.1, 1.0, 4.0]\n")
-        .unwrap();
+    let bins =
+        parse("[surrogate]\npitch_history_points = 8\ntraction_ratio_bins = [0.1, 1.0, 4.0]\n")
+            .unwrap();
     assert_eq!(bins.hash, p.hash, "training keys do not change the rows");
     let t = CampaignSpec::parse(
         &base.replace("rows_per_part = 5", "rows_per_part = 5\nkeep_traces = true"),

@@ -802,9 +802,8 @@ fn execute(
     let trace_dir = match (kind, spec.output.trace_every_steps) {
         (Kind::Runs, Some(_)) => {
             let t = dir.join(TRACES_DIR);
-            std::fs::create_dir_all(&t).map_err(|e| {
-                CampaignError::Io(format!("cannot create {}: {e}", t.display()))
-            })?;
+            std::fs::create_dir_all(&t)
+                .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
             Some(dir.as_path())
         }
         _ => None,
@@ -872,17 +871,18 @@ fn execute(
                         return;
                     }
                     let id = shard.run_id(j);
-                    let row = match evaluate_row_keeping(spec, &sampler, engine, id, kind, trace_dir) {
-                        Ok(row) => row,
-                        Err(e) => {
-                            let mut w = write_error.lock().unwrap();
-                            if w.is_none() {
-                                *w = Some(e);
+                    let row =
+                        match evaluate_row_keeping(spec, &sampler, engine, id, kind, trace_dir) {
+                            Ok(row) => row,
+                            Err(e) => {
+                                let mut w = write_error.lock().unwrap();
+                                if w.is_none() {
+                                    *w = Some(e);
+                                }
+                                abort.store(true, Ordering::SeqCst);
+                                return;
                             }
-                            abort.store(true, Ordering::SeqCst);
-                            return;
-                        }
-                    };
+                        };
                     if !opts.run_delay.is_zero() {
                         std::thread::sleep(opts.run_delay);
                     }

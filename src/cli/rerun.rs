@@ -10,12 +10,12 @@ use super::CliError;
 use crate::campaign::output::{self, Cell, Kind, Row};
 use crate::campaign::runner::evaluate_physics;
 use crate::campaign::spec::apply;
-use crate::error::InputError;
 use crate::campaign::{Engine, Physics};
+use crate::error::InputError;
 use crate::run::{RunRecorder, RunTrace, Workspace};
+use crate::scenario::Scenario;
 use crate::surrogate::data::SPEC_METADATA_KEY;
 use crate::surrogate::spec::SurrogateSpec;
-use crate::scenario::Scenario;
 
 #[derive(Args, Debug)]
 pub struct RerunArgs {
@@ -99,7 +99,9 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
     }
     // The campaign's pitch-history option, so the rerun row has the same columns.
     let pitch_points = match md.get(SPEC_METADATA_KEY) {
-        Some(text) => SurrogateSpec::from_campaign_toml(text, SPEC_METADATA_KEY)?.pitch_history_points,
+        Some(text) => {
+            SurrogateSpec::from_campaign_toml(text, SPEC_METADATA_KEY)?.pitch_history_points
+        }
         None => None,
     };
     let mut ws = Workspace::default();

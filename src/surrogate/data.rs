@@ -9,8 +9,8 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use arrow_array::{
-    Array, ArrayRef, FixedSizeListArray, Float64Array, Int64Array, LargeStringArray, ListArray, StringArray,
-    UInt64Array,
+    Array, ArrayRef, FixedSizeListArray, Float64Array, Int64Array, LargeStringArray, ListArray,
+    StringArray, UInt64Array,
 };
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rand::{Rng, SeedableRng};
