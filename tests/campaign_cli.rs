@@ -195,12 +195,17 @@ fn shipped_campaigns_are_valid() {
             .unwrap_or_else(|e| panic!("{file}: {e}"));
         assert!(s.dims.len() >= min_dims, "{file}");
         if file == "traction-sweep.toml" {
-            assert_eq!(s.runs, 40);
+            // The surrogate's acceptance needs at least 120 ok runs; the study keeps what the
+            // recogniser, the surrogate and the sweep charts read.
+            assert_eq!(s.runs, 130);
             let mut x = Vec::new();
             s.sampler().inputs(0, &mut x);
             assert_eq!(x[0], 0.1);
-            s.sampler().inputs(39, &mut x);
+            s.sampler().inputs(129, &mut x);
             assert_eq!(x[0], 4.0);
+            assert_eq!(s.surrogate.pitch_history_points, Some(64));
+            assert!(s.output.trace_every_steps.is_some());
+            assert!(s.surrogate.traction_ratio_bins.contains(&1.0));
         }
     }
     let heavy =

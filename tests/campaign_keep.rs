@@ -316,3 +316,55 @@ fn options_are_checked_and_hashed() {
     assert_eq!(t.hash, e.hash);
     assert_eq!(t.output.trace_every_steps, Some(10));
 }
+
+/// `airdrop rerun` reproduces the pitch-history cell, and notices when the recorded history
+/// differs (one point changed in the part: a check that can fail).
+#[test]
+fn rerun_reproduces_the_pitch_history() {
+    let s = spec(&pitch_spec_text("keep-rerun", 4, 12));
+    let dir = fresh_dir("keep-rerun");
+    run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
+    let rerun = |id: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_airdrop"))
+            .args(["rerun", dir.to_str().unwrap(), id])
+            .output()
+            .unwrap()
+    };
+    let o = rerun("1");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("identical to the recorded row"), "{err}");
+    let part = dir.join(&parquet_files(&dir)[0]);
+    let sampler = s.sampler();
+    let mut rows: Vec<airdrop_mc::campaign::Row> =
+        airdrop_mc::campaign::output::read_run_ids(&part)
+            .unwrap()
+            .into_iter()
+            .map(|id| {
+                airdrop_mc::campaign::runner::evaluate_row(
+                    &s,
+                    &sampler,
+                    &Physics,
+                    id,
+                    airdrop_mc::campaign::Kind::Runs,
+                )
+            })
+            .collect();
+    for r in rows.iter_mut().filter(|r| r.run_id == 1) {
+        assert_eq!(r.pitch_history_deg.len(), 12);
+        r.pitch_history_deg[5] += 1e-9;
+    }
+    std::fs::remove_file(&part).unwrap();
+    airdrop_mc::campaign::output::write_part(
+        &dir,
+        &s,
+        airdrop_mc::campaign::Kind::Runs,
+        Shard::WHOLE,
+        &mut rows,
+    )
+    .unwrap();
+    let o = rerun("1");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("pitch_history_deg"), "{err}");
+}

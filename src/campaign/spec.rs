@@ -644,11 +644,11 @@ mod tests {
     #[test]
     fn both_key_styles_name_the_same_path() {
         let a = parse(
-            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n",
+            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.1 }\n",
         )
         .unwrap();
         let b =
-            parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.15 }\n")
+            parse("[dispersion]\nbay.friction = { dist = \"uniform\", low = 0.05, high = 0.1 }\n")
                 .unwrap();
         assert_eq!(a.dims, b.dims);
         assert_eq!(a.dims[0].column, "bay_friction");
@@ -658,7 +658,7 @@ mod tests {
     #[test]
     fn refusals_name_path_value_and_rule() {
         let cases = [
-            ("[dispersion]\n\"bay.frictoin\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n", "bay.frictoin", "unknown path"),
+            ("[dispersion]\n\"bay.frictoin\" = { dist = \"uniform\", low = 0.05, high = 0.1 }\n", "bay.frictoin", "unknown path"),
             ("[dispersion]\n\"bay.friction\" = { dist = \"normal\", mean = 0.1, sigma = -0.1 }\n", "dispersion.bay.friction", "sigma must be >= 0"),
             ("[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.2, high = 0.1 }\n", "dispersion.bay.friction", "low must be < high"),
             ("[dispersion]\n\"bay.friction\" = { dist = \"choice\", values = [0.1, 0.2], weights = [0.0, 0.0] }\n", "dispersion.bay.friction", "sum to a positive"),
@@ -719,8 +719,7 @@ mod tests {
 
     #[test]
     fn hash_ignores_comments_and_output_options() {
-        let d =
-            "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.15 }\n";
+        let d = "[dispersion]\n\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.1 }\n";
         let a = parse(d).unwrap();
         let b = parse(&format!("# a comment\n[output]\nrows_per_part = 7\n{d}")).unwrap();
         assert_eq!(a.hash, b.hash);
