@@ -242,3 +242,43 @@ fn other_floor_polylines_run_through() {
         }
     }
 }
+
+/// Regression, run 1936 of the default campaign (K = 0.597, gust and random wind): sliding down
+/// the ramp on the trailing corner and the sill, the CG passed the sill and the corner's normal
+/// force fell through zero so slowly (the pull's nose-up moment almost balancing gravity's, the
+/// corner's gap then growing only as t^3) that within the 1e-13 s event bracket it stayed within
+/// round-off of zero. With the opening threshold at exactly zero the selection kept FLAT_RAMP
+/// (lambda = +round-off), the event fired again at the same instant, 33 times: `diverged`
+/// ("Zeno"). The opening now fires at lambda < -1e-12 m g (events::FORCE_EVENT_REL), above
+/// round-off, so the selection sees it open and takes TIP_SILL. The run must now leave over the
+/// sill like its neighbours in K (0.5 and 0.75 in the sweep table), with a TIP_SILL before CLEAR.
+#[test]
+fn zeno_at_k_0_597_slow_opening_of_the_heel_on_the_sill() {
+    let edits = [
+        ("bay.friction", 0.08347429544646259),
+        ("bay.static_friction", 0.1079823545950232),
+        ("extraction.traction_ratio", 0.5970692695244165),
+        ("line.ea_n", 15759.922774042063),
+        ("payload.cg_factor", 0.4655817656077153),
+        ("wind.gust_band_top_m", 1200.0),
+        ("wind.gust_direction_deg", 305.9897550362256),
+        ("wind.gust_max_mps", 4.8737723875734265),
+        ("wind.random_max_mps", 0.5786909657908178),
+    ];
+    let s = phase1_common::scenario(&edits);
+    let env = airdrop_mc::model::EnvModel::build(&s).unwrap();
+    let m = airdrop_mc::model::extraction::ExtractionModel::build(&s, &env).unwrap();
+    let wind = env.wind_field(4213059788640743840);
+    let mut ws = ExtractionWorkspace::default();
+    let out = extraction::simulate(&m, &env, &wind, &mut ws, None);
+    assert_eq!(out.status, RunStatus::Ok, "{:?}", out.error);
+    assert_eq!(
+        out.status_sequence.join(">"),
+        "FLAT_FLOOR>TIP_BREAK>AIRBORNE>HEEL>FLAT_RAMP>TIP_SILL>CLEAR"
+    );
+    // No cascade left: a handful of events per step at most (a transfer and an opening).
+    assert!(out.max_events_per_step <= 3, "{}", out.max_events_per_step);
+    // The opening happens in the step where the cascade was (ending at 2.132 s).
+    let t_sill = out.status_change_times_s[5];
+    assert!((2.130..=2.132).contains(&t_sill), "TIP_SILL at {t_sill}");
+}

@@ -18,6 +18,14 @@ pub type State = [f64; 6];
 pub const GAP_TOUCH_M: f64 = 1e-8;
 /// Inactive gaps trigger an event when they fall below -GAP_EVENT_M (round-off margin).
 pub const GAP_EVENT_M: f64 = 1e-10;
+/// An active contact's opening event fires when its normal force falls below -this x m g, not
+/// at exactly zero. The status chosen at an event has every lambda >= 0; a contact that opens
+/// slowly (lambda' of a few N/s, the leaving corner's gap growing only as t^3) sits within the
+/// round-off of lambda (~cond eps m g ~ 1e-9 N) of zero for longer than the event bracket, so a
+/// zero threshold let the selection keep it (lambda = +round-off) and the event fire again at
+/// once, without end. 1e-12 m g (7e-8 N for 7 t) is ~50x that round-off and delays an opening
+/// by 1e-12 m g / lambda', ~1e-12 s at the first tip (lambda' ~ 5e4 N/s).
+pub const FORCE_EVENT_REL: f64 = 1e-12;
 /// Range functions within this distance of an end are judged by their rate (moving in/out).
 pub const RANGE_TOL_M: f64 = 1e-9;
 /// A touching contact closing faster than this takes an impact.
@@ -146,7 +154,7 @@ impl Dyn<'_> {
 
     /// Event functions of `set` at (t, y) into `out` (4 slots per candidate + CLEAR); each is
     /// non-negative while the status holds and an event happens where one falls below 0.
-    /// Active contact: (lambda, range to one end, range to the other, friction function).
+    /// Active contact: (lambda + 1e-12 m g, range to one end, range to the other, friction function).
     /// Inactive candidate in range: (gap + GAP_EVENT_M, 1, 1, 1). CLEAR slot (free only):
     /// x_S - min(x_T, x_L). Friction function: sliding sigma s; sticking mu_s lambda - |f|.
     pub fn events(&self, set: &ActiveSet, cleared: bool, t: f64, y: &State, out: &mut [f64]) {
@@ -157,11 +165,12 @@ impl Dyn<'_> {
         }
         if self.m.contacts_enabled && !cleared {
             let sol = self.solve(set, t, y);
+            let force_margin_n = FORCE_EVENT_REL * self.m.body.mass_kg * self.m.gravity_mps2;
             for i in 0..nc {
                 let k = self.kin(i, &q, &u);
                 match (0..set.len).find(|&a| set.ids[a] == i) {
                     Some(a) => {
-                        out[4 * i] = sol.lambda_n[a];
+                        out[4 * i] = sol.lambda_n[a] + force_margin_n;
                         out[4 * i + 1] = k.range_m[0];
                         out[4 * i + 2] = k.range_m[1];
                         let unit = set.unit_of(a);
