@@ -89,6 +89,7 @@ fn restitution_runs_complete() {
 fn several_events_in_one_step() {
     const DT: f64 = 0.05;
     let mut found = 0;
+    let mut compared = 0;
     for i in 3..=40 {
         let k = i as f64 * 0.1;
         let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", DT)]);
@@ -105,6 +106,7 @@ fn several_events_in_one_step() {
         );
         assert_eq!(coarse.status, RunStatus::Ok);
         if coarse.status_sequence == fine.status_sequence {
+            compared += 1;
             for (a, b) in coarse
                 .status_change_times_s
                 .iter()
@@ -115,6 +117,13 @@ fn several_events_in_one_step() {
         }
     }
     assert!(found > 0, "no run had two events in one step");
+    // The time comparison is the point of the test: it must not be vacuous. At dt = 0.05 s
+    // most multi-event runs (measured: 8 of 12) do NOT keep the fine sequence: a grazing contact
+    // that opens and closes within one step (the short HEEL between TIP_BREAK and AIRBORNE at
+    // K = 1.5 - 2.2, say) is missed or found depending on the grid (the documented
+    // within-step double-crossing limitation); those runs are only checked to complete.
+    println!("{compared} of {found} coarse runs kept the fine sequence");
+    assert!(compared > 0, "no coarse run kept the fine sequence");
 }
 
 /// Trace rows: the start, every N-th grid step, and every event (each status change is one).

@@ -1,0 +1,114 @@
+//! The phase-1 summary fields against their MODEL.md definitions, recomputed independently from
+//! the trace (every step and every event kept): exit speed at CLEAR, departure = the end of the
+//! last contact, the 0.2 s after CLEAR, the hand-over state, and the extrema (danger clearance by
+//! a separate formula for the reference ceiling, a horizontal line at 3.4 m ending above the
+//! sill, negative above it).
+
+mod phase1_common;
+
+use phase1_common::{build, run};
+
+use airdrop_mc::run::RunStatus;
+
+/// Reference ceiling: y = 3.4 m for 0 <= x <= x_S = 9 + 0.64 / tan(4 deg 20 min); aft of it the
+/// distance to the door edge (x_S, 3.4).
+fn reference_clearance(p: [f64; 2]) -> f64 {
+    let x_s = 9.0 + 0.64 / (4.0f64 + 20.0 / 60.0).to_radians().tan();
+    if p[0] <= x_s {
+        3.4 - p[1]
+    } else {
+        (p[0] - x_s).hypot(p[1] - 3.4)
+    }
+}
+
+#[test]
+fn summary_fields_match_their_definitions_on_the_trace() {
+    // K = 0.2 (slides, leaves over the sill nose down), 1 (flies off the break), 4 (heel from
+    // the start; danger point B sets the clearance near the door edge).
+    for k in [0.2, 1.0, 4.0] {
+        let (m, env) = build(&[("extraction.traction_ratio", k)]);
+        let (out, rows) = run(&m, &env, 1);
+        assert_eq!(out.status, RunStatus::Ok, "K = {k}: {:?}", out.error);
+        // CLEAR: the first row with that status; exit speed = |v_CG| in the (aircraft-fixed)
+        // bay frame there.
+        let clear = rows
+            .iter()
+            .find(|r| r.status == "CLEAR")
+            .expect("CLEAR row");
+        assert!(clear.event);
+        assert_eq!(out.clear_time_s, Some(clear.t_s));
+        let v = clear.vx_mps.hypot(clear.vy_mps);
+        assert!(
+            (out.exit_velocity_mps.unwrap() - v).abs() <= 1e-12 * v,
+            "K = {k}: exit {:?} vs {v}",
+            out.exit_velocity_mps
+        );
+        // Departure: the last change from a contact status to no contact.
+        let free = |s: &str| s == "AIRBORNE" || s == "CLEAR";
+        let dep = rows
+            .windows(2)
+            .filter(|w| !free(w[0].status) && free(w[1].status))
+            .last()
+            .map(|w| w[1].t_s);
+        assert_eq!(out.departure_time_s, dep, "K = {k}");
+        let dep_row = rows.iter().find(|r| Some(r.t_s) == dep && r.event).unwrap();
+        assert!((out.pitch_at_departure_deg.unwrap() - dep_row.theta_deg).abs() < 1e-12);
+        // The phase ends 0.2 s after CLEAR exactly (a partial last step), and hands over the
+        // last state.
+        let last = rows.last().unwrap();
+        assert!(
+            (last.t_s - clear.t_s - m.after_clear_s).abs() < 1e-12,
+            "K = {k}"
+        );
+        let h = out.handover.expect("hand-over");
+        assert_eq!(h.t_s, last.t_s);
+        assert_eq!(h.cg_bay_m, [last.x_m, last.y_m]);
+        assert_eq!(h.cg_velocity_bay_mps, [last.vx_mps, last.vy_mps]);
+        // Extrema over the whole phase, the 0.2 s after CLEAR included. The recorder also
+        // samples each event's state before the jump; positions do not jump at events, so the
+        // position extrema are equal to round-off (the degree conversion: 1e-12 deg), the pitch
+        // rate's may only be larger.
+        let max_pitch = rows.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
+        assert!((out.max_pitch_deg - max_pitch).abs() < 1e-12, "K = {k}");
+        let max_rate = rows
+            .iter()
+            .map(|r| r.pitch_rate_dps.abs())
+            .fold(0.0, f64::max);
+        assert!(out.max_pitch_rate_dps >= max_rate - 1e-12, "K = {k}");
+        let (mut best, mut at, mut which) = (f64::INFINITY, 0.0, 0);
+        for r in &rows {
+            for (i, p) in r.danger_points_m.iter().enumerate() {
+                let c = reference_clearance(*p);
+                if c < best {
+                    (best, at, which) = (c, r.t_s, i);
+                }
+            }
+        }
+        // Two formulas of one distance: round-off of ~10 m coordinates, 1e-12 m.
+        assert!(
+            (out.danger_clearance_m.unwrap() - best).abs() < 1e-12,
+            "K = {k}: clearance {:?} vs {best}",
+            out.danger_clearance_m
+        );
+        assert_eq!(out.danger_time_s, Some(at), "K = {k}");
+        assert_eq!(out.danger_point.as_deref(), Some(["A", "B", "C"][which]));
+        println!(
+            "K = {k}: exit {v:.3} m/s at {:.4} s, departure {dep:?}, clearance {best:.4} m ({}) at {at:.4} s",
+            clear.t_s,
+            ["A", "B", "C"][which]
+        );
+    }
+}
+
+/// Sign conventions: pitch > 0 lifts the leading (aft) end. At K = 4 the pull lifts the leading
+/// end from t = 0 (HEEL), so the pitch at departure is positive; at K = 0.2 the payload tips
+/// nose down over the sill, so it is negative.
+#[test]
+fn pitch_at_departure_has_the_leading_end_up_sign() {
+    let (m, env) = build(&[("extraction.traction_ratio", 4.0)]);
+    let (out, _) = run(&m, &env, 100);
+    assert!(out.pitch_at_departure_deg.unwrap() > 0.0, "{out:?}");
+    let (m, env) = build(&[("extraction.traction_ratio", 0.2)]);
+    let (out, _) = run(&m, &env, 100);
+    assert!(out.pitch_at_departure_deg.unwrap() < 0.0, "{out:?}");
+}
