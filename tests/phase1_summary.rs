@@ -47,8 +47,7 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         let free = |s: &str| s == "AIRBORNE" || s == "CLEAR";
         let dep = rows
             .windows(2)
-            .filter(|w| !free(w[0].status) && free(w[1].status))
-            .last()
+            .rfind(|w| !free(w[0].status) && free(w[1].status))
             .map(|w| w[1].t_s);
         assert_eq!(out.departure_time_s, dep, "K = {k}");
         let dep_row = rows.iter().find(|r| Some(r.t_s) == dep && r.event).unwrap();
