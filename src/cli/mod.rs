@@ -1,6 +1,7 @@
 //! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
 //! the value and the rule; nothing is written before the inputs are accepted.
 
+pub mod bench;
 pub mod plot;
 pub mod rerun;
 pub mod run;
@@ -32,6 +33,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
     Rerun(rerun::RerunArgs),
+    /// Throughput figures (ns per node-step, runs/s per core, parallel speedup); --check for CI.
+    Bench(bench::BenchArgs),
     /// Status recogniser and pitch-history surrogate: train, eval, predict.
     Surrogate(surrogate::SurrogateArgs),
 }
@@ -52,6 +55,7 @@ pub fn main() -> i32 {
         Command::Run(a) => run::run(&a),
         Command::Rerun(a) => rerun::rerun(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
+        Command::Bench(a) => bench::bench(&a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,442 @@
+//! Throughput measurements behind `airdrop bench` (issue #5) and the CI regression check.
+//!
+//! Every timing is the minimum over repeats (the machine is shared: the minimum is the figure
+//! least polluted by other jobs). Every time-like figure is also expressed as a ratio to a fixed
+//! reference computation timed in the same process, so that the committed baseline can be
+//! compared across a noisy or different machine: a regression is a ratio that grew.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use crate::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics};
+use crate::model::line::{LineModel, LineWorkspace, Progress};
+use crate::model::wind::WindField;
+use crate::model::{extraction, EnvModel, Model};
+use crate::run::{self, Workspace};
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+
+/// How much to measure: `quick` is the CI form (well under a minute).
+#[derive(Clone, Copy, Debug)]
+pub struct Effort {
+    pub quick: bool,
+}
+
+impl Effort {
+    fn repeats(self, quick: usize, full: usize) -> usize {
+        if self.quick {
+            quick
+        } else {
+            full
+        }
+    }
+}
+
+/// The fixed reference computation: a scalar loop of the same kind of work as the line model
+/// (square root, division, multiply-add over a small array), 2^16 element-updates. Its time
+/// tracks the machine's speed and current load; the figures are divided by it.
+pub fn reference_kernel() -> f64 {
+    let mut a = [0.0f64; 64];
+    for (i, v) in a.iter_mut().enumerate() {
+        *v = 1.0 + i as f64 * 0.01;
+    }
+    let a = std::hint::black_box(a);
+    let mut acc = 0.0;
+    let mut x = a;
+    for _ in 0..1024 {
+        for v in x.iter_mut() {
+            let r = (*v * *v + 1.0).sqrt();
+            *v = 1.0 + (*v - 1.0) * 0.5 + 0.25 / r;
+            acc += *v;
+        }
+        x = std::hint::black_box(x);
+    }
+    acc
+}
+
+/// Minimum time of `f` over `repeats` calls.
+fn min_time<F: FnMut()>(repeats: usize, mut f: F) -> Duration {
+    let mut best = Duration::MAX;
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        f();
+        best = best.min(t0.elapsed());
+    }
+    best
+}
+
+/// Seconds of one reference computation (minimum over repeats).
+pub fn reference_s(e: Effort) -> f64 {
+    min_time(e.repeats(200, 1000), || {
+        std::hint::black_box(reference_kernel());
+    })
+    .as_secs_f64()
+}
+
+/// A missile chain of `n_seg` segments (lines and canopy in the scenario's 40 : 29 proportion)
+/// just after line stretch: every node out, snatch under way. As in `benches/line_step.rs`.
+pub fn deployed_chain(n_seg: u32) -> LineWorkspace {
+    let mut s = Scenario::missile_line_sail();
+    let line = ((n_seg as f64) * 40.0 / 69.0).round().max(1.0) as u32;
+    s.line.segments = line;
+    s.canopy.segments = n_seg - line;
+    s.solver.reduce_line_dt = true;
+    let env = EnvModel::build(&s).expect("missile scenario builds");
+    let m = LineModel::build(&s, &env, None).expect("missile line model builds");
+    let mut ws = LineWorkspace::default();
+    ws.begin(&m, &env, &WindField::calm(), None)
+        .expect("missile chain starts");
+    while !ws.is_stretched() {
+        assert_eq!(ws.step(None), Progress::Running);
+    }
+    ws
+}
+
+/// Nanoseconds per node per RK4 step of the line model at `n_seg` segments: the best chunk of
+/// 500 steps (0.1 s of flight) from the stretched state, restored between chunks.
+pub fn ns_per_node_step(n_seg: u32, e: Effort) -> f64 {
+    const CHUNK: usize = 500;
+    let start = deployed_chain(n_seg);
+    let mut ws = start.clone();
+    let mut best = Duration::MAX;
+    for _ in 0..e.repeats(10, 60) {
+        ws.clone_from(&start);
+        let t0 = Instant::now();
+        for _ in 0..CHUNK {
+            std::hint::black_box(ws.step(None));
+        }
+        best = best.min(t0.elapsed());
+    }
+    best.as_secs_f64() * 1e9 / (CHUNK as f64 * start.node_count() as f64)
+}
+
+/// Per-run costs of one reference scenario on one core.
+#[derive(Clone, Debug)]
+pub struct ScenarioCost {
+    pub name: &'static str,
+    /// Seconds per run, both phases (best pass over a fixed set of seeds, divided by its size).
+    pub run_s: f64,
+    /// Seconds of phase 1 alone per run (None for a free deployment).
+    pub phase1_s: Option<f64>,
+}
+
+impl ScenarioCost {
+    pub fn runs_per_s(&self) -> f64 {
+        1.0 / self.run_s
+    }
+    /// Phase 1 over phase 2 (phase 2 = whole run minus phase 1).
+    pub fn phase1_over_phase2(&self) -> Option<f64> {
+        self.phase1_s.map(|p1| p1 / (self.run_s - p1))
+    }
+}
+
+/// The reference scenarios: heavy cargo (extraction then deployment) and the missile line sail.
+pub fn reference_scenarios() -> [(&'static str, Scenario); 2] {
+    [
+        ("heavy-cargo", Scenario::heavy_cargo()),
+        ("missile-line-sail", Scenario::missile_line_sail()),
+    ]
+}
+
+/// Cost of one run of `s`: seeds 0..n (the wind differs per seed), best of several passes.
+pub fn scenario_cost(name: &'static str, s: &Scenario, e: Effort) -> ScenarioCost {
+    let model = Model::build(s).expect("reference scenario builds");
+    let seeds = e.repeats(4, 16) as u64;
+    let passes = e.repeats(2, 3);
+    let mut ws = Workspace::default();
+    // Warm the workspace buffers (the first run sizes them).
+    std::hint::black_box(run::run(&model, 0, &mut ws, None));
+    let all = min_time(passes, || {
+        for seed in 0..seeds {
+            std::hint::black_box(run::run(&model, seed, &mut ws, None));
+        }
+    });
+    let phase1_s = model.extraction.as_ref().map(|ex| {
+        let t = min_time(passes, || {
+            for seed in 0..seeds {
+                let wind = model.env.wind_field(seed);
+                std::hint::black_box(extraction::simulate(
+                    ex,
+                    &model.env,
+                    &wind,
+                    &mut ws.extraction,
+                    None,
+                ));
+            }
+        });
+        t.as_secs_f64() / seeds as f64
+    });
+    ScenarioCost {
+        name,
+        run_s: all.as_secs_f64() / seeds as f64,
+        phase1_s,
+    }
+}
+
+/// A temporary campaign directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let p = std::env::temp_dir().join(format!(
+            "airdrop-bench-{}-{tag}-{nanos}",
+            std::process::id()
+        ));
+        TempDir(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Wall seconds of the built-in heavy-cargo campaign with `runs` runs on `threads` threads,
+/// end to end (sampling, both phases, Parquet parts and manifest written).
+pub fn campaign_s(
+    runs: u64,
+    threads: usize,
+    engine: &dyn Engine,
+) -> Result<f64, crate::campaign::CampaignError> {
+    let mut spec = CampaignSpec::builtin().map_err(crate::campaign::CampaignError::Refused)?;
+    spec.runs = runs;
+    let dir = TempDir::new(&format!("{runs}x{threads}"));
+    let mut opts = Options::new(&dir.0);
+    opts.threads = Some(threads);
+    let t0 = Instant::now();
+    run_campaign(&spec, &opts, engine)?;
+    Ok(t0.elapsed().as_secs_f64())
+}
+
+/// An engine that returns a fixed, fully filled summary at no cost: a campaign with it measures
+/// everything but the physics (sampling, scenario build from the draw, channel, Parquet writer).
+pub struct FixedEngine(pub Summary);
+
+impl Engine for FixedEngine {
+    fn evaluate(&self, _scenario: &Scenario, _seed: u64, _ws: &mut Workspace) -> Summary {
+        self.0.clone()
+    }
+}
+
+/// The machine: CPU model (from /proc/cpuinfo where there is one) and hardware threads.
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+pub fn hardware_threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// Peak resident set of this process in kB (VmHWM), where /proc exists.
+pub fn peak_rss_kb() -> Option<u64> {
+    let t = std::fs::read_to_string("/proc/self/status").ok()?;
+    let l = t.lines().find(|l| l.starts_with("VmHWM:"))?;
+    l.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Everything `airdrop bench` reports.
+#[derive(Clone, Debug)]
+pub struct BenchReport {
+    pub cpu: String,
+    pub threads: usize,
+    pub quick: bool,
+    pub reference_s: f64,
+    /// (segments, ns per node per RK4 step).
+    pub line_ns: Vec<(u32, f64)>,
+    pub scenarios: Vec<ScenarioCost>,
+    pub campaign_runs: u64,
+    pub campaign_1thread_s: f64,
+    pub campaign_all_s: f64,
+    /// Per-row cost of a campaign without physics over the per-run cost of the real one
+    /// (both on one thread): an upper bound on the Parquet writer's share.
+    pub writer_over_run: f64,
+}
+
+impl BenchReport {
+    pub fn ns_per_node_step_50(&self) -> f64 {
+        self.line_ns
+            .iter()
+            .find(|(n, _)| *n == 50)
+            .map(|(_, v)| *v)
+            .unwrap_or(f64::NAN)
+    }
+    pub fn parallel_speedup(&self) -> f64 {
+        self.campaign_1thread_s / self.campaign_all_s
+    }
+
+    /// Time-like figures divided by the reference time (dimensionless; larger is slower).
+    pub fn normalised(&self) -> Vec<(String, f64)> {
+        let r = self.reference_s;
+        let mut v = vec![(
+            "line_node_step_50".to_string(),
+            self.ns_per_node_step_50() * 1e-9 / r,
+        )];
+        for s in &self.scenarios {
+            v.push((format!("run_{}", s.name), s.run_s / r));
+        }
+        v.push((
+            "campaign_run_1thread".to_string(),
+            self.campaign_1thread_s / self.campaign_runs as f64 / r,
+        ));
+        v
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::{json, Map, Value};
+        let mut rps = Map::new();
+        let mut p1 = Map::new();
+        for s in &self.scenarios {
+            rps.insert(s.name.to_string(), json!(s.runs_per_s()));
+            if let Some(f) = s.phase1_over_phase2() {
+                p1.insert(s.name.to_string(), json!(f));
+            }
+        }
+        let mut line = Map::new();
+        for (n, v) in &self.line_ns {
+            line.insert(n.to_string(), json!(v));
+        }
+        let mut norm = Map::new();
+        for (k, v) in self.normalised() {
+            norm.insert(k, json!(v));
+        }
+        json!({
+            "cpu": self.cpu,
+            "threads": self.threads,
+            "quick": self.quick,
+            "reference_ns": self.reference_s * 1e9,
+            "ns_per_node_step": self.ns_per_node_step_50(),
+            "ns_per_node_step_by_segments": Value::Object(line),
+            "runs_per_s_per_core": Value::Object(rps),
+            "phase1_over_phase2": Value::Object(p1),
+            "campaign_runs": self.campaign_runs,
+            "campaign_runs_per_s_1thread": self.campaign_runs as f64 / self.campaign_1thread_s,
+            "campaign_runs_per_s_all": self.campaign_runs as f64 / self.campaign_all_s,
+            "parallel_speedup": self.parallel_speedup(),
+            "writer_over_run": self.writer_over_run,
+            "normalised": Value::Object(norm),
+        })
+    }
+
+    pub fn to_text(&self) -> String {
+        let mut o = String::new();
+        o.push_str(&format!(
+            "machine: {} ({} hardware threads){}\n",
+            self.cpu,
+            self.threads,
+            if self.quick { ", quick form" } else { "" }
+        ));
+        o.push_str(&format!(
+            "reference computation: {:.1} us\n",
+            self.reference_s * 1e6
+        ));
+        for (n, v) in &self.line_ns {
+            o.push_str(&format!(
+                "line model, {n:>3} segments: {v:6.1} ns per node per RK4 step\n"
+            ));
+        }
+        for s in &self.scenarios {
+            o.push_str(&format!(
+                "{}: {:.1} runs/s per core ({:.2} ms per run)",
+                s.name,
+                s.runs_per_s(),
+                s.run_s * 1e3
+            ));
+            if let Some(f) = s.phase1_over_phase2() {
+                o.push_str(&format!(", phase 1 = {:.1} % of phase 2", f * 100.0));
+            }
+            o.push('\n');
+        }
+        o.push_str(&format!(
+            "campaign heavy-cargo-dispersion, {} runs: {:.1} runs/s on 1 thread, {:.1} on {}: \
+             parallel speedup {:.2}\n",
+            self.campaign_runs,
+            self.campaign_runs as f64 / self.campaign_1thread_s,
+            self.campaign_runs as f64 / self.campaign_all_s,
+            self.threads,
+            self.parallel_speedup()
+        ));
+        o.push_str(&format!(
+            "sampling + Parquet writing per row: {:.2} % of a run\n",
+            self.writer_over_run * 100.0
+        ));
+        o
+    }
+}
+
+/// Measure everything.
+pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError> {
+    let threads = hardware_threads();
+    let reference = reference_s(e);
+    let segs: &[u32] = if e.quick { &[50] } else { &[20, 50, 100, 200] };
+    let line_ns = segs.iter().map(|&n| (n, ns_per_node_step(n, e))).collect();
+    let scenarios = reference_scenarios()
+        .iter()
+        .map(|(n, s)| scenario_cost(n, s, e))
+        .collect();
+    let campaign_runs = if e.quick { 48 } else { 2000 };
+    let one = campaign_s(campaign_runs, 1, &Physics)?;
+    let all = campaign_s(campaign_runs, threads, &Physics)?;
+    // A real, fully filled row for the writer measurement.
+    let model = Model::build(&Scenario::heavy_cargo()).expect("heavy cargo builds");
+    let row = run::run(&model, 0, &mut Workspace::default(), None);
+    let fixed_runs = if e.quick { 2000 } else { 20000 };
+    let fixed = FixedEngine(row);
+    let mut writer = f64::MAX;
+    for _ in 0..e.repeats(2, 3) {
+        writer = writer.min(campaign_s(fixed_runs, 1, &fixed)?);
+    }
+    let writer_over_run = (writer / fixed_runs as f64) / (one / campaign_runs as f64);
+    Ok(BenchReport {
+        cpu: cpu_model(),
+        threads,
+        quick: e.quick,
+        reference_s: reference,
+        line_ns,
+        scenarios,
+        campaign_runs,
+        campaign_1thread_s: one,
+        campaign_all_s: all,
+        writer_over_run,
+    })
+}
+
+/// Compare the normalised figures with a baseline (the `normalised` object of a committed
+/// `airdrop bench --json` output). Returns the figures more than `factor` times slower.
+pub fn regressions(
+    report: &BenchReport,
+    baseline: &serde_json::Value,
+    factor: f64,
+) -> Result<Vec<String>, String> {
+    let base = baseline
+        .get("normalised")
+        .and_then(|v| v.as_object())
+        .ok_or("baseline has no \"normalised\" object")?;
+    let mut bad = Vec::new();
+    for (k, now) in report.normalised() {
+        let Some(was) = base.get(&k).and_then(|v| v.as_f64()) else {
+            return Err(format!("baseline has no normalised figure {k:?}"));
+        };
+        if !(now <= factor * was) {
+            bad.push(format!(
+                "{k}: {now:.4} reference units, baseline {was:.4} ({:.2}x, limit {factor}x)",
+                now / was
+            ));
+        }
+    }
+    Ok(bad)
+}

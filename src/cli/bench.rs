@@ -1,0 +1,64 @@
+//! `airdrop bench`: throughput figures (line model ns per node-step, runs per second per core,
+//! parallel speedup, writer share) and, with `--check`, the CI gross-regression test against a
+//! committed baseline. See docs/performance.md.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::CliError;
+use crate::bench::{measure, regressions, Effort};
+use crate::error::InputError;
+
+/// A figure this many times slower than the baseline (in reference units) fails `--check`:
+/// a gross regression only, since the shared machine's noise reaches tens of percent.
+pub const REGRESSION_FACTOR: f64 = 2.0;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// The short form run in CI (well under a minute): 50 segments only, fewer repeats.
+    #[arg(long)]
+    pub quick: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Fail (exit 1) if a figure is over 2x slower than in this baseline (a saved --json output),
+    /// both measured as a ratio to the reference computation of their own run.
+    #[arg(long, value_name = "BASELINE.json")]
+    pub check: Option<PathBuf>,
+}
+
+pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
+    // Read the baseline first: a bad file is refused before minutes of measuring.
+    let baseline = match &a.check {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                InputError::new("--check", p.display(), format!("cannot be read: {e}"))
+            })?;
+            let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+                InputError::new("--check", p.display(), format!("is not JSON: {e}"))
+            })?;
+            Some(v)
+        }
+    };
+    let report = measure(Effort { quick: a.quick }).map_err(|e| CliError::Io(e.to_string()))?;
+    if a.json {
+        println!("{}", report.to_json());
+    } else {
+        print!("{}", report.to_text());
+    }
+    if let (Some(b), Some(p)) = (&baseline, &a.check) {
+        let bad = regressions(&report, b, REGRESSION_FACTOR)
+            .map_err(|rule| InputError::new("--check", p.display(), rule))?;
+        if !bad.is_empty() {
+            return Err(CliError::Io(format!(
+                "performance regression against {}:\n  {}",
+                p.display(),
+                bad.join("\n  ")
+            )));
+        }
+        eprintln!("bench check: no figure over {REGRESSION_FACTOR}x the baseline");
+    }
+    Ok(())
+}
