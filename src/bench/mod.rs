@@ -142,7 +142,9 @@ pub fn reference_scenarios() -> [(&'static str, Scenario); 2] {
 pub fn scenario_cost(name: &'static str, s: &Scenario, e: Effort) -> ScenarioCost {
     let model = Model::build(s).expect("reference scenario builds");
     let seeds = e.repeats(4, 16) as u64;
-    let passes = e.repeats(2, 3);
+    // Minimum over passes: a pass hit by another job's burst is discarded (quick runs saw a
+    // 2x spread between single passes under load 7 on 2 cores).
+    let passes = e.repeats(5, 5);
     let mut ws = Workspace::default();
     // Warm the workspace buffers (the first run sizes them).
     std::hint::black_box(run::run(&model, 0, &mut ws, None));
@@ -389,8 +391,12 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         .map(|(n, s)| scenario_cost(n, s, e))
         .collect();
     let campaign_runs = if e.quick { 48 } else { 2000 };
-    let one = campaign_s(campaign_runs, 1, &Physics)?;
-    let all = campaign_s(campaign_runs, threads, &Physics)?;
+    // Best of a few campaigns in the quick form (short, so exposed to load bursts).
+    let (mut one, mut all) = (f64::MAX, f64::MAX);
+    for _ in 0..e.repeats(3, 1) {
+        one = one.min(campaign_s(campaign_runs, 1, &Physics)?);
+        all = all.min(campaign_s(campaign_runs, threads, &Physics)?);
+    }
     // A real, fully filled row for the writer measurement.
     let model = Model::build(&Scenario::heavy_cargo()).expect("heavy cargo builds");
     let row = run::run(&model, 0, &mut Workspace::default(), None);
@@ -431,7 +437,7 @@ pub fn regressions(
         let Some(was) = base.get(&k).and_then(|v| v.as_f64()) else {
             return Err(format!("baseline has no normalised figure {k:?}"));
         };
-        if !(now <= factor * was) {
+        if now.is_nan() || now > factor * was {
             bad.push(format!(
                 "{k}: {now:.4} reference units, baseline {was:.4} ({:.2}x, limit {factor}x)",
                 now / was
@@ -439,4 +445,63 @@ pub fn regressions(
         }
     }
     Ok(bad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(reference_s: f64, line_ns: f64, run_s: f64) -> BenchReport {
+        BenchReport {
+            cpu: "test".into(),
+            threads: 2,
+            quick: true,
+            reference_s,
+            line_ns: vec![(50, line_ns)],
+            scenarios: vec![ScenarioCost {
+                name: "heavy-cargo",
+                run_s,
+                phase1_s: Some(run_s / 4.0),
+            }],
+            campaign_runs: 10,
+            campaign_1thread_s: 10.0 * run_s,
+            campaign_all_s: 5.0 * run_s,
+            writer_over_run: 0.001,
+        }
+    }
+
+    /// The check compares ratios to the reference: a machine twice as slow everywhere passes,
+    /// one figure 2.5x slower at the same reference fails, and names that figure only.
+    #[test]
+    fn regression_check_is_relative_to_the_reference() {
+        let base = report(1e-4, 40.0, 0.01).to_json();
+        let slow_machine = report(2e-4, 80.0, 0.02);
+        assert_eq!(
+            regressions(&slow_machine, &base, 2.0).unwrap(),
+            Vec::<String>::new()
+        );
+        let slow_line = report(1e-4, 100.0, 0.01);
+        let bad = regressions(&slow_line, &base, 2.0).unwrap();
+        assert_eq!(bad.len(), 1, "{bad:?}");
+        assert!(bad[0].starts_with("line_node_step_50"), "{bad:?}");
+        // A NaN figure (a broken measurement) is a failure, not a pass.
+        let broken = report(1e-4, f64::NAN, 0.01);
+        assert_eq!(regressions(&broken, &base, 2.0).unwrap().len(), 1);
+        // A baseline missing a figure is refused rather than silently passed.
+        let mut partial = base.clone();
+        partial["normalised"]
+            .as_object_mut()
+            .unwrap()
+            .remove("run_heavy-cargo");
+        assert!(regressions(&slow_machine, &partial, 2.0).is_err());
+    }
+
+    #[test]
+    fn derived_figures() {
+        let r = report(1e-4, 40.0, 0.01);
+        assert_eq!(r.parallel_speedup(), 2.0);
+        assert_eq!(r.scenarios[0].runs_per_s(), 100.0);
+        // phase 1 = run/4, so phase 2 = 3 run/4.
+        assert!((r.scenarios[0].phase1_over_phase2().unwrap() - 1.0 / 3.0).abs() < 1e-15);
+    }
 }
