@@ -1,7 +1,9 @@
 //! Throughput measurements behind `airdrop bench` (issue #5) and the CI regression check.
 //!
-//! Every timing is the minimum over repeats (the machine is shared: the minimum is the figure
-//! least polluted by other jobs). Every time-like figure is also expressed as a ratio to a fixed
+//! Single-thread costs are measured on the thread's CPU clock (CLOCK_THREAD_CPUTIME_ID where
+//! available), not wall time: on the shared machine a 10 ms run is preempted by other jobs, and
+//! wall-time minima of long measurements read 3x slower at load 8 while a short reference did
+//! not. Every timing is the minimum over repeats. Every time-like figure is also expressed as a ratio to a fixed
 //! reference computation timed in the same process, so that the committed baseline can be
 //! compared across a noisy or different machine: a regression is a ratio that grew.
 
@@ -54,13 +56,30 @@ pub fn reference_kernel() -> f64 {
     acc
 }
 
-/// Minimum time of `f` over `repeats` calls.
+/// CPU time consumed so far by the calling thread (wall time where there is no such clock).
+pub fn thread_cpu_time() -> Duration {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes one timespec through a valid pointer.
+        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+            return Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32);
+        }
+    }
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    START.get_or_init(Instant::now).elapsed()
+}
+
+/// Minimum thread-CPU time of `f` over `repeats` calls.
 fn min_time<F: FnMut()>(repeats: usize, mut f: F) -> Duration {
     let mut best = Duration::MAX;
     for _ in 0..repeats.max(1) {
-        let t0 = Instant::now();
+        let t0 = thread_cpu_time();
         f();
-        best = best.min(t0.elapsed());
+        best = best.min(thread_cpu_time().saturating_sub(t0));
     }
     best
 }
@@ -101,11 +120,11 @@ pub fn ns_per_node_step(n_seg: u32, e: Effort) -> f64 {
     let mut best = Duration::MAX;
     for _ in 0..e.repeats(10, 60) {
         ws.clone_from(&start);
-        let t0 = Instant::now();
+        let t0 = thread_cpu_time();
         for _ in 0..CHUNK {
             std::hint::black_box(ws.step(None));
         }
-        best = best.min(t0.elapsed());
+        best = best.min(thread_cpu_time().saturating_sub(t0));
     }
     best.as_secs_f64() * 1e9 / (CHUNK as f64 * start.node_count() as f64)
 }
@@ -198,6 +217,33 @@ impl Drop for TempDir {
     }
 }
 
+/// CPU seconds used so far by the whole process (all threads).
+pub fn process_cpu_s() -> f64 {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes one timespec through a valid pointer.
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) } == 0 {
+            return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
+        }
+    }
+    f64::NAN
+}
+
+/// (wall, process CPU) seconds of a campaign: see [`campaign_s`].
+pub fn campaign_times(
+    runs: u64,
+    threads: usize,
+    engine: &dyn Engine,
+) -> Result<(f64, f64), crate::campaign::CampaignError> {
+    let c0 = process_cpu_s();
+    let w = campaign_s(runs, threads, engine)?;
+    Ok((w, process_cpu_s() - c0))
+}
+
 /// Wall seconds of the built-in heavy-cargo campaign with `runs` runs on `threads` threads,
 /// end to end (sampling, both phases, Parquet parts and manifest written).
 pub fn campaign_s(
@@ -264,6 +310,9 @@ pub struct BenchReport {
     pub campaign_runs: u64,
     pub campaign_1thread_s: f64,
     pub campaign_all_s: f64,
+    /// Process CPU seconds of the same campaigns (all threads).
+    pub campaign_1thread_cpu_s: f64,
+    pub campaign_all_cpu_s: f64,
     /// Per-row cost of a campaign without physics over the per-run cost of the real one
     /// (both on one thread): an upper bound on the Parquet writer's share.
     pub writer_over_run: f64,
@@ -293,7 +342,7 @@ impl BenchReport {
         }
         v.push((
             "campaign_run_1thread".to_string(),
-            self.campaign_1thread_s / self.campaign_runs as f64 / r,
+            self.campaign_1thread_cpu_s / self.campaign_runs as f64 / r,
         ));
         v
     }
@@ -329,6 +378,7 @@ impl BenchReport {
             "campaign_runs_per_s_1thread": self.campaign_runs as f64 / self.campaign_1thread_s,
             "campaign_runs_per_s_all": self.campaign_runs as f64 / self.campaign_all_s,
             "parallel_speedup": self.parallel_speedup(),
+            "parallel_work_ratio": self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
             "writer_over_run": self.writer_over_run,
             "normalised": Value::Object(norm),
         })
@@ -373,6 +423,14 @@ impl BenchReport {
             self.parallel_speedup()
         ));
         o.push_str(&format!(
+            "  CPU seconds: {:.2} on 1 thread, {:.2} on {} (work ratio {:.3}; 1 = no parallel \
+             overhead, the wall speedup then depends on free cores)\n",
+            self.campaign_1thread_cpu_s,
+            self.campaign_all_cpu_s,
+            self.threads,
+            self.campaign_1thread_cpu_s / self.campaign_all_cpu_s
+        ));
+        o.push_str(&format!(
             "sampling + Parquet writing per row: {:.2} % of a run\n",
             self.writer_over_run * 100.0
         ));
@@ -393,9 +451,14 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     let campaign_runs = if e.quick { 48 } else { 2000 };
     // Best of a few campaigns in the quick form (short, so exposed to load bursts).
     let (mut one, mut all) = (f64::MAX, f64::MAX);
+    let (mut one_cpu, mut all_cpu) = (f64::MAX, f64::MAX);
     for _ in 0..e.repeats(3, 1) {
-        one = one.min(campaign_s(campaign_runs, 1, &Physics)?);
-        all = all.min(campaign_s(campaign_runs, threads, &Physics)?);
+        let (w, c) = campaign_times(campaign_runs, 1, &Physics)?;
+        one = one.min(w);
+        one_cpu = one_cpu.min(c);
+        let (w, c) = campaign_times(campaign_runs, threads, &Physics)?;
+        all = all.min(w);
+        all_cpu = all_cpu.min(c);
     }
     // A real, fully filled row for the writer measurement.
     let model = Model::build(&Scenario::heavy_cargo()).expect("heavy cargo builds");
@@ -404,9 +467,9 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     let fixed = FixedEngine(row);
     let mut writer = f64::MAX;
     for _ in 0..e.repeats(2, 3) {
-        writer = writer.min(campaign_s(fixed_runs, 1, &fixed)?);
+        writer = writer.min(campaign_times(fixed_runs, 1, &fixed)?.1);
     }
-    let writer_over_run = (writer / fixed_runs as f64) / (one / campaign_runs as f64);
+    let writer_over_run = (writer / fixed_runs as f64) / (one_cpu / campaign_runs as f64);
     Ok(BenchReport {
         cpu: cpu_model(),
         threads,
@@ -417,6 +480,8 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         campaign_runs,
         campaign_1thread_s: one,
         campaign_all_s: all,
+        campaign_1thread_cpu_s: one_cpu,
+        campaign_all_cpu_s: all_cpu,
         writer_over_run,
     })
 }
@@ -466,6 +531,8 @@ mod tests {
             campaign_runs: 10,
             campaign_1thread_s: 10.0 * run_s,
             campaign_all_s: 5.0 * run_s,
+            campaign_1thread_cpu_s: 10.0 * run_s,
+            campaign_all_cpu_s: 10.0 * run_s,
             writer_over_run: 0.001,
         }
     }
