@@ -1,6 +1,7 @@
 //! The `airdrop` command line. Every bad input exits with code 2 and a message naming the field,
 //! the value and the rule; nothing is written before the inputs are accepted.
 
+pub mod bench;
 pub mod merge;
 pub mod plot;
 pub mod rerun;
@@ -38,6 +39,8 @@ pub enum Command {
     Status(status::StatusArgs),
     /// Merge a campaign's parts into one Parquet file sorted by run_id.
     Merge(merge::MergeArgs),
+    /// Throughput figures (ns per node-step, runs/s per core, parallel speedup); --check for CI.
+    Bench(bench::BenchArgs),
     /// Status recogniser and pitch-history surrogate: train, eval, predict.
     Surrogate(surrogate::SurrogateArgs),
 }
@@ -60,6 +63,7 @@ pub fn main() -> i32 {
         Command::Status(a) => status::status(&a),
         Command::Merge(a) => merge::merge(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
+        Command::Bench(a) => bench::bench(&a),
     };
     match result {
         Ok(()) => 0,
