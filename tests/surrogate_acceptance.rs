@@ -3,8 +3,8 @@
 //! the surrogate's median test Fréchet distance is below 10 % of the median peak |pitch|
 //! (criteria derived in src/surrogate/acceptance.rs and docs/surrogate.md).
 //!
-//! Runs now on a synthetic sweep (analytic stand-in, src/surrogate/synthetic.rs). On a real
-//! campaign: `AIRDROP_SURROGATE_DIR=DIR cargo test --release --test surrogate_acceptance -- --ignored`.
+//! Runs on a synthetic sweep (analytic stand-in, src/surrogate/synthetic.rs, with negative
+//! controls that must fail) and on the real shipped traction sweep run by the engine.
 
 use std::path::PathBuf;
 
@@ -76,14 +76,40 @@ fn the_surrogate_check_fails_when_the_histories_are_unpredictable() {
     assert!(!r.surrogate_passes, "{}", r.to_text());
 }
 
+/// The real thing: the shipped traction sweep (campaigns/traction-sweep.toml, a grid of 130 runs
+/// over K from 0.1 to 4.0 with the pitch history kept) is run by the engine, and the recogniser
+/// and surrogate trained on it must pass the same criteria. A few seconds of campaign and of
+/// training. `AIRDROP_SURROGATE_DIR=DIR` points it at an existing campaign directory instead.
 #[test]
-#[ignore = "needs a real traction-sweep campaign: set AIRDROP_SURROGATE_DIR"]
 fn real_traction_sweep() {
-    let dir = std::env::var("AIRDROP_SURROGATE_DIR").expect("AIRDROP_SURROGATE_DIR=DIR");
+    let dir = match std::env::var("AIRDROP_SURROGATE_DIR") {
+        Ok(d) => PathBuf::from(d),
+        Err(_) => {
+            let d = std::env::temp_dir().join(format!(
+                "airdrop-surrogate-real-sweep-{}",
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&d);
+            let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/traction-sweep.toml");
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_airdrop"))
+                .args(["run", spec, "--out", d.to_str().unwrap(), "--quiet"])
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "traction sweep: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            d
+        }
+    };
     let bound = std::env::var("AIRDROP_SURROGATE_FRECHET_BOUND_DEG")
         .ok()
         .map(|s| s.parse::<f64>().expect("a number of degrees"));
-    let r = check_traction_sweep(std::path::Path::new(&dir), bound).unwrap();
+    let r = check_traction_sweep(&dir, bound).unwrap();
     println!("{}", r.to_text());
     assert!(r.recogniser_passes && r.surrogate_passes, "{}", r.to_text());
+    if std::env::var("AIRDROP_SURROGATE_DIR").is_err() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
