@@ -40,7 +40,7 @@ def expected_type(name, dispersed):
         return "VARCHAR"
     if name == "line_sail":
         return "BOOLEAN"
-    if name == "status_change_times_s":
+    if name in ("status_change_times_s", "pitch_history_deg"):
         return "DOUBLE[]"
     return "DOUBLE"  # dispersed inputs and every other summary field
 
