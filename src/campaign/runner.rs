@@ -159,27 +159,21 @@ fn write_run_trace(
     scenario: &Scenario,
     rec: &RunRecorder,
 ) -> std::io::Result<()> {
-    let names: Vec<String> = scenario
-        .payload
-        .danger_points
-        .iter()
-        .map(|d| d.name.clone())
-        .collect();
-    let md = vec![
-        ("airdrop.scenario".to_string(), scenario.to_toml_string()),
-        ("airdrop.seed".to_string(), seed.to_string()),
+    let extra = [
         ("airdrop.run_id".to_string(), run_id.to_string()),
         ("airdrop.spec_hash".to_string(), spec.hash.clone()),
         (
             "airdrop.trace_every_steps".to_string(),
             rec.trace.line.every_steps.to_string(),
         ),
-        (
-            "airdrop.engine_version".to_string(),
-            ENGINE_VERSION.to_string(),
-        ),
     ];
-    crate::output::trace::write_trace(&trace_path(dir, run_id), &rec.trace, &names, &md)
+    crate::output::trace::write_run_trace(
+        &trace_path(dir, run_id),
+        &rec.trace,
+        scenario,
+        seed,
+        &extra,
+    )
 }
 
 /// The row of one run: its inputs from the sampler, then the engine (or, for a dry run, only

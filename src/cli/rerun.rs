@@ -125,22 +125,8 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
-        let names: Vec<String> = s
-            .payload
-            .danger_points
-            .iter()
-            .map(|d| d.name.clone())
-            .collect();
-        let md = vec![
-            ("airdrop.scenario".to_string(), s.to_toml_string()),
-            ("airdrop.seed".to_string(), seed.to_string()),
-            ("airdrop.run_id".to_string(), a.run_id.to_string()),
-            (
-                "airdrop.engine_version".to_string(),
-                output::ENGINE_VERSION.to_string(),
-            ),
-        ];
-        crate::output::trace::write_trace(tp, trace, &names, &md)
+        let extra = [("airdrop.run_id".to_string(), a.run_id.to_string())];
+        crate::output::trace::write_run_trace(tp, trace, s, seed, &extra)
             .map_err(|e| CliError::Io(format!("writing trace {}: {e}", tp.display())))?;
     }
     let row = Row {

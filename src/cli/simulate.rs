@@ -39,21 +39,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<(), CliError> {
     let mut trace = a.trace.as_ref().map(|_| RunTrace::new(a.trace_every));
     let summary = run(&model, a.seed, &mut ws, trace.as_mut());
     if let (Some(path), Some(trace)) = (&a.trace, &trace) {
-        let names: Vec<String> = scenario
-            .payload
-            .danger_points
-            .iter()
-            .map(|d| d.name.clone())
-            .collect();
-        let md = vec![
-            ("airdrop.scenario".to_string(), scenario.to_toml_string()),
-            ("airdrop.seed".to_string(), a.seed.to_string()),
-            (
-                "airdrop.engine_version".to_string(),
-                env!("CARGO_PKG_VERSION").to_string(),
-            ),
-        ];
-        crate::output::trace::write_trace(path, trace, &names, &md)
+        crate::output::trace::write_run_trace(path, trace, &scenario, a.seed, &[])
             .map_err(|e| CliError::Io(format!("writing trace {}: {e}", path.display())))?;
     }
     if a.json {

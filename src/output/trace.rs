@@ -9,6 +9,7 @@ use std::path::Path;
 
 use crate::output::table::{write_parquet, Column, ColumnData};
 use crate::run::RunTrace;
+use crate::scenario::Scenario;
 
 pub fn write_trace(
     path: &Path,
@@ -110,4 +111,33 @@ pub fn write_trace(
         ));
     }
     write_parquet(path, &cols, metadata)
+}
+
+/// Write the trace of one run of `scenario` with `seed`: the danger-point columns named from the
+/// scenario, and the scenario, seed and engine version in the file metadata (what `airdrop plot`
+/// reads), followed by `extra` metadata. The one writer behind `simulate --trace`,
+/// `rerun --trace` and the traces a campaign keeps.
+pub fn write_run_trace(
+    path: &Path,
+    trace: &RunTrace,
+    scenario: &Scenario,
+    seed: u64,
+    extra: &[(String, String)],
+) -> std::io::Result<()> {
+    let names: Vec<String> = scenario
+        .payload
+        .danger_points
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    let mut md = vec![
+        ("airdrop.scenario".to_string(), scenario.to_toml_string()),
+        ("airdrop.seed".to_string(), seed.to_string()),
+        (
+            "airdrop.engine_version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+    ];
+    md.extend_from_slice(extra);
+    write_trace(path, trace, &names, &md)
 }

@@ -170,16 +170,8 @@ pub fn ecdf(values: &[f64]) -> Vec<(f64, f64)> {
 /// (z = 1.959964 for 95 %). Chosen over the Wald interval because it stays inside [0, 1] and
 /// is not degenerate at k = 0 or k = n, which small Monte Carlo bins often hit.
 pub fn wilson_interval(k: usize, n: usize, z: f64) -> Option<(f64, f64)> {
-    if n == 0 {
-        return None;
-    }
-    let n = n as f64;
-    let p = k as f64 / n;
-    let z2 = z * z;
-    let denom = 1.0 + z2 / n;
-    let centre = (p + z2 / (2.0 * n)) / denom;
-    let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    Some(((centre - half).max(0.0), (centre + half).min(1.0)))
+    // The campaign summary's implementation, so the chart and the printed summary agree.
+    crate::campaign::stats::wilson(k as u64, n as u64, z)
 }
 
 /// The 97.5 % quantile of the standard normal distribution (two-sided 95 % intervals).
