@@ -32,6 +32,19 @@ fn airdrop(args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().unwrap()
 }
 
+/// `airdrop run SPEC --out OUT --quiet EXTRA...` with `env`.
+fn run_into(spec: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut args = vec![
+        "run",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    airdrop(&args, env)
+}
+
 fn ok(o: &Output) -> String {
     assert!(
         o.status.success(),
@@ -59,16 +72,7 @@ fn setup(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
 /// The single-process reference: its merged content hash.
 fn reference_hash(base: &Path, spec: &Path) -> String {
     let single = base.join("single");
-    ok(&airdrop(
-        &[
-            "run",
-            spec.to_str().unwrap(),
-            "--out",
-            single.to_str().unwrap(),
-            "--quiet",
-        ],
-        &[],
-    ));
+    ok(&run_into(spec, &single, &[], &[]));
     let (code, v) = status_json(&single);
     assert_eq!(code, Some(0));
     assert_eq!(v["complete"], true);
@@ -82,14 +86,10 @@ fn slurm_array_tasks_from_the_environment_fill_one_directory() {
     let out = base.join("array");
     for id in 0..4 {
         let id = id.to_string();
-        ok(&airdrop(
-            &[
-                "run",
-                spec.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-            ],
+        ok(&run_into(
+            &spec,
+            &out,
+            &[],
             &[
                 ("SLURM_ARRAY_TASK_ID", &id),
                 ("SLURM_ARRAY_TASK_COUNT", "4"),
@@ -145,16 +145,10 @@ fn indexed_job_index_with_a_count() {
     let out = base.join("indexed");
     for i in 0..3 {
         let i = i.to_string();
-        ok(&airdrop(
-            &[
-                "run",
-                spec.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--shard-count",
-                "3",
-                "--quiet",
-            ],
+        ok(&run_into(
+            &spec,
+            &out,
+            &["--shard-count", "3"],
             &[("JOB_COMPLETION_INDEX", &i)],
         ));
     }
@@ -162,17 +156,7 @@ fn indexed_job_index_with_a_count() {
     assert_eq!(code, Some(0), "{v}");
     assert_eq!(v["content_sha256"].as_str().unwrap(), want);
     // --shard-count without the index is refused, naming the variable.
-    let o = airdrop(
-        &[
-            "run",
-            spec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--shard-count",
-            "3",
-        ],
-        &[],
-    );
+    let o = run_into(&spec, &out, &["--shard-count", "3"], &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("JOB_COMPLETION_INDEX"));
 }
@@ -185,18 +169,7 @@ fn a_dead_shard_is_rerun_on_its_own() {
     let want = reference_hash(&base, &spec);
     let out = base.join("shards");
     for k in ["1/3", "3/3"] {
-        ok(&airdrop(
-            &[
-                "run",
-                spec.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--shard",
-                k,
-                "--quiet",
-            ],
-            &[],
-        ));
+        ok(&run_into(&spec, &out, &["--shard", k], &[]));
     }
     // Shard 2 dies after writing at least one part.
     let mut child = Command::new(BIN)
@@ -251,19 +224,7 @@ fn a_dead_shard_is_rerun_on_its_own() {
     assert!(text.contains("complete: no"), "{text}");
     assert!(text.contains(&missing[0].to_string()), "{text}");
 
-    ok(&airdrop(
-        &[
-            "run",
-            spec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--shard",
-            "2/3",
-            "--resume",
-            "--quiet",
-        ],
-        &[],
-    ));
+    ok(&run_into(&spec, &out, &["--shard", "2/3", "--resume"], &[]));
     let (code, v) = status_json(&out);
     assert_eq!(code, Some(0), "{v}");
     assert_eq!(v["content_sha256"].as_str().unwrap(), want);
