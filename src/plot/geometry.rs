@@ -196,6 +196,11 @@ pub fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     }
 }
 
+/// A polyline given as separate x and y lists (as scenarios store them), as points.
+pub fn points(xs: &[f64], ys: &[f64]) -> Vec<(f64, f64)> {
+    xs.iter().zip(ys).map(|(x, y)| (*x, *y)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

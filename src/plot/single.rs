@@ -357,20 +357,10 @@ impl BayChart {
             &axis("bay y (up)", "m"),
         )?;
 
-        let floor: Vec<(f64, f64)> = bay
-            .floor_x_m
-            .iter()
-            .zip(&bay.floor_y_m)
-            .map(|(x, y)| (*x, *y))
-            .collect();
+        let floor = geometry::points(&bay.floor_x_m, &bay.floor_y_m);
         ctx.draw_series(LineSeries::new(floor, BLACK.stroke_width(3)))
             .map_err(draw_err)?;
-        let ceiling: Vec<(f64, f64)> = bay
-            .ceiling_x_m
-            .iter()
-            .zip(&bay.ceiling_y_m)
-            .map(|(x, y)| (*x, *y))
-            .collect();
+        let ceiling = geometry::points(&bay.ceiling_x_m, &bay.ceiling_y_m);
         ctx.draw_series(LineSeries::new(ceiling, grey.stroke_width(3)))
             .map_err(draw_err)?;
 

@@ -236,18 +236,8 @@ impl SweepChart {
         let mut ctx = style::build(&main, f, &title, xr, yr)?;
         style::mesh(&mut ctx, f, &xd, &yd)?;
         if let (Kind::Cg, Some(bay)) = (self.kind, &s.bay) {
-            let floor: Vec<(f64, f64)> = bay
-                .floor_x_m
-                .iter()
-                .zip(&bay.floor_y_m)
-                .map(|(x, y)| (*x, *y))
-                .collect();
-            let ceiling: Vec<(f64, f64)> = bay
-                .ceiling_x_m
-                .iter()
-                .zip(&bay.ceiling_y_m)
-                .map(|(x, y)| (*x, *y))
-                .collect();
+            let floor = geometry::points(&bay.floor_x_m, &bay.floor_y_m);
+            let ceiling = geometry::points(&bay.ceiling_x_m, &bay.ceiling_y_m);
             let grey = RGBColor(120, 120, 120);
             ctx.draw_series(LineSeries::new(floor, BLACK.stroke_width(3)))
                 .map_err(draw_err)?
