@@ -180,11 +180,12 @@ fn missile_step_halving_changes_every_field_below_one_percent() {
 /// differs by k * 1e-12 m/s: halving the shipped step moves the median peak tension by less
 /// than 2% and the median stretch time by less than 0.5%.
 ///
-/// Ensemble size: the brief asks for 16 runs, but with this model's single-run spread (sd ~5%
-/// of the peak, range ~20%) a 16-run median carries ~1.6% noise (1.25 sd / sqrt(16)), so the
-/// difference of two such medians (~2.2% noise) cannot resolve a 2% bound. 128 runs bring that
-/// noise to ~0.8%, putting the bound at 2.5 sigma. The 16-run figures (first 16 runs) are
-/// printed as well, for the report.
+/// The brief's ensemble is 16 runs, and that is asserted as written. With this model's
+/// single-run spread (sd ~4.3% of the peak) a 16-run median carries ~1.3% noise
+/// (1.25 sd / sqrt(16)), so the difference of two such medians (~1.9% noise) barely resolves a
+/// 2% bound: a pass there is weak evidence. The same bounds are therefore also asserted on 128
+/// runs (noise ~0.7%, the bound at ~3 sigma), which is the check that a dt-dependent bias in
+/// the snatch would fail.
 #[test]
 fn heavy_cargo_step_halving_on_ensemble_medians() {
     let dt = Scenario::heavy_cargo().solver.line_dt_s;
@@ -223,8 +224,26 @@ fn heavy_cargo_step_halving_on_ensemble_medians() {
         100.0 * sd(&p1),
         100.0 * sd(&p2),
     );
-    assert!(rel(m2, m1) < 0.02);
-    assert!(rel(t2, t1) < 0.005);
+    assert!(
+        rel(m16.1, m16.0) < 0.02,
+        "16-run median peak moves by more than 2%"
+    );
+    let t16 = (
+        median(&mut s1[..16].to_vec()),
+        median(&mut s2[..16].to_vec()),
+    );
+    assert!(
+        rel(t16.1, t16.0) < 0.005,
+        "16-run median stretch time moves by more than 0.5%"
+    );
+    assert!(
+        rel(m2, m1) < 0.02,
+        "128-run median peak moves by more than 2%"
+    );
+    assert!(
+        rel(t2, t1) < 0.005,
+        "128-run median stretch time moves by more than 0.5%"
+    );
 }
 
 /// A step above the Gershgorin limit is refused on `solver.line_dt_s`, naming the node, the
