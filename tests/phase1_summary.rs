@@ -1,8 +1,8 @@
 //! The phase-1 summary fields against their MODEL.md definitions, recomputed independently from
 //! the trace (every step and every event kept): exit speed at CLEAR, departure = the end of the
-//! last contact, the 0.2 s after CLEAR, the hand-over state, and the extrema (danger clearance by
-//! a separate formula for the reference ceiling, a horizontal line at 3.4 m ending above the
-//! sill, negative above it).
+//! last contact, the 0.2 s after CLEAR, the hand-over state, and the extrema, located inside the
+//! step and checked against a 40x finer step (danger clearance by a separate formula for the
+//! reference ceiling, a horizontal line at 3.4 m ending above the sill, negative above it).
 
 mod phase1_common;
 
@@ -63,12 +63,13 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         assert_eq!(h.t_s, last.t_s);
         assert_eq!(h.cg_bay_m, [last.x_m, last.y_m]);
         assert_eq!(h.cg_velocity_bay_mps, [last.vx_mps, last.vy_mps]);
-        // Extrema over the whole phase, the 0.2 s after CLEAR included. The recorder also
-        // samples each event's state before the jump; positions do not jump at events, so the
-        // position extrema are equal to round-off (the degree conversion: 1e-12 deg), the pitch
-        // rate's may only be larger.
+        // Extrema over the whole phase, the 0.2 s after CLEAR included. The recorder samples
+        // every step and each event's state before the jump, and locates the extrema inside
+        // each step on the cubic Hermite interpolant: so the maximum pitch is at least every
+        // sampled one and the clearance at most every sampled one (to the degree conversion's
+        // round-off, 1e-12), and the pitch rate's maximum (sampled only) at least the trace's.
         let max_pitch = rows.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
-        assert!((out.max_pitch_deg - max_pitch).abs() < 1e-12, "K = {k}");
+        assert!(out.max_pitch_deg >= max_pitch - 1e-12, "K = {k}");
         let max_rate = rows
             .iter()
             .map(|r| r.pitch_rate_dps.abs())
@@ -83,13 +84,52 @@ fn summary_fields_match_their_definitions_on_the_trace() {
                 }
             }
         }
-        // Two formulas of one distance: round-off of ~10 m coordinates, 1e-12 m.
         assert!(
-            (out.danger_clearance_m.unwrap() - best).abs() < 1e-12,
-            "K = {k}: clearance {:?} vs {best}",
+            out.danger_clearance_m.unwrap() <= best + 1e-12,
+            "K = {k}: clearance {:?} vs sampled {best}",
             out.danger_clearance_m
         );
-        assert_eq!(out.danger_time_s, Some(at), "K = {k}");
+        // The located extrema are the continuous ones: the same run at a 40x finer step,
+        // sampled on its grid (the clearance by the separate formula). Bound: the fine grid's
+        // own sampling error, 1/2 f'' (h_f / 2)^2 with f'' <= v^2 / d for a point passing the
+        // door edge at speed v and distance d (v <= 40 m/s, d >= 0.3 m: f'' <= 5.4e3 m/s^2),
+        // 1.4e-7 m at h_f = 5e-5 s; for the pitch, f'' = |theta''| <= 50 rad/s^2 away from
+        // impacts: 3e-8 rad. Plus the coarse cubic's O(h^4) error, of the same order; 1e-6 m
+        // and 1e-5 deg cover both with margin, and sit far below the coarse grid's sampling
+        // error (240 h^2 m = 1e-3 m at 2 ms) that the location removes.
+        let (mf, envf) = build(&[
+            ("extraction.traction_ratio", k),
+            ("solver.dt_s", m.dt_s / 40.0),
+        ]);
+        let (_, fine) = run(&mf, &envf, 1);
+        let fine_clear = fine
+            .iter()
+            .flat_map(|r| r.danger_points_m.iter().map(|p| reference_clearance(*p)))
+            .fold(f64::INFINITY, f64::min);
+        let fine_pitch = fine.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
+        println!(
+            "K = {k}: clearance located {:.9} m, coarse samples {best:.9}, fine samples {fine_clear:.9}; pitch located {:.9}, coarse {max_pitch:.9}, fine {fine_pitch:.9} deg",
+            out.danger_clearance_m.unwrap(),
+            out.max_pitch_deg
+        );
+        assert!(
+            (out.danger_clearance_m.unwrap() - fine_clear).abs() < 1e-6,
+            "K = {k}: located clearance {:?} vs fine-step {fine_clear}",
+            out.danger_clearance_m
+        );
+        assert!(
+            (out.max_pitch_deg - fine_pitch).abs() < 1e-5,
+            "K = {k}: located max pitch {} vs fine-step {fine_pitch}",
+            out.max_pitch_deg
+        );
+        // The located time lies within one step of the sampled minimum's (unless the minimum
+        // is a plateau, as while sliding on the flat floor, where any time of it is one).
+        assert!(
+            (out.danger_time_s.unwrap() - at).abs() <= m.dt_s
+                || (out.danger_clearance_m.unwrap() - best).abs() < 1e-9,
+            "K = {k}: clearance at {:?} vs sampled at {at}",
+            out.danger_time_s
+        );
         assert_eq!(out.danger_point.as_deref(), Some(["A", "B", "C"][which]));
         println!(
             "K = {k}: exit {v:.3} m/s at {:.4} s, departure {dep:?}, clearance {best:.4} m ({}) at {at:.4} s",

@@ -157,3 +157,157 @@ fn heel_from_the_start_above_the_analytic_traction_ratio() {
         assert_eq!(o.status_sequence[0], first, "K = {k}");
     }
 }
+
+/// The study behind the dispersion check (printed with --nocapture): per step, the draws whose
+/// status sequence differs from half the step, and the largest relative difference otherwise.
+#[test]
+#[ignore]
+fn step_study_over_the_dispersion() {
+    use airdrop_mc::campaign::CampaignSpec;
+    use airdrop_mc::model::{extraction, Model};
+    use airdrop_mc::scenario::paths;
+    let spec = CampaignSpec::builtin().expect("built-in campaign");
+    let sampler = spec.sampler();
+    let mut inputs = Vec::new();
+    for dt in [4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
+        let (mut worst, mut worst_id, mut differ) = (0.0f64, 0, Vec::new());
+        let mut diverged = Vec::new();
+        for id in 0..400u64 {
+            sampler.inputs(id, &mut inputs);
+            let s = spec.scenario_for(&inputs).expect("a valid draw");
+            let seed = sampler.run_seed(id);
+            let phase1 = |dt: f64| {
+                let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
+                let m = Model::build(&s).expect("model");
+                let wind = m.env.wind_field(seed);
+                let mut ws = extraction::ExtractionWorkspace::default();
+                extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
+            };
+            let (a, b) = (phase1(dt), phase1(0.5 * dt));
+            if a.status == RunStatus::Diverged {
+                diverged.push(id);
+            }
+            if a.status != b.status || a.status_sequence != b.status_sequence {
+                println!(
+                    "  draw {id}: {:?} / {:?}; exit {:?} / {:?} m/s, clearance {:?} / {:?} m, max pitch {} / {} deg, departure {:?} / {:?} s, times {:?} / {:?}",
+                    a.status, b.status, a.exit_velocity_mps, b.exit_velocity_mps, a.danger_clearance_m, b.danger_clearance_m,
+                    a.max_pitch_deg, b.max_pitch_deg, a.departure_time_s, b.departure_time_s, a.status_change_times_s, b.status_change_times_s
+                );
+                differ.push((id, a.status_sequence.join(">"), b.status_sequence.join(">")));
+                continue;
+            }
+            if a.status != RunStatus::Ok {
+                continue;
+            }
+            let w = compare_fields(&a, &b);
+            if w > worst {
+                (worst, worst_id) = (w, id);
+            }
+        }
+        println!("dt = {dt}: diverged {diverged:?}; largest {worst:.2e} (draw {worst_id}); sequences differ in {} draws: {:?}", differ.len(), &differ[..differ.len().min(3)]);
+    }
+}
+
+/// The same rule over the dispersion the default campaign samples (traction ratio 0.1-1,
+/// friction, CG, gust and random wind): for the first `N` draws of the built-in heavy-cargo
+/// dispersion, phase 1 at the shipped step against half of it. Every draw ends the same way
+/// (no draw diverges at either step: before the missed-touch check, 3 of 400 draws failed
+/// as Zeno at 0.01-0.02 s, see docs/model.md), and every draw with the same status sequence
+/// has every summary field within 1%. A sequence may differ by a grazing HEEL of a few ns
+/// as the payload clears the sill (an impact the grid resolves or not; 3 of 400 draws at
+/// 0.02 s, changing the exit speed by < 0.1% and the later maximum pitch by up to 5%): at
+/// most 3 of the `N` here (2.5%, three times the rate measured on 400 draws).
+#[test]
+fn shipped_step_is_within_one_percent_of_half_the_step_over_the_dispersion() {
+    use airdrop_mc::campaign::CampaignSpec;
+    use airdrop_mc::model::{extraction, Model};
+    use airdrop_mc::scenario::paths;
+    const N: u64 = 120;
+    let spec = CampaignSpec::builtin().expect("built-in campaign");
+    let sampler = spec.sampler();
+    let mut inputs = Vec::new();
+    let (mut worst, mut worst_id, mut exits, mut grazes) = (0.0f64, 0, 0, Vec::new());
+    for id in 0..N {
+        sampler.inputs(id, &mut inputs);
+        let s = spec.scenario_for(&inputs).expect("a valid draw");
+        let seed = sampler.run_seed(id);
+        let phase1 = |dt: f64| {
+            let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
+            let m = Model::build(&s).expect("model");
+            let wind = m.env.wind_field(seed);
+            let mut ws = extraction::ExtractionWorkspace::default();
+            extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
+        };
+        let (a, b) = (phase1(s.solver.dt_s), phase1(0.5 * s.solver.dt_s));
+        assert_eq!(
+            a.status, b.status,
+            "draw {id}: {:?} / {:?}",
+            a.error, b.error
+        );
+        assert_ne!(a.status, RunStatus::Diverged, "draw {id}: {:?}", a.error);
+        if a.status != RunStatus::Ok {
+            continue;
+        }
+        exits += 1;
+        if a.status_sequence != b.status_sequence {
+            let (long, short) = if a.status_sequence.len() > b.status_sequence.len() {
+                (&a, &b)
+            } else {
+                (&b, &a)
+            };
+            // Only a grazing HEEL just before CLEAR may differ.
+            let mut without = long.status_sequence.clone();
+            let at = without.len() - 2;
+            assert_eq!(without.remove(at), "HEEL", "draw {id}");
+            assert_eq!(without, short.status_sequence, "draw {id}");
+            let times = &long.status_change_times_s;
+            assert!(times[at + 1] - times[at] < 1e-6, "draw {id}: {times:?}");
+            let dv = (a.exit_velocity_mps.unwrap() - b.exit_velocity_mps.unwrap()).abs();
+            assert!(dv < 1e-3 * b.exit_velocity_mps.unwrap(), "draw {id}");
+            grazes.push(id);
+            continue;
+        }
+        let w = compare_fields(&a, &b);
+        if w > worst {
+            (worst, worst_id) = (w, id);
+        }
+    }
+    println!("{exits} of {N} draws leave the bay; largest relative difference {worst:.2e} (draw {worst_id}); grazing HEEL resolved at one step only: {grazes:?}");
+    assert!(exits > N / 2, "{exits}");
+    assert!(grazes.len() <= 3, "{grazes:?}");
+    assert!(worst < 0.01, "draw {worst_id}: {worst}");
+}
+
+/// Regression: draws 88, 95 and 138 of the default dispersion failed as Zeno at steps of
+/// 0.01-0.02 s. In HEEL on the ramp the leading corner dropped onto the ramp ~0.1 m before
+/// the sill and passed the sill inside one step; its gap counts only over the ramp, so both
+/// step ends saw it positive (out of range at the end) and the touch was missed. The payload
+/// then entered with the sill vertex 1.4 cm inside its bottom face, and the event at the step
+/// boundary fired forever. `Dyn::missed_touch` now locates such touches.
+#[test]
+fn corner_lands_on_the_ramp_and_passes_the_sill_within_one_step() {
+    use airdrop_mc::campaign::CampaignSpec;
+    use airdrop_mc::model::{extraction, Model};
+    use airdrop_mc::scenario::paths;
+    let spec = CampaignSpec::builtin().expect("built-in campaign");
+    let sampler = spec.sampler();
+    let mut inputs = Vec::new();
+    for id in [88u64, 95, 138] {
+        sampler.inputs(id, &mut inputs);
+        let s = spec.scenario_for(&inputs).expect("a valid draw");
+        for dt in [0.01, 0.02] {
+            let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
+            let m = Model::build(&s).expect("model");
+            let wind = m.env.wind_field(sampler.run_seed(id));
+            let mut ws = extraction::ExtractionWorkspace::default();
+            let o =
+                extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None);
+            assert_eq!(o.status, RunStatus::Ok, "draw {id}, dt {dt}: {:?}", o.error);
+            assert!(
+                o.status_sequence.contains(&"FLAT_RAMP"),
+                "draw {id}, dt {dt}: {:?}",
+                o.status_sequence
+            );
+        }
+    }
+}

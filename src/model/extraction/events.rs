@@ -201,6 +201,65 @@ impl Dyn<'_> {
         }
     }
 
+    /// A touch that the step's end points cannot see: an inactive candidate in range at the
+    /// start of the step, out of range at its end (a corner dropping onto the ramp a few cm
+    /// before the sill and passing the sill within the step), has a positive event function
+    /// at both ends (its gap counts only in range), so the penetration in between is missed.
+    /// For such a candidate whose gap (to the extended line) is negative at the end, find
+    /// where it leaves its range (bisection on the sub-step, RK4 from the step start); if it
+    /// penetrates there, return its gap slot, a sub-step inside the range and the event
+    /// function's (negative) value there: a bracket for [`locate`]. The earliest such exit wins.
+    #[allow(clippy::too_many_arguments)]
+    pub fn missed_touch(
+        &self,
+        set: &ActiveSet,
+        cleared: bool,
+        t: f64,
+        y: &State,
+        y1: &State,
+        h: f64,
+    ) -> Option<(usize, f64, f64)> {
+        if !self.m.contacts_enabled || cleared {
+            return None;
+        }
+        let (q0, u0) = split(y);
+        let (q1, u1) = split(y1);
+        let mut best: Option<(usize, f64, f64)> = None;
+        for i in 0..self.m.candidates.len() {
+            if set.ids[..set.len].contains(&i) {
+                continue;
+            }
+            let (k0, k1) = (self.kin(i, &q0, &u0), self.kin(i, &q1, &u1));
+            if !(k0.in_range(RANGE_TOL_M) && k0.gap_m + GAP_EVENT_M >= 0.0)
+                || k1.in_range(RANGE_TOL_M)
+                || k1.gap_m >= 0.0
+            {
+                continue;
+            }
+            let (mut lo, mut hi) = (0.0, h);
+            let mut f_lo = k0.gap_m + GAP_EVENT_M;
+            while hi - lo > EVENT_TIME_TOL_S {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                let ym = self.rk4(set, t, y, mid);
+                let (qm, um) = split(&ym);
+                let k = self.kin(i, &qm, &um);
+                if k.in_range(RANGE_TOL_M) {
+                    lo = mid;
+                    f_lo = k.gap_m + GAP_EVENT_M;
+                } else {
+                    hi = mid;
+                }
+            }
+            if f_lo < 0.0 && best.is_none_or(|(_, b, _)| lo < b) {
+                best = Some((4 * i, lo, f_lo));
+            }
+        }
+        best
+    }
+
     /// Impact (frictionless, restitution e) over the touching candidates `touch`: normal impulses
     /// P >= 0, post-impact normal velocities v+ >= -e min(v-, 0), complementary. Solved by
     /// enumerating the subsets that take impulse (largest first). Returns false if none fits.

@@ -97,14 +97,32 @@ impl Floor {
 /// of) the ceiling's x-range, the nearest point is its end vertex (the door edge), so the
 /// distance to it is returned, always positive.
 pub fn clearance(ceiling: &[V2], p: V2) -> f64 {
+    clearance_with_gradient(ceiling, p).0
+}
+
+/// [`clearance`] and its gradient with respect to `p` (a unit vector: the direction from the
+/// nearest ceiling point to `p`, reversed while `p` is above the ceiling). At `p` on the
+/// ceiling the gradient is zero (no direction).
+pub fn clearance_with_gradient(ceiling: &[V2], p: V2) -> (f64, V2) {
     let mut d2 = f64::INFINITY;
+    let mut nearest = ceiling[0];
     for w in ceiling.windows(2) {
         let (a, b) = (w[0], w[1]);
         let ab = b - a;
         let s = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-        d2 = d2.min((a + ab * s - p).norm_squared());
+        let c = a + ab * s;
+        let e2 = (c - p).norm_squared();
+        if e2 < d2 {
+            d2 = e2;
+            nearest = c;
+        }
     }
     let d = d2.sqrt();
+    let grad = if d > 0.0 {
+        (p - nearest) / d
+    } else {
+        V2::zeros()
+    };
     let (first, last) = (ceiling[0], ceiling[ceiling.len() - 1]);
     if p.x >= first.x && p.x <= last.x {
         // Height of the ceiling at p.x (linear on the segment containing it).
@@ -115,10 +133,10 @@ pub fn clearance(ceiling: &[V2], p: V2) -> f64 {
         let (a, b) = (ceiling[j], ceiling[j + 1]);
         let y_c = a.y + (b.y - a.y) * (p.x - a.x) / (b.x - a.x);
         if p.y > y_c {
-            return -d;
+            return (-d, -grad);
         }
     }
-    d
+    (d, grad)
 }
 
 /// The payload rectangle and its mass properties.
@@ -187,6 +205,29 @@ mod tests {
 
     fn reference_ceiling() -> Vec<V2> {
         vec![V2::new(0.0, 3.4), V2::new(17.446, 3.4)]
+    }
+
+    /// The gradient against central differences of the clearance, below, above and aft of
+    /// the ceiling (step 1e-6 m: truncation ~1e-12, round-off ~1e-10 on 20 m coordinates).
+    #[test]
+    fn clearance_gradient_matches_finite_differences() {
+        let c = reference_ceiling();
+        for p in [
+            V2::new(5.0, 3.0),
+            V2::new(5.0, 3.5),
+            V2::new(17.446 + 0.3, 3.1),
+            V2::new(17.2, 2.9),
+        ] {
+            let (_, g) = clearance_with_gradient(&c, p);
+            let e = 1e-6;
+            let fd = V2::new(
+                (clearance(&c, p + V2::new(e, 0.0)) - clearance(&c, p - V2::new(e, 0.0)))
+                    / (2.0 * e),
+                (clearance(&c, p + V2::new(0.0, e)) - clearance(&c, p - V2::new(0.0, e)))
+                    / (2.0 * e),
+            );
+            assert!((g - fd).norm() < 1e-8, "{p:?}: {g:?} vs {fd:?}");
+        }
     }
 
     /// Below a flat ceiling the clearance is the vertical gap; above it, minus that gap.

@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 use crate::summary::Summary;
 
 use events::{clear_slot, split, Dyn, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
-use geometry::{clearance, Body, Floor, V2};
+use geometry::{clearance, clearance_with_gradient, perp, rotate, Body, Floor, V2};
 use kane::{ActiveSet, Inertia};
 
 const REQUIRED: &str = "for deployment.mode = after_extraction";
@@ -335,12 +335,127 @@ impl Recorder<'_> {
         }
     }
 
+    /// Extrema between two samples: a step of RK4 carries position and velocity at both ends,
+    /// so each danger point's path over the step is the cubic Hermite interpolant of those
+    /// (error O(h^4), the integrator's own order), and so is the pitch. A clearance whose
+    /// slope goes from closing to opening inside the step has its minimum located on that
+    /// cubic (bisection on the slope's sign); a pitch rate that changes sign marks an interior
+    /// pitch extremum (the root of the cubic's derivative, a quadratic), and that quadratic's
+    /// vertex an interior pitch-rate extremum. Without this the
+    /// extrema are grid samples, wrong by up to 1/2 f'' (h/2)^2 (240 h^2 m for a danger point
+    /// passing the door edge at 30 m/s), which would bind the step. Velocities must be the
+    /// ones inside the step: at an event, the state before the impact.
+    fn sample_between(&mut self, t0: f64, y0: &State, t1: f64, y1: &State) {
+        let h = t1 - t0;
+        if h <= 0.0 {
+            return;
+        }
+        // Pitch: theta(s) = H(s) on [0, 1]; h theta'(s) = dH/ds is a quadratic a s^2 + b s + c.
+        let (p0, p1, m0, m1) = (y0[2], y1[2], h * y0[5], h * y1[5]);
+        let a = 6.0 * p0 + 3.0 * m0 - 6.0 * p1 + 3.0 * m1;
+        let b = -6.0 * p0 - 4.0 * m0 + 6.0 * p1 - 2.0 * m1;
+        let c = m0;
+        if y0[5] * y1[5] < 0.0 {
+            for s in quadratic_roots_in_unit(a, b, c).into_iter().flatten() {
+                let th = hermite(p0, m0, p1, m1, s);
+                self.out.max_pitch_deg = self.out.max_pitch_deg.max(th.to_degrees().abs());
+            }
+        }
+        // Pitch rate: the quadratic's vertex, when inside the step (O(h^3): one order below
+        // the position's, still far below the grid sample's O(h^2)).
+        if a != 0.0 {
+            let s = -b / (2.0 * a);
+            if s > 0.0 && s < 1.0 {
+                let rate = ((a * s + b) * s + c) / h;
+                self.out.max_pitch_rate_dps =
+                    self.out.max_pitch_rate_dps.max(rate.to_degrees().abs());
+            }
+        }
+        let body = &self.m.body;
+        let (c0, c1) = (V2::new(y0[0], y0[1]), V2::new(y1[0], y1[1]));
+        let (v0, v1) = (V2::new(y0[3], y0[4]), V2::new(y1[3], y1[4]));
+        for (i, b) in body.danger_body_m.iter().enumerate() {
+            let (r0, r1) = (rotate(y0[2], *b), rotate(y1[2], *b));
+            let (p0, p1) = (c0 + r0, c1 + r1);
+            let (m0, m1) = ((v0 + perp(r0) * y0[5]) * h, (v1 + perp(r1) * y1[5]) * h);
+            let slope = |s: f64| {
+                let p = hermite_v(p0, m0, p1, m1, s);
+                let (_, g) = clearance_with_gradient(&self.m.ceiling, p);
+                g.dot(&hermite_v_ds(p0, m0, p1, m1, s))
+            };
+            if !(slope(0.0) < 0.0 && slope(1.0) > 0.0) {
+                continue;
+            }
+            // 60 halvings bring the bracket to 1e-18 of the step: below round-off of s.
+            let (mut lo, mut hi) = (0.0f64, 1.0f64);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if slope(mid) < 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let s = 0.5 * (lo + hi);
+            let d = clearance(&self.m.ceiling, hermite_v(p0, m0, p1, m1, s));
+            if self.out.danger_clearance_m.is_none_or(|m| d < m) {
+                self.out.danger_clearance_m = Some(d);
+                self.danger_index = Some(i);
+                self.out.danger_time_s = Some(t0 + s * h);
+            }
+        }
+    }
+
     fn push_status(&mut self, name: &'static str, t: f64) {
         if self.out.status_sequence.last() != Some(&name) {
             self.out.status_sequence.push(name);
             self.out.status_change_times_s.push(t);
         }
     }
+}
+
+/// Cubic Hermite interpolant on s in [0, 1] from values p0, p1 and end slopes m0, m1 (slopes
+/// per unit s, i.e. the time derivative times the step).
+fn hermite(p0: f64, m0: f64, p1: f64, m1: f64, s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+        + (s3 - 2.0 * s2 + s) * m0
+        + (-2.0 * s3 + 3.0 * s2) * p1
+        + (s3 - s2) * m1
+}
+
+fn hermite_v(p0: V2, m0: V2, p1: V2, m1: V2, s: f64) -> V2 {
+    V2::new(
+        hermite(p0.x, m0.x, p1.x, m1.x, s),
+        hermite(p0.y, m0.y, p1.y, m1.y, s),
+    )
+}
+
+/// d/ds of [`hermite_v`].
+fn hermite_v_ds(p0: V2, m0: V2, p1: V2, m1: V2, s: f64) -> V2 {
+    let s2 = s * s;
+    p0 * (6.0 * s2 - 6.0 * s)
+        + m0 * (3.0 * s2 - 4.0 * s + 1.0)
+        + p1 * (-6.0 * s2 + 6.0 * s)
+        + m1 * (3.0 * s2 - 2.0 * s)
+}
+
+/// Real roots of a s^2 + b s + c in (0, 1).
+fn quadratic_roots_in_unit(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
+    let inside = |s: f64| (s > 0.0 && s < 1.0).then_some(s);
+    if a.abs() <= 1e-14 * (b.abs() + c.abs()) {
+        return [if b != 0.0 { inside(-c / b) } else { None }, None];
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return [None, None];
+    }
+    // The stable pair: q = -(b + sign(b) sqrt(disc)) / 2, roots q / a and c / q.
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    [inside(q / a), if q != 0.0 { inside(c / q) } else { None }]
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -493,7 +608,27 @@ pub fn simulate(
                     }
                 }
             }
+            if let Some((slot, h_in, f_in)) = d.missed_touch(&set, cleared, t, &y, &y1, h) {
+                // The touch lies before the exit; compare where it is located.
+                let f0 = ws.ev_start[slot];
+                let hs = events::locate(
+                    &d,
+                    &set,
+                    cleared,
+                    t,
+                    &y,
+                    h_in,
+                    slot,
+                    f0,
+                    f_in,
+                    &mut ws.ev_buf,
+                );
+                if best.is_none_or(|(b, _)| hs < b) {
+                    best = Some((hs, slot));
+                }
+            }
             let Some((hs, slot)) = best else {
+                rec.sample_between(t, &y, t_to, &y1);
                 y = y1;
                 t = t_to;
                 break;
@@ -514,6 +649,7 @@ pub fn simulate(
             if !ye.iter().all(|v| v.is_finite()) {
                 return fail(rec, te, &ye, format!("non-finite state at t = {te} s"));
             }
+            rec.sample_between(t, &y, te, &ye);
             rec.sample(te, &ye);
             if slot == clear_slot(model.candidates.len()) {
                 cleared = true;
