@@ -116,6 +116,12 @@ impl Dyn<'_> {
     /// One classic RK4 step of length h (h may be any sub-step: RK4 is a smooth function of h,
     /// which the root finder relies on). Allocates nothing.
     pub fn rk4(&self, set: &ActiveSet, t: f64, y: &State, h: f64) -> State {
+        self.rk4_from(set, t, y, h, &self.derivative(set, t, y))
+    }
+
+    /// [`Dyn::rk4`] with the first stage given (the derivative at (t, y), which the event
+    /// functions at the end of the previous step already computed).
+    pub fn rk4_from(&self, set: &ActiveSet, t: f64, y: &State, h: f64, k1: &State) -> State {
         let add = |a: &State, k: &State, s: f64| {
             let mut o = *a;
             for i in 0..6 {
@@ -123,8 +129,7 @@ impl Dyn<'_> {
             }
             o
         };
-        let k1 = self.derivative(set, t, y);
-        let k2 = self.derivative(set, t + 0.5 * h, &add(y, &k1, 0.5 * h));
+        let k2 = self.derivative(set, t + 0.5 * h, &add(y, k1, 0.5 * h));
         let k3 = self.derivative(set, t + 0.5 * h, &add(y, &k2, 0.5 * h));
         let k4 = self.derivative(set, t + h, &add(y, &k3, h));
         let mut o = *y;
@@ -157,14 +162,26 @@ impl Dyn<'_> {
     /// Active contact: (lambda + 1e-12 m g, range to one end, range to the other, friction function).
     /// Inactive candidate in range: (gap + GAP_EVENT_M, 1, 1, 1). CLEAR slot (free only):
     /// x_S - min(x_T, x_L). Friction function: sliding sigma s; sticking mu_s lambda - |f|.
-    pub fn events(&self, set: &ActiveSet, cleared: bool, t: f64, y: &State, out: &mut [f64]) {
+    /// Returns the derivative y' at (t, y) when it solved Kane's equations for the normal
+    /// forces (contacts on, not cleared), so that the next step's first RK4 stage reuses it.
+    pub fn events(
+        &self,
+        set: &ActiveSet,
+        cleared: bool,
+        t: f64,
+        y: &State,
+        out: &mut [f64],
+    ) -> Option<State> {
         let (q, u) = split(y);
         let nc = self.m.candidates.len();
         for v in out.iter_mut() {
             *v = 1.0;
         }
+        let mut derivative = None;
         if self.m.contacts_enabled && !cleared {
             let sol = self.solve(set, t, y);
+            let a = sol.acc;
+            derivative = Some([y[3], y[4], y[5], a[0], a[1], a[2]]);
             let force_margin_n = FORCE_EVENT_REL * self.m.body.mass_kg * self.m.gravity_mps2;
             for i in 0..nc {
                 let k = self.kin(i, &q, &u);
@@ -199,6 +216,7 @@ impl Dyn<'_> {
         if set.len == 0 && !cleared {
             out[clear_slot(nc)] = self.corners_aft_of_sill(&q);
         }
+        derivative
     }
 
     /// A touch that the step's end points cannot see: an inactive candidate in range at the

@@ -572,6 +572,10 @@ pub fn simulate(
     let mut t = 0.0f64;
     let mut k: u64 = 0;
     let mut slid_forward = false;
+    // The event functions and the first RK4 stage at (t, y) under `set`, when already known:
+    // a step without an event ends with them evaluated at its (projected) end state.
+    let mut start_known = false;
+    let mut k1_start: Option<State> = None;
     loop {
         let t_end = match rec.out.clear_time_s {
             Some(tc) => tc + model.after_clear_s,
@@ -582,10 +586,14 @@ pub fn simulate(
         }
         let t_to = ((k + 1) as f64 * dt).min(t_end);
         let mut n_events = 0;
+        let mut projected = false;
         while t < t_to {
             let h = t_to - t;
-            d.events(&set, cleared, t, &y, &mut ws.ev_start);
-            let y1 = d.rk4(&set, t, &y, h);
+            if !start_known {
+                k1_start = d.events(&set, cleared, t, &y, &mut ws.ev_start);
+            }
+            let k1 = k1_start.unwrap_or_else(|| d.derivative(&set, t, &y));
+            let mut y1 = d.rk4_from(&set, t, &y, h, &k1);
             if !y1.iter().all(|v| v.is_finite()) {
                 return fail(
                     rec,
@@ -594,7 +602,10 @@ pub fn simulate(
                     format!("non-finite state in the step from t = {t} s"),
                 );
             }
-            d.events(&set, cleared, t_to, &y1, &mut ws.ev_end);
+            // Remove the step's drift off the constraints before judging its end, so that the
+            // end's event functions are the next step's start ones.
+            d.project(&set, &mut y1, false);
+            let k1_end = d.events(&set, cleared, t_to, &y1, &mut ws.ev_end);
             let mut best: Option<(f64, usize)> = None;
             for slot in 0..nslots {
                 let (f0, f1) = (ws.ev_start[slot], ws.ev_end[slot]);
@@ -631,8 +642,13 @@ pub fn simulate(
                 rec.sample_between(t, &y, t_to, &y1);
                 y = y1;
                 t = t_to;
+                std::mem::swap(&mut ws.ev_start, &mut ws.ev_end);
+                k1_start = k1_end;
+                start_known = true;
+                projected = true;
                 break;
             };
+            start_known = false;
             n_events += 1;
             rec.out.events += 1;
             rec.out.max_events_per_step = rec.out.max_events_per_step.max(n_events);
@@ -693,7 +709,12 @@ pub fn simulate(
             // Left early (CLEAR moved the end): finish this grid step from the event.
             continue;
         }
-        d.project(&set, &mut y, false);
+        if !projected {
+            // The step ended at an event: its state was projected by the new status already;
+            // this removes nothing but round-off, and the event functions are re-evaluated.
+            d.project(&set, &mut y, false);
+            start_known = false;
+        }
         k += 1;
         rec.out.steps = k;
         rec.sample(t, &y);
