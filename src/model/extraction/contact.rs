@@ -15,7 +15,7 @@
 
 use nalgebra::Vector3;
 
-use super::geometry::{body_axes, cross, perp, rotate, Body, Floor, V2};
+use super::geometry::{body_axes, cross, perp, Body, Floor, V2};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -82,12 +82,26 @@ pub fn kinematics(
     q: &[f64; 3],
     u: &[f64; 3],
 ) -> ContactKin {
+    kinematics_with_axes(kind, floor, body, q, u, body_axes(q[2]))
+}
+
+/// [`kinematics`] with the body axes at q[2] given (`body_axes(q[2])`): the candidates of one
+/// state share one sine and cosine.
+pub fn kinematics_with_axes(
+    kind: Kind,
+    floor: &Floor,
+    body: &Body,
+    q: &[f64; 3],
+    u: &[f64; 3],
+    axes: (V2, V2),
+) -> ContactKin {
     let cg = V2::new(q[0], q[1]);
     let vc = V2::new(u[0], u[1]);
-    let (th, w) = (q[2], u[2]);
+    let w = u[2];
     match kind {
         Kind::Corner { corner, seg } => {
-            let r = rotate(th, body.corners_body_m[corner]);
+            let b = body.corners_body_m[corner];
+            let r = axes.0 * b.x + axes.1 * b.y;
             let p = cg + r;
             let vp = vc + perp(r) * w;
             let (n, t) = (floor.normals[seg], floor.tangents[seg]);
@@ -108,7 +122,7 @@ pub fn kinematics(
         Kind::Vertex { vertex } => {
             let v = floor.points[vertex];
             let r = v - cg;
-            let (tb, nb) = body_axes(th);
+            let (tb, nb) = axes;
             let s = tb.dot(&r);
             let s_dot = w * nb.dot(&r) - tb.dot(&vc);
             ContactKin {

@@ -4,8 +4,8 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use super::contact::{kinematics, ContactKin, Kind};
-use super::geometry::{cross, LEADING, TRAILING, V2};
+use super::contact::{kinematics, kinematics_with_axes, ContactKin, Kind};
+use super::geometry::{body_axes, cross, LEADING, TRAILING, V2};
 use super::kane::{self, flat_segment, ActiveSet, Friction, Shape, Solution, MAX_ACTIVE};
 use super::ExtractionModel;
 use crate::model::wind::WindField;
@@ -40,6 +40,10 @@ pub const ACC_TOL_MPS2: f64 = 1e-8;
 pub const STICK_REL_TOL: f64 = 1e-12;
 /// Event times are located to this bracket width.
 pub const EVENT_TIME_TOL_S: f64 = 1e-13;
+/// The exit from range in [`Dyn::missed_touch`] is bracketed to this width: a penetration that
+/// starts closer to the exit than this is under 1e-8 m (the touch tolerance) at the closing
+/// speeds of a payload (< 10 m/s), so a finer bracket would find nothing more.
+pub const RANGE_EXIT_TIME_TOL_S: f64 = 1e-9;
 /// More events than this in one step is a failure (a Zeno cascade the guards did not stop).
 pub const MAX_EVENTS_PER_STEP: usize = 32;
 /// After this many events in one step, impacts in that step are plastic (e = 0): chattering with
@@ -55,6 +59,15 @@ pub fn clear_slot(n_candidates: usize) -> usize {
 
 pub fn split(y: &State) -> ([f64; 3], [f64; 3]) {
     ([y[0], y[1], y[2]], [y[3], y[4], y[5]])
+}
+
+/// What [`Dyn::events`] learns besides the event functions.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EventEval {
+    /// y' at the state, when the normal forces were solved for.
+    pub derivative: Option<State>,
+    /// Bit i: inactive candidate i (i < 64) is in range.
+    pub in_range: u64,
 }
 
 /// Model + wind: everything the right-hand side needs.
@@ -73,12 +86,18 @@ impl Dyn<'_> {
     /// Generalized applied force (F_x, F_y, moment about the CG): gravity and the pull at the
     /// leading bottom corner towards the chute point.
     pub fn applied(&self, t: f64, q: &[f64; 3]) -> Vector3<f64> {
+        self.applied_with(t, q, body_axes(q[2]))
+    }
+
+    /// [`Dyn::applied`] with the body axes at q[2] given.
+    pub fn applied_with(&self, t: f64, q: &[f64; 3], axes: (V2, V2)) -> Vector3<f64> {
         let m = self.m;
         let g = m.gravity_bay_mps2 * m.body.mass_kg;
         let mut f = Vector3::new(g.x, g.y, 0.0);
         let mag = self.traction_n(t);
         if mag != 0.0 {
-            let r = super::geometry::rotate(q[2], m.body.corners_body_m[LEADING]);
+            let b = m.body.corners_body_m[LEADING];
+            let r = axes.0 * b.x + axes.1 * b.y;
             let p = V2::new(q[0], q[1]) + r;
             let line = m.chute_bay_m - p;
             let e = line / line.norm();
@@ -92,11 +111,34 @@ impl Dyn<'_> {
         kinematics(self.m.candidates[cand], &self.m.floor, &self.m.body, q, u)
     }
 
+    /// [`Dyn::kin`] with the body axes at q[2] given.
+    pub fn kin_with(&self, cand: usize, q: &[f64; 3], u: &[f64; 3], axes: (V2, V2)) -> ContactKin {
+        kinematics_with_axes(
+            self.m.candidates[cand],
+            &self.m.floor,
+            &self.m.body,
+            q,
+            u,
+            axes,
+        )
+    }
+
     pub fn active_kin(&self, set: &ActiveSet, q: &[f64; 3], u: &[f64; 3]) -> [ContactKin; 3] {
-        let k0 = self.kin(0, q, u);
+        self.active_kin_with(set, q, u, body_axes(q[2]))
+    }
+
+    fn active_kin_with(
+        &self,
+        set: &ActiveSet,
+        q: &[f64; 3],
+        u: &[f64; 3],
+        axes: (V2, V2),
+    ) -> [ContactKin; 3] {
+        // Slots past set.len are never read; any candidate's kinematics fills them.
+        let k0 = self.kin_with(set.ids[0], q, u, axes);
         let mut out = [k0; MAX_ACTIVE];
-        for i in 0..set.len {
-            out[i] = self.kin(set.ids[i], q, u);
+        for i in 1..set.len {
+            out[i] = self.kin_with(set.ids[i], q, u, axes);
         }
         out
     }
@@ -104,8 +146,27 @@ impl Dyn<'_> {
     /// Kane's equations of `set` at (t, y).
     pub fn solve(&self, set: &ActiveSet, t: f64, y: &State) -> Solution {
         let (q, u) = split(y);
-        let kin = self.active_kin(set, &q, &u);
-        kane::solve(set, &kin, &self.m.inertia(), &u, &self.applied(t, &q))
+        let axes = body_axes(q[2]);
+        if set.len == 0 {
+            // Free flight: no contact kinematics to evaluate.
+            let a = self
+                .applied_with(t, &q, axes)
+                .component_div(&self.m.inertia().m());
+            return Solution {
+                acc: [a.x, a.y, a.z],
+                lambda_n: [0.0; MAX_ACTIVE],
+                friction_n: [0.0; MAX_ACTIVE],
+                ok: true,
+            };
+        }
+        let kin = self.active_kin_with(set, &q, &u, axes);
+        kane::solve(
+            set,
+            &kin,
+            &self.m.inertia(),
+            &u,
+            &self.applied_with(t, &q, axes),
+        )
     }
 
     pub fn derivative(&self, set: &ActiveSet, t: f64, y: &State) -> State {
@@ -163,7 +224,8 @@ impl Dyn<'_> {
     /// Inactive candidate in range: (gap + GAP_EVENT_M, 1, 1, 1). CLEAR slot (free only):
     /// x_S - min(x_T, x_L). Friction function: sliding sigma s; sticking mu_s lambda - |f|.
     /// Returns the derivative y' at (t, y) when it solved Kane's equations for the normal
-    /// forces (contacts on, not cleared), so that the next step's first RK4 stage reuses it.
+    /// forces (contacts on, not cleared), so that the next step's first RK4 stage reuses it,
+    /// and which inactive candidates are in range (bit i), for [`Dyn::missed_touch`].
     pub fn events(
         &self,
         set: &ActiveSet,
@@ -171,7 +233,8 @@ impl Dyn<'_> {
         t: f64,
         y: &State,
         out: &mut [f64],
-    ) -> Option<State> {
+    ) -> EventEval {
+        let mut in_range = 0u64;
         let (q, u) = split(y);
         let nc = self.m.candidates.len();
         for v in out.iter_mut() {
@@ -183,8 +246,9 @@ impl Dyn<'_> {
             let a = sol.acc;
             derivative = Some([y[3], y[4], y[5], a[0], a[1], a[2]]);
             let force_margin_n = FORCE_EVENT_REL * self.m.body.mass_kg * self.m.gravity_mps2;
+            let axes = body_axes(q[2]);
             for i in 0..nc {
-                let k = self.kin(i, &q, &u);
+                let k = self.kin_with(i, &q, &u, axes);
                 match (0..set.len).find(|&a| set.ids[a] == i) {
                     Some(a) => {
                         out[4 * i] = sol.lambda_n[a] + force_margin_n;
@@ -208,6 +272,9 @@ impl Dyn<'_> {
                     None => {
                         if k.in_range(RANGE_TOL_M) {
                             out[4 * i] = k.gap_m + GAP_EVENT_M;
+                            if i < 64 {
+                                in_range |= 1 << i;
+                            }
                         }
                     }
                 }
@@ -216,7 +283,10 @@ impl Dyn<'_> {
         if set.len == 0 && !cleared {
             out[clear_slot(nc)] = self.corners_aft_of_sill(&q);
         }
-        derivative
+        EventEval {
+            derivative,
+            in_range,
+        }
     }
 
     /// A touch that the step's end points cannot see: an inactive candidate in range at the
@@ -225,9 +295,10 @@ impl Dyn<'_> {
     /// at both ends (its gap counts only in range), so the penetration in between is missed.
     /// For such a candidate whose gap (to the extended line) is negative at the end, find
     /// where it leaves its range (bisection on the sub-step, RK4 from the step start); if it
-    /// penetrates there, return its gap slot, a sub-step inside the range and the event
-    /// function's (negative) value there: a bracket for [`locate`]. The earliest such exit wins.
+    /// penetrates before it, return its gap slot, a sub-step inside the range and the event
+    /// function's (negative) value there: a bracket for [`locate`]. The earliest wins.
     #[allow(clippy::too_many_arguments)]
+    /// `start`, `end`: the event evaluations at the two ends of the step.
     pub fn missed_touch(
         &self,
         set: &ActiveSet,
@@ -236,27 +307,39 @@ impl Dyn<'_> {
         y: &State,
         y1: &State,
         h: f64,
+        start: &EventEval,
+        end: &EventEval,
     ) -> Option<(usize, f64, f64)> {
-        if !self.m.contacts_enabled || cleared {
+        // Inactive candidates in range at the start and not at the end (the mask holds the
+        // first 64 candidates; any further ones, on floors of over 20 segments, are checked).
+        let left = start.in_range & !end.in_range;
+        let nc = self.m.candidates.len();
+        if !self.m.contacts_enabled || cleared || (left == 0 && nc <= 64) {
             return None;
         }
         let (q0, u0) = split(y);
         let (q1, u1) = split(y1);
+        let (a0, a1) = (body_axes(q0[2]), body_axes(q1[2]));
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..self.m.candidates.len() {
-            if set.ids[..set.len].contains(&i) {
+            if (i < 64 && left & (1 << i) == 0) || set.ids[..set.len].contains(&i) {
                 continue;
             }
-            let (k0, k1) = (self.kin(i, &q0, &u0), self.kin(i, &q1, &u1));
+            let (k0, k1) = (
+                self.kin_with(i, &q0, &u0, a0),
+                self.kin_with(i, &q1, &u1, a1),
+            );
             if !(k0.in_range(RANGE_TOL_M) && k0.gap_m + GAP_EVENT_M >= 0.0)
                 || k1.in_range(RANGE_TOL_M)
                 || k1.gap_m >= 0.0
             {
                 continue;
             }
+            // Bisection for the exit, stopped at the first sub-step found in range and
+            // penetrating: that is already a bracket of the touch (locate refines it).
             let (mut lo, mut hi) = (0.0, h);
             let mut f_lo = k0.gap_m + GAP_EVENT_M;
-            while hi - lo > EVENT_TIME_TOL_S {
+            while hi - lo > RANGE_EXIT_TIME_TOL_S && f_lo >= 0.0 {
                 let mid = 0.5 * (lo + hi);
                 if mid <= lo || mid >= hi {
                     break;
@@ -568,12 +651,13 @@ impl Dyn<'_> {
         let mut res = [0.0; 3];
         let mut m = 0;
         let uv = Vector3::from(u);
+        let axes = body_axes(q[2]);
         for i in 0..set.len {
-            rows[m] = self.kin(set.ids[i], &q, &u).j;
+            rows[m] = self.kin_with(set.ids[i], &q, &u, axes).j;
             m += 1;
         }
         for unit in 0..set.units {
-            let lead = self.kin(set.ids[set.unit_lead(unit)], &q, &u);
+            let lead = self.kin_with(set.ids[set.unit_lead(unit)], &q, &u, axes);
             let slip_small = lead.slip_velocity(&u).abs() <= V_SLIP_MPS;
             if (set.friction[unit] == Friction::Stick || (zero_slip && slip_small)) && m < 3 {
                 rows[m] = lead.jt;
@@ -598,20 +682,28 @@ impl Dyn<'_> {
         let minv = self.m.inertia().m().map(|x| 1.0 / x);
         for _ in 0..2 {
             let (q, u) = split(y);
+            let axes = body_axes(q[2]);
             let mut rows = [Vector3::zeros(); 3];
             let mut res = [0.0; 3];
             for (i, &c) in ids.iter().enumerate() {
-                let k = self.kin(c, &q, &u);
+                let k = self.kin_with(c, &q, &u, axes);
                 rows[i] = k.j;
                 res[i] = k.gap_m;
             }
             // A correction of a millimetre would be no drift but a wrong contact: skip it.
-            if let Some(dq) = correction(&rows[..ids.len()], &res[..ids.len()], &minv) {
-                if dq.norm() < 1e-3 {
-                    for i in 0..3 {
-                        y[i] -= dq[i];
-                    }
-                }
+            let Some(dq) = correction(&rows[..ids.len()], &res[..ids.len()], &minv) else {
+                break;
+            };
+            if dq.norm() >= 1e-3 {
+                break;
+            }
+            for i in 0..3 {
+                y[i] -= dq[i];
+            }
+            // Newton on the gaps: what a correction dq leaves is O(|dq|^2 / r) (r ~ 1 m, the
+            // lever arms), below 1e-18 m after a step's drift (|dq| < 1e-9 m).
+            if dq.norm() < 1e-9 {
+                break;
             }
         }
     }
@@ -631,7 +723,9 @@ fn correction(rows: &[Vector3<f64>], res: &[f64], minv: &Vector3<f64>) -> Option
         }
         r[a] = res[a];
     }
-    let y = w.lu().solve(&r)?;
+    // W = A M^-1 A^T (padded with the identity) is symmetric positive definite; nalgebra
+    // inverts a 3x3 in closed form, far cheaper than its pivoted LU.
+    let y = w.try_inverse()? * r;
     let mut dx = Vector3::zeros();
     for a in 0..m {
         dx += rows[a].component_mul(minv) * y[a];

@@ -280,7 +280,11 @@ pub fn solve(
         }
         b[row] = wcol.dot(&(q_gen - d.component_mul(&mdiag)));
     }
-    let Some(z) = a.lu().solve(&b) else {
+    // nalgebra inverts a 3x3 matrix in closed form (cofactors over the determinant): a
+    // fraction of the cost of its pivoted LU, which was a sixth of a phase-1 run. The system
+    // is the mass matrix in the independent speeds bordered by the constraint columns, of
+    // moderate condition; the Kane vs Newton-Euler test bounds the round-off either way.
+    let Some(z) = a.try_inverse().map(|inv| inv * b) else {
         sol.ok = false;
         return sol;
     };

@@ -18,8 +18,8 @@ use crate::run::{RunStatus, Trace};
 use crate::scenario::Scenario;
 use crate::summary::Summary;
 
-use events::{clear_slot, split, Dyn, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
-use geometry::{clearance, clearance_with_gradient, perp, rotate, Body, Floor, V2};
+use events::{clear_slot, split, Dyn, EventEval, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
+use geometry::{body_axes, clearance, clearance_with_gradient, perp, Body, Floor, V2};
 use kane::{ActiveSet, Inertia};
 
 const REQUIRED: &str = "for deployment.mode = after_extraction";
@@ -324,8 +324,9 @@ impl Recorder<'_> {
         o.max_pitch_deg = o.max_pitch_deg.max(y[2].to_degrees().abs());
         o.max_pitch_rate_dps = o.max_pitch_rate_dps.max(y[5].to_degrees().abs());
         let c = V2::new(y[0], y[1]);
+        let (tb, nb) = body_axes(y[2]);
         for (i, b) in self.m.body.danger_body_m.iter().enumerate() {
-            let p = self.m.body.point(c, y[2], *b);
+            let p = c + tb * b.x + nb * b.y;
             let d = clearance(&self.m.ceiling, p);
             if o.danger_clearance_m.is_none_or(|m| d < m) {
                 o.danger_clearance_m = Some(d);
@@ -374,8 +375,9 @@ impl Recorder<'_> {
         let body = &self.m.body;
         let (c0, c1) = (V2::new(y0[0], y0[1]), V2::new(y1[0], y1[1]));
         let (v0, v1) = (V2::new(y0[3], y0[4]), V2::new(y1[3], y1[4]));
+        let ((ta, na), (tb, nb)) = (body_axes(y0[2]), body_axes(y1[2]));
         for (i, b) in body.danger_body_m.iter().enumerate() {
-            let (r0, r1) = (rotate(y0[2], *b), rotate(y1[2], *b));
+            let (r0, r1) = (ta * b.x + na * b.y, tb * b.x + nb * b.y);
             let (p0, p1) = (c0 + r0, c1 + r1);
             let (m0, m1) = ((v0 + perp(r0) * y0[5]) * h, (v1 + perp(r1) * y1[5]) * h);
             let slope = |s: f64| {
@@ -575,7 +577,7 @@ pub fn simulate(
     // The event functions and the first RK4 stage at (t, y) under `set`, when already known:
     // a step without an event ends with them evaluated at its (projected) end state.
     let mut start_known = false;
-    let mut k1_start: Option<State> = None;
+    let mut ev_start = EventEval::default();
     loop {
         let t_end = match rec.out.clear_time_s {
             Some(tc) => tc + model.after_clear_s,
@@ -590,9 +592,11 @@ pub fn simulate(
         while t < t_to {
             let h = t_to - t;
             if !start_known {
-                k1_start = d.events(&set, cleared, t, &y, &mut ws.ev_start);
+                ev_start = d.events(&set, cleared, t, &y, &mut ws.ev_start);
             }
-            let k1 = k1_start.unwrap_or_else(|| d.derivative(&set, t, &y));
+            let k1 = ev_start
+                .derivative
+                .unwrap_or_else(|| d.derivative(&set, t, &y));
             let mut y1 = d.rk4_from(&set, t, &y, h, &k1);
             if !y1.iter().all(|v| v.is_finite()) {
                 return fail(
@@ -605,7 +609,7 @@ pub fn simulate(
             // Remove the step's drift off the constraints before judging its end, so that the
             // end's event functions are the next step's start ones.
             d.project(&set, &mut y1, false);
-            let k1_end = d.events(&set, cleared, t_to, &y1, &mut ws.ev_end);
+            let ev_end = d.events(&set, cleared, t_to, &y1, &mut ws.ev_end);
             let mut best: Option<(f64, usize)> = None;
             for slot in 0..nslots {
                 let (f0, f1) = (ws.ev_start[slot], ws.ev_end[slot]);
@@ -619,7 +623,9 @@ pub fn simulate(
                     }
                 }
             }
-            if let Some((slot, h_in, f_in)) = d.missed_touch(&set, cleared, t, &y, &y1, h) {
+            if let Some((slot, h_in, f_in)) =
+                d.missed_touch(&set, cleared, t, &y, &y1, h, &ev_start, &ev_end)
+            {
                 // The touch lies before the exit; compare where it is located.
                 let f0 = ws.ev_start[slot];
                 let hs = events::locate(
@@ -643,7 +649,7 @@ pub fn simulate(
                 y = y1;
                 t = t_to;
                 std::mem::swap(&mut ws.ev_start, &mut ws.ev_end);
-                k1_start = k1_end;
+                ev_start = ev_end;
                 start_known = true;
                 projected = true;
                 break;
