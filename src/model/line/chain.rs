@@ -20,6 +20,8 @@ use super::params::{DragCoefficients, LineModel, PayloadAero};
 pub struct ChainParams {
     /// Number of line-plus-canopy segments N.
     pub n_seg: usize,
+    /// Segments 1..=n_line_seg are line (material 0), the rest canopy (material 1).
+    pub n_line_seg: usize,
     pub n_nodes: usize,
     /// Number of deployed line/canopy nodes (0..=N); nodes 0..=n_dep are out of the bag.
     pub n_dep: usize,
@@ -78,6 +80,9 @@ pub struct Scratch {
     pub vt: Vec<f64>,
     /// Tension of segment k (index 0 unused).
     pub tension: Vec<f64>,
+    /// Per node: normal and tangential drag factors (force = factor x the velocity vector).
+    pub drag_n: Vec<f64>,
+    pub drag_t: Vec<f64>,
     pub wind_x: Vec<f64>,
     pub bridle_tension: f64,
     /// Pull-out resistance acting between the last deployed node and the bag (0 while closing).
@@ -91,6 +96,7 @@ impl ChainParams {
     pub fn resize(&mut self, m: &LineModel, scratch: &mut Scratch) {
         let n = m.segments();
         self.n_seg = n;
+        self.n_line_seg = m.line_segments;
         self.n_nodes = n + 3;
         self.n_dep = 0;
         self.stretched = false;
@@ -148,6 +154,8 @@ impl ChainParams {
             &mut scratch.vn,
             &mut scratch.vt,
             &mut scratch.tension,
+            &mut scratch.drag_n,
+            &mut scratch.drag_t,
             &mut scratch.wind_x,
         ] {
             b.clear();
@@ -350,36 +358,59 @@ pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut 
             vt,
         );
     }
-    {
+    // Drag factors per node, one material run at a time (the drag model's match and the
+    // material lookups leave the loop): node i carries the half-segments i and i + 1
+    // (seg_len[nd + 1] = 0: the last deployed node has no right half). The one node where line
+    // and canopy meet sums its two halves' coefficients (fixed up after the runs).
+    if nd >= 1 {
+        s.seg_len[nd + 1] = 0.0;
         let seg_len = &s.seg_len[..nd + 2];
+        let (vn, vt) = (&s.vn[..=nd], &s.vt[..=nd]);
+        let (drag_n, drag_t) = (&mut s.drag_n[..=nd], &mut s.drag_t[..=nd]);
+        let nl = p.n_line_seg.min(nd);
+        for (m, first, last) in [(0usize, 1usize, nl), (1, nl + 1, nd)] {
+            if first > last {
+                continue;
+            }
+            let hrd = p.mat_half_rho_d[m];
+            match p.mat_drag[m] {
+                DragCoefficients::Webster => {
+                    let k = p.mat_d_over_nu[m];
+                    for i in first..last + 1 {
+                        let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                        drag_n[i] = webster_normal(k * vn[i]) * f * vn[i];
+                        drag_t[i] = webster_tangential(k * vt[i]) * f * vt[i];
+                    }
+                }
+                DragCoefficients::Constant { normal, tangential } => {
+                    for i in first..last + 1 {
+                        let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                        drag_n[i] = normal * f * vn[i];
+                        drag_t[i] = tangential * f * vt[i];
+                    }
+                }
+            }
+        }
+        if nl >= 1 && nl < nd {
+            let i = nl;
+            let (cnl, ctl) = coefficients(p, 0, vn[i], vt[i]);
+            let (cnr, ctr) = coefficients(p, 1, vn[i], vt[i]);
+            let fl = p.mat_half_rho_d[0] * (0.5 * seg_len[i]);
+            let fr = p.mat_half_rho_d[1] * (0.5 * seg_len[i + 1]);
+            drag_n[i] = (cnl * fl + cnr * fr) * vn[i];
+            drag_t[i] = (ctl * fl + ctr * fr) * vt[i];
+        }
+    }
+    // Line and canopy nodes: segment forces plus drag (branch-free, vectorisable).
+    {
         let gxs = &s.seg_gx[..nd + 2];
         let gys = &s.seg_gy[..nd + 2];
-        let mat = &p.seg_mat[..=nd];
         let (vnx, vny, vtx, vty) = (&s.vnx[..=nd], &s.vny[..=nd], &s.vtx[..=nd], &s.vty[..=nd]);
-        let (vn, vt) = (&s.vn[..=nd], &s.vt[..=nd]);
+        let (drag_n, drag_t) = (&s.drag_n[..=nd], &s.drag_t[..=nd]);
         let (fx1, fy1) = (&mut fx[..=nd], &mut fy[..=nd]);
         #[allow(clippy::range_plus_one)]
         for i in 1..nd + 1 {
-            let ml = mat[i] as usize;
-            let sl = 0.5 * seg_len[i];
-            let (mr, sr) = if i < nd {
-                (mat[i + 1] as usize, 0.5 * seg_len[i + 1])
-            } else {
-                (ml, 0.0)
-            };
-            let (an, at) = if ml == mr {
-                let (cn, ct) = coefficients(p, ml, vn[i], vt[i]);
-                let f = p.mat_half_rho_d[ml] * (sl + sr);
-                (cn * f, ct * f)
-            } else {
-                let (cnl, ctl) = coefficients(p, ml, vn[i], vt[i]);
-                let (cnr, ctr) = coefficients(p, mr, vn[i], vt[i]);
-                let fl = p.mat_half_rho_d[ml] * sl;
-                let fr = p.mat_half_rho_d[mr] * sr;
-                (cnl * fl + cnr * fr, ctl * fl + ctr * fr)
-            };
-            let an = an * vn[i];
-            let at = at * vt[i];
+            let (an, at) = (drag_n[i], drag_t[i]);
             fx1[i] += gxs[i + 1] - gxs[i] + an * vnx[i] + at * vtx[i];
             fy1[i] += gys[i + 1] - gys[i] + an * vny[i] + at * vty[i];
         }
