@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use crate::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics};
+use crate::model::line::chain::{self, Kernel};
 use crate::model::line::{LineModel, LineWorkspace, Progress};
 use crate::model::wind::WindField;
 use crate::model::{extraction, EnvModel, Model};
@@ -304,8 +305,11 @@ pub struct BenchReport {
     pub threads: usize,
     pub quick: bool,
     pub reference_s: f64,
-    /// (segments, ns per node per RK4 step).
+    /// (segments, ns per node per RK4 step), with the kernel the CPU gets.
     pub line_ns: Vec<(u32, f64)>,
+    /// That kernel, and the generic one's figure at 50 segments (the build's baseline).
+    pub kernel: Kernel,
+    pub line_ns_generic_50: f64,
     pub scenarios: Vec<ScenarioCost>,
     pub campaign_runs: u64,
     pub campaign_1thread_s: f64,
@@ -371,6 +375,8 @@ impl BenchReport {
             "quick": self.quick,
             "reference_ns": self.reference_s * 1e9,
             "ns_per_node_step": self.ns_per_node_step_50(),
+            "kernel": format!("{:?}", self.kernel).to_lowercase(),
+            "ns_per_node_step_generic": self.line_ns_generic_50,
             "ns_per_node_step_by_segments": Value::Object(line),
             "runs_per_s_per_core": Value::Object(rps),
             "phase1_over_phase2": Value::Object(p1),
@@ -396,9 +402,16 @@ impl BenchReport {
             "reference computation: {:.1} us\n",
             self.reference_s * 1e6
         ));
+        let kernel = format!("{:?}", self.kernel).to_lowercase();
         for (n, v) in &self.line_ns {
             o.push_str(&format!(
-                "line model, {n:>3} segments: {v:6.1} ns per node per RK4 step\n"
+                "line model, {n:>3} segments: {v:6.1} ns per node per RK4 step ({kernel} kernel)\n"
+            ));
+        }
+        if self.kernel != Kernel::Generic {
+            o.push_str(&format!(
+                "line model,  50 segments: {:6.1} ns per node per RK4 step (generic kernel, bit-identical results)\n",
+                self.line_ns_generic_50
             ));
         }
         for s in &self.scenarios {
@@ -444,6 +457,15 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     let reference = reference_s(e);
     let segs: &[u32] = if e.quick { &[50] } else { &[20, 50, 100, 200] };
     let line_ns = segs.iter().map(|&n| (n, ns_per_node_step(n, e))).collect();
+    let kernel = chain::kernel();
+    let line_ns_generic_50 = if kernel == Kernel::Generic {
+        f64::NAN
+    } else {
+        chain::force_generic_kernel(true);
+        let v = ns_per_node_step(50, e);
+        chain::force_generic_kernel(false);
+        v
+    };
     let scenarios = reference_scenarios()
         .iter()
         .map(|(n, s)| scenario_cost(n, s, e))
@@ -476,6 +498,8 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         quick: e.quick,
         reference_s: reference,
         line_ns,
+        kernel,
+        line_ns_generic_50,
         scenarios,
         campaign_runs,
         campaign_1thread_s: one,
@@ -523,6 +547,8 @@ mod tests {
             quick: true,
             reference_s,
             line_ns: vec![(50, line_ns)],
+            kernel: Kernel::Generic,
+            line_ns_generic_50: f64::NAN,
             scenarios: vec![ScenarioCost {
                 name: "heavy-cargo",
                 run_s,

@@ -243,8 +243,64 @@ fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f6
     }
 }
 
+/// Which compiled copy of the stepping code runs. The build stays generic x86-64 (SSE2) so
+/// that one binary runs on every node of a cluster; where the CPU has AVX2 and FMA, a copy of
+/// the same code compiled for them is chosen at run time (4 doubles per instruction). Rust
+/// never contracts a multiply and an add into an FMA unless asked (`mul_add`), and the other
+/// operations (add, multiply, divide, square root, max) are exactly rounded in either
+/// instruction set, so both copies give bit-identical results (`phase2_kernels.rs` checks
+/// this on full runs); the choice only changes the speed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// Generic x86-64 / any target.
+    Generic,
+    /// AVX2 + FMA (x86-64 only, chosen when the CPU has both).
+    Avx2,
+}
+
+/// Set: the generic kernel is forced (tests and benchmarks compare the two).
+static FORCE_GENERIC: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Force the generic kernel (`true`) or go back to the automatic choice (`false`), for every
+/// thread of the process.
+pub fn force_generic_kernel(on: bool) {
+    FORCE_GENERIC.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The kernel the stepping code uses now.
+pub fn kernel() -> Kernel {
+    if FORCE_GENERIC.load(std::sync::atomic::Ordering::Relaxed) {
+        return Kernel::Generic;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // std caches the CPUID answer: two relaxed loads per call.
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Kernel::Avx2;
+        }
+    }
+    Kernel::Generic
+}
+
 /// y' = f(t, y) for the chain. `t` is phase-2 time.
 pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut [f64]) {
+    match kernel() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+        Kernel::Avx2 => unsafe { derivative_avx2(p, s, t, y, dy) },
+        _ => derivative_body(p, s, t, y, dy),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn derivative_avx2(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut [f64]) {
+    derivative_body(p, s, t, y, dy)
+}
+
+#[inline(always)]
+fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut [f64]) {
     let n = p.n_nodes;
     assert!(y.len() == 4 * n && dy.len() == 4 * n && s.seg_len.len() == n);
     assert!(p.inv_mass.len() == n && p.seg_l0.len() == p.n_seg + 1);
@@ -562,18 +618,48 @@ impl Rk4Buffers {
         s: &mut Scratch,
         t: f64,
         h: f64,
+        after_k1: F,
+    ) {
+        match kernel() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+            Kernel::Avx2 => unsafe { self.step_avx2(p, s, t, h, after_k1) },
+            _ => self.step_body(p, s, t, h, after_k1),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn step_avx2<F: FnMut(&Scratch, &[f64], &[f64])>(
+        &mut self,
+        p: &ChainParams,
+        s: &mut Scratch,
+        t: f64,
+        h: f64,
+        after_k1: F,
+    ) {
+        self.step_body(p, s, t, h, after_k1)
+    }
+
+    #[inline(always)]
+    fn step_body<F: FnMut(&Scratch, &[f64], &[f64])>(
+        &mut self,
+        p: &ChainParams,
+        s: &mut Scratch,
+        t: f64,
+        h: f64,
         mut after_k1: F,
     ) {
         let len = self.y.len();
-        derivative(p, s, t, &self.y, &mut self.k1);
+        derivative_body(p, s, t, &self.y, &mut self.k1);
         after_k1(s, &self.y, &self.k1);
         let hh = 0.5 * h;
         axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k1[..len]);
-        derivative(p, s, t + hh, &self.tmp, &mut self.k2);
+        derivative_body(p, s, t + hh, &self.tmp, &mut self.k2);
         axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k2[..len]);
-        derivative(p, s, t + hh, &self.tmp, &mut self.k3);
+        derivative_body(p, s, t + hh, &self.tmp, &mut self.k3);
         axpy(&mut self.tmp[..len], &self.y[..len], h, &self.k3[..len]);
-        derivative(p, s, t + h, &self.tmp, &mut self.k4);
+        derivative_body(p, s, t + h, &self.tmp, &mut self.k4);
         let h6 = h / 6.0;
         let (y, k1, k2, k3, k4) = (
             &mut self.y[..len],

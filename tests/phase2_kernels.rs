@@ -1,0 +1,50 @@
+//! The line model's two compiled copies (generic x86-64, and AVX2 + FMA chosen at run time)
+//! give bit-identical runs: the kernel choice changes the speed, never a result (a campaign
+//! split over machines with and without AVX2 must not depend on where each shard ran).
+//!
+//! One test in this binary: the kernel switch is process-wide.
+
+use airdrop_mc::model::line::chain::{self, Kernel};
+use airdrop_mc::model::Model;
+use airdrop_mc::run::{self, Workspace};
+use airdrop_mc::scenario::{paths, Scenario};
+
+#[test]
+fn generic_and_simd_kernels_give_bit_identical_runs() {
+    let auto = chain::kernel();
+    println!("kernel on this CPU: {auto:?}");
+    if auto == Kernel::Generic {
+        // Nothing to compare on a CPU without AVX2 + FMA (or another target).
+        return;
+    }
+    // The reference runs, and heavy cargo in a gust and the random wind (the wind evaluated per
+    // node and stage).
+    let mut windy = Scenario::heavy_cargo();
+    for (path, v) in [("wind.gust_max_mps", 8.0), ("wind.random_max_mps", 1.0)] {
+        windy = paths::set_f64(&windy, path, v).unwrap();
+    }
+    for s in [
+        Scenario::heavy_cargo(),
+        windy,
+        Scenario::missile_line_sail(),
+    ] {
+        let model = Model::build(&s).expect("reference scenario builds");
+        let mut ws = Workspace::default();
+        for seed in 0..4 {
+            chain::force_generic_kernel(true);
+            assert_eq!(chain::kernel(), Kernel::Generic);
+            let generic = run::run(&model, seed, &mut ws, None);
+            chain::force_generic_kernel(false);
+            assert_eq!(chain::kernel(), auto);
+            let simd = run::run(&model, seed, &mut ws, None);
+            // Every field, floats compared by their bits (Debug prints them exactly).
+            assert_eq!(
+                format!("{generic:?}"),
+                format!("{simd:?}"),
+                "{} seed {seed}",
+                s.name
+            );
+            assert_eq!(simd.status.as_deref(), Some("ok"), "{} seed {seed}", s.name);
+        }
+    }
+}
