@@ -90,7 +90,14 @@ impl WindField {
     /// Wind velocity x-component (ground frame, forward positive) at time `t_s` since the start
     /// of extraction and height `h_m` above ground. The vertical component is zero.
     pub fn velocity_x(&self, t_s: f64, h_m: f64) -> f64 {
-        -self.gust_speed(h_m) * self.gust_dir_cos + self.random_x(t_s)
+        self.velocity_x_given_random(h_m, self.random_x(t_s))
+    }
+
+    /// [`WindField::velocity_x`] with the random part (`random_x(t_s)`, a function of time
+    /// only) given: the chain's nodes share one instant, so phase 2 evaluates the random wind
+    /// (two hashed knots, two cosines) once per derivative, not once per node.
+    pub fn velocity_x_given_random(&self, h_m: f64, random_x: f64) -> f64 {
+        -self.gust_speed(h_m) * self.gust_dir_cos + random_x
     }
 }
 

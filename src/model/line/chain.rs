@@ -320,9 +320,9 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     let pilot = p.n_seg + 2;
     let wind_x = &mut s.wind_x[..n];
     if let Some(w) = &p.wind {
-        let tw = p.wind_t0 + t;
+        let random = w.random_x(p.wind_t0 + t);
         for i in 0..n {
-            wind_x[i] = w.velocity_x(tw, py[i]);
+            wind_x[i] = w.velocity_x_given_random(py[i], random);
         }
     }
     let wind_x = &s.wind_x[..n];
