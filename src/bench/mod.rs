@@ -317,9 +317,12 @@ pub struct BenchReport {
     /// Process CPU seconds of the same campaigns (all threads).
     pub campaign_1thread_cpu_s: f64,
     pub campaign_all_cpu_s: f64,
-    /// Per-row cost of a campaign without physics over the per-run cost of the real one
-    /// (both on one thread): an upper bound on the Parquet writer's share.
+    /// Per-row cost of writing Parquet parts over the per-run cost of a campaign run (one
+    /// thread of CPU each).
     pub writer_over_run: f64,
+    /// Per-row cost of a campaign without physics (sampling, the scenario built from the draw,
+    /// the channel, the writer) over the per-run cost of the real one.
+    pub overhead_over_run: f64,
 }
 
 impl BenchReport {
@@ -386,6 +389,7 @@ impl BenchReport {
             "parallel_speedup": self.parallel_speedup(),
             "parallel_work_ratio": self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
             "writer_over_run": self.writer_over_run,
+            "overhead_over_run": self.overhead_over_run,
             "normalised": Value::Object(norm),
         })
     }
@@ -444,8 +448,10 @@ impl BenchReport {
             self.campaign_1thread_cpu_s / self.campaign_all_cpu_s
         ));
         o.push_str(&format!(
-            "sampling + Parquet writing per row: {:.2} % of a run\n",
-            self.writer_over_run * 100.0
+            "Parquet writing per row: {:.2} % of a run; everything but the physics (sampling, \
+             scenario from the draw, channel, writer): {:.2} %\n",
+            self.writer_over_run * 100.0,
+            self.overhead_over_run * 100.0
         ));
         o
     }
@@ -491,7 +497,9 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     for _ in 0..e.repeats(2, 3) {
         writer = writer.min(campaign_times(fixed_runs, 1, &fixed)?.1);
     }
-    let writer_over_run = (writer / fixed_runs as f64) / (one_cpu / campaign_runs as f64);
+    let run_cpu_s = one_cpu / campaign_runs as f64;
+    let overhead_over_run = (writer / fixed_runs as f64) / run_cpu_s;
+    let writer_over_run = parquet_s_per_row(&fixed.0, e)? / run_cpu_s;
     Ok(BenchReport {
         cpu: cpu_model(),
         threads,
@@ -507,7 +515,35 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         campaign_1thread_cpu_s: one_cpu,
         campaign_all_cpu_s: all_cpu,
         writer_over_run,
+        overhead_over_run,
     })
+}
+
+/// Thread CPU seconds per row of writing Parquet parts of the built-in campaign's rows
+/// (`rows_per_part` rows of `row`'s summary per part, best of a few parts): the writer alone.
+fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, crate::campaign::CampaignError> {
+    use crate::campaign::{output, Kind, Row, Shard};
+    let spec = CampaignSpec::builtin().map_err(crate::campaign::CampaignError::Refused)?;
+    let n = spec.output.rows_per_part as u64;
+    let dir = TempDir::new("parquet-writer");
+    std::fs::create_dir_all(&dir.0).map_err(|e| crate::campaign::CampaignError::Io(e.to_string()))?;
+    let mut rows: Vec<Row> = (0..n)
+        .map(|id| Row {
+            run_id: id,
+            seed: id,
+            inputs: vec![0.5; spec.dims.len()],
+            summary: row.clone(),
+            pitch_history_deg: Vec::new(),
+        })
+        .collect();
+    let mut best = Duration::MAX;
+    for _ in 0..e.repeats(5, 20) {
+        let t0 = thread_cpu_time();
+        output::write_part(&dir.0, &spec, Kind::Runs, Shard::WHOLE, &mut rows)
+            .map_err(|e| crate::campaign::CampaignError::Io(e.to_string()))?;
+        best = best.min(thread_cpu_time().saturating_sub(t0));
+    }
+    Ok(best.as_secs_f64() / n as f64)
 }
 
 /// Compare the normalised figures with a baseline (the `normalised` object of a committed
@@ -560,6 +596,7 @@ mod tests {
             campaign_1thread_cpu_s: 10.0 * run_s,
             campaign_all_cpu_s: 10.0 * run_s,
             writer_over_run: 0.001,
+            overhead_over_run: 0.002,
         }
     }
 
