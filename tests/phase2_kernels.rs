@@ -48,3 +48,16 @@ fn generic_and_simd_kernels_give_bit_identical_runs() {
         }
     }
 }
+
+/// The line model's bench state (50 segments, just after line stretch) stepped 2000 times, for
+/// instruction counts under callgrind (docs/performance.md):
+/// `valgrind --tool=callgrind --toggle-collect='*LineWorkspace*step*' <test binary> --ignored line_step_workload`.
+#[test]
+#[ignore]
+fn line_step_workload() {
+    let mut ws = airdrop_mc::bench::deployed_chain(50);
+    for _ in 0..2000 {
+        std::hint::black_box(ws.step(None));
+    }
+    println!("{} nodes", ws.node_count());
+}

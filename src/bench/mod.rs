@@ -526,7 +526,8 @@ fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, crate::campaign::C
     let spec = CampaignSpec::builtin().map_err(crate::campaign::CampaignError::Refused)?;
     let n = spec.output.rows_per_part as u64;
     let dir = TempDir::new("parquet-writer");
-    std::fs::create_dir_all(&dir.0).map_err(|e| crate::campaign::CampaignError::Io(e.to_string()))?;
+    std::fs::create_dir_all(&dir.0)
+        .map_err(|e| crate::campaign::CampaignError::Io(e.to_string()))?;
     let mut rows: Vec<Row> = (0..n)
         .map(|id| Row {
             run_id: id,

@@ -3,17 +3,25 @@
 //! equivalent diameter with mutual shading, the canopy's solid-section diameter and Jorgensen's
 //! slender-body normal-force coefficient.
 
+/// Webster's regime bounds and constant values (the line model's fast path uses them too).
+pub const RN_POWER_LAW_MAX: f64 = 100.0;
+pub const RN_CRITICAL: f64 = 1.0e5;
+pub const CN_SUBCRITICAL: f64 = 1.27;
+pub const CN_SUPERCRITICAL: f64 = 0.3;
+pub const RT_POWER_LAW_MAX: f64 = 100.55;
+pub const CT_HIGH: f64 = 0.062;
+
 /// Webster normal coefficient C_N(R_N): 0 up to 0.1, 0.45 + 5.93 R^-0.33 up to 100, 1.27 up to
 /// 1e5, 0.3 above. The power law is evaluated only inside its own regime; the choice between
 /// the two constant regimes is a select (no branch to mispredict when a line's normal
 /// Reynolds number hovers around 1e5).
 #[inline]
 pub fn webster_normal(r: f64) -> f64 {
-    if r > 100.0 {
-        if r > 1.0e5 {
-            0.3
+    if r > RN_POWER_LAW_MAX {
+        if r > RN_CRITICAL {
+            CN_SUPERCRITICAL
         } else {
-            1.27
+            CN_SUBCRITICAL
         }
     } else if r > 0.1 {
         0.45 + 5.93 * r.powf(-0.33)
@@ -29,8 +37,8 @@ const WEBSTER_CT_LOW: f64 = 10.331_368_428_523_34;
 /// at 0.1 below.
 #[inline]
 pub fn webster_tangential(r: f64) -> f64 {
-    if r > 100.55 {
-        0.062
+    if r > RT_POWER_LAW_MAX {
+        CT_HIGH
     } else if r >= 0.1 {
         1.88 * r.powf(-0.74)
     } else {

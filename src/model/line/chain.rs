@@ -12,7 +12,10 @@
 use crate::model::atmosphere::Air;
 use crate::model::wind::WindField;
 
-use super::aero::{webster_normal, webster_tangential};
+use super::aero::{
+    webster_normal, webster_tangential, CN_SUBCRITICAL, CN_SUPERCRITICAL, CT_HIGH, RN_CRITICAL,
+    RN_POWER_LAW_MAX, RT_POWER_LAW_MAX,
+};
 use super::params::{DragCoefficients, LineModel, PayloadAero};
 
 /// Parameters of the chain in its current discrete state (what is deployed, air, masses).
@@ -432,10 +435,33 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
             match p.mat_drag[m] {
                 DragCoefficients::Webster => {
                     let k = p.mat_d_over_nu[m];
+                    // Mostly both Reynolds numbers sit in constant regimes (R_N > 100:
+                    // 1.27 or 0.3; R_T > 100.55: 0.062): a branch-free, vectorised pass
+                    // takes those values, then the few nodes in a power-law regime are
+                    // redone with the full fits (same values where both apply: identical).
+                    let mut power_law = 0u32;
                     for i in first..last + 1 {
                         let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
-                        drag_n[i] = webster_normal(k * vn[i]) * f * vn[i];
-                        drag_t[i] = webster_tangential(k * vt[i]) * f * vt[i];
+                        let (rn, rt) = (k * vn[i], k * vt[i]);
+                        let cn = if rn > RN_CRITICAL {
+                            CN_SUPERCRITICAL
+                        } else {
+                            CN_SUBCRITICAL
+                        };
+                        power_law |=
+                            u32::from(rn <= RN_POWER_LAW_MAX) | u32::from(rt <= RT_POWER_LAW_MAX);
+                        drag_n[i] = cn * f * vn[i];
+                        drag_t[i] = CT_HIGH * f * vt[i];
+                    }
+                    if power_law != 0 {
+                        for i in first..last + 1 {
+                            let (rn, rt) = (k * vn[i], k * vt[i]);
+                            if rn <= RN_POWER_LAW_MAX || rt <= RT_POWER_LAW_MAX {
+                                let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                                drag_n[i] = webster_normal(rn) * f * vn[i];
+                                drag_t[i] = webster_tangential(rt) * f * vt[i];
+                            }
+                        }
                     }
                 }
                 DragCoefficients::Constant { normal, tangential } => {
