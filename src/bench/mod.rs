@@ -524,7 +524,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
 fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, crate::campaign::CampaignError> {
     use crate::campaign::{output, Kind, Row, Shard};
     let spec = CampaignSpec::builtin().map_err(crate::campaign::CampaignError::Refused)?;
-    let n = spec.output.rows_per_part as u64;
+    let n = spec.output.rows_per_part;
     let dir = TempDir::new("parquet-writer");
     std::fs::create_dir_all(&dir.0)
         .map_err(|e| crate::campaign::CampaignError::Io(e.to_string()))?;
