@@ -26,7 +26,13 @@ pub fn resample_onto_tau(
     let n = t_s.len();
     let mut k = 0; // t_s[k] <= t < t_s[k + 1], advanced monotonically
     for i in 0..points {
-        let t = t_end_s * i as f64 / (points - 1) as f64;
+        // The last point is t_end itself: t_end * (points - 1) / (points - 1) can round below
+        // it, which interpolated a few ulps short of the final pitch.
+        let t = if i == points - 1 {
+            t_end_s
+        } else {
+            t_end_s * i as f64 / (points - 1) as f64
+        };
         while k + 1 < n && t_s[k + 1] <= t {
             k += 1;
         }
@@ -47,6 +53,20 @@ pub fn resample_onto_tau(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (campaign_keep, run 7, 24 points): t_end * 23 / 23 can round below t_end,
+    /// and the last point then came out a few ulps from the final pitch.
+    #[test]
+    fn the_last_point_is_the_final_sample_exactly() {
+        let t_end = 2.8973913743529676;
+        assert!(t_end * 23.0 / 23.0 < t_end, "the case this guards");
+        let t = [0.0, 2.84, t_end];
+        let p = [0.0, -4.886471721433562, -4.787134044223384];
+        let mut out = Vec::new();
+        assert!(resample_onto_tau(&t, &p, t_end, 24, &mut out));
+        assert_eq!(out[23].to_bits(), p[2].to_bits());
+        assert_eq!(out[0].to_bits(), p[0].to_bits());
+    }
 
     #[test]
     fn a_linear_history_is_resampled_exactly() {
