@@ -67,7 +67,7 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         // every step and each event's state before the jump, and locates the extrema inside
         // each step on the cubic Hermite interpolant: so the maximum pitch is at least every
         // sampled one and the clearance at most every sampled one (to the degree conversion's
-        // round-off, 1e-12), and the pitch rate's maximum (sampled only) at least the trace's.
+        // round-off, 1e-12), and the pitch rate's maximum (also located) at least the trace's.
         let max_pitch = rows.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
         assert!(out.max_pitch_deg >= max_pitch - 1e-12, "K = {k}");
         let max_rate = rows
@@ -89,37 +89,49 @@ fn summary_fields_match_their_definitions_on_the_trace() {
             "K = {k}: clearance {:?} vs sampled {best}",
             out.danger_clearance_m
         );
-        // The located extrema are the continuous ones: the same run at a 40x finer step,
-        // sampled on its grid (the clearance by the separate formula). Bound: the fine grid's
-        // own sampling error, 1/2 f'' (h_f / 2)^2 with f'' <= v^2 / d for a point passing the
-        // door edge at speed v and distance d (v <= 40 m/s, d >= 0.3 m: f'' <= 5.4e3 m/s^2),
-        // 1.4e-7 m at h_f = 5e-5 s; for the pitch, f'' = |theta''| <= 50 rad/s^2 away from
-        // impacts: 3e-8 rad. Plus the coarse cubic's O(h^4) error, of the same order; 1e-6 m
-        // and 1e-5 deg cover both with margin, and sit far below the coarse grid's sampling
-        // error (240 h^2 m = 1e-3 m at 2 ms) that the location removes.
+        // The located extrema are the continuous ones. Against the same run at a 40x finer
+        // step: its grid samples, which err by 1/2 f'' (h_f / 2)^2 with f'' <= v^2 / d for a
+        // point passing the door edge at speed v and distance d (v <= 40 m/s, d >= 0.3 m:
+        // f'' <= 5.4e3 m/s^2; h_f = 5e-4 s: 1.7e-4 m) and f'' = |theta''| <= 50 rad/s^2 for the
+        // pitch away from impacts (1.6e-6 rad = 9e-5 deg); and its own located extrema, which
+        // differ from the coarse ones by the integration error alone: the step study has every
+        // field within 3.2e-6 of its half step at 0.02 s (RK4: the error at dt is ~16/15 of
+        // that difference), so 0.48 m x 3.4e-6 = 1.6e-6 m and 26 deg x 3.4e-6 = 9e-5 deg; 1e-5 m
+        // and 5e-4 deg leave a factor 5. The coarse grid's own sampling error (240 h^2 m =
+        // 0.1 m at 0.02 s) is what the location removes.
         let (mf, envf) = build(&[
             ("extraction.traction_ratio", k),
             ("solver.dt_s", m.dt_s / 40.0),
         ]);
-        let (_, fine) = run(&mf, &envf, 1);
+        let (out_f, fine) = run(&mf, &envf, 1);
         let fine_clear = fine
             .iter()
             .flat_map(|r| r.danger_points_m.iter().map(|p| reference_clearance(*p)))
             .fold(f64::INFINITY, f64::min);
         let fine_pitch = fine.iter().map(|r| r.theta_deg.abs()).fold(0.0, f64::max);
+        let (clear_f, pitch_f) = (out_f.danger_clearance_m.unwrap(), out_f.max_pitch_deg);
         println!(
-            "K = {k}: clearance located {:.9} m, coarse samples {best:.9}, fine samples {fine_clear:.9}; pitch located {:.9}, coarse {max_pitch:.9}, fine {fine_pitch:.9} deg",
+            "K = {k}: clearance located {:.9} m (fine step: located {clear_f:.9}, samples {fine_clear:.9}, coarse samples {best:.9}); max pitch located {:.9} deg (fine: located {pitch_f:.9}, samples {fine_pitch:.9}, coarse samples {max_pitch:.9})",
             out.danger_clearance_m.unwrap(),
             out.max_pitch_deg
         );
+        let located = out.danger_clearance_m.unwrap();
         assert!(
-            (out.danger_clearance_m.unwrap() - fine_clear).abs() < 1e-6,
-            "K = {k}: located clearance {:?} vs fine-step {fine_clear}",
-            out.danger_clearance_m
+            (located - clear_f).abs() < 1e-5,
+            "K = {k}: located clearance {located} vs fine-step located {clear_f}"
         );
         assert!(
-            (out.max_pitch_deg - fine_pitch).abs() < 1e-5,
-            "K = {k}: located max pitch {} vs fine-step {fine_pitch}",
+            (out.max_pitch_deg - pitch_f).abs() < 5e-4,
+            "K = {k}: located max pitch {} vs fine-step located {pitch_f}",
+            out.max_pitch_deg
+        );
+        assert!(
+            located <= fine_clear + 1e-5 && fine_clear - located < 1.7e-4 + 1e-5,
+            "K = {k}: located clearance {located} vs fine-step samples {fine_clear}"
+        );
+        assert!(
+            out.max_pitch_deg >= fine_pitch - 5e-4 && out.max_pitch_deg - fine_pitch < 9e-5 + 5e-4,
+            "K = {k}: located max pitch {} vs fine-step samples {fine_pitch}",
             out.max_pitch_deg
         );
         // The located time lies within one step of the sampled minimum's (unless the minimum

@@ -295,10 +295,11 @@ impl Dyn<'_> {
     /// at both ends (its gap counts only in range), so the penetration in between is missed.
     /// For such a candidate whose gap (to the extended line) is negative at the end, find
     /// where it leaves its range (bisection on the sub-step, RK4 from the step start); if it
-    /// penetrates before it, return its gap slot, a sub-step inside the range and the event
-    /// function's (negative) value there: a bracket for [`locate`]. The earliest wins.
+    /// penetrates before it, locate the touch on that bracket ([`locate`]). Returns the
+    /// earliest located touch over all such candidates: (sub-step length, gap slot).
+    /// `start`, `end`: the event evaluations at the two ends of the step; `f0`: the event
+    /// functions at its start; `buf`: scratch for [`locate`].
     #[allow(clippy::too_many_arguments)]
-    /// `start`, `end`: the event evaluations at the two ends of the step.
     pub fn missed_touch(
         &self,
         set: &ActiveSet,
@@ -309,7 +310,9 @@ impl Dyn<'_> {
         h: f64,
         start: &EventEval,
         end: &EventEval,
-    ) -> Option<(usize, f64, f64)> {
+        f0: &[f64],
+        buf: &mut [f64],
+    ) -> Option<(f64, usize)> {
         // Inactive candidates in range at the start and not at the end (the mask holds the
         // first 64 candidates; any further ones, on floors of over 20 segments, are checked).
         let left = start.in_range & !end.in_range;
@@ -320,7 +323,7 @@ impl Dyn<'_> {
         let (q0, u0) = split(y);
         let (q1, u1) = split(y1);
         let (a0, a1) = (body_axes(q0[2]), body_axes(q1[2]));
-        let mut best: Option<(usize, f64, f64)> = None;
+        let mut best: Option<(f64, usize)> = None;
         for i in 0..self.m.candidates.len() {
             if (i < 64 && left & (1 << i) == 0) || set.ids[..set.len].contains(&i) {
                 continue;
@@ -354,8 +357,12 @@ impl Dyn<'_> {
                     hi = mid;
                 }
             }
-            if f_lo < 0.0 && best.is_none_or(|(_, b, _)| lo < b) {
-                best = Some((4 * i, lo, f_lo));
+            if f_lo < 0.0 {
+                let slot = 4 * i;
+                let hs = locate(self, set, cleared, t, y, lo, slot, f0[slot], f_lo, buf);
+                if best.is_none_or(|(b, _)| hs < b) {
+                    best = Some((hs, slot));
+                }
             }
         }
         best

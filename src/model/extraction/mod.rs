@@ -340,9 +340,9 @@ impl Recorder<'_> {
     /// so each danger point's path over the step is the cubic Hermite interpolant of those
     /// (error O(h^4), the integrator's own order), and so is the pitch. A clearance whose
     /// slope goes from closing to opening inside the step has its minimum located on that
-    /// cubic (bisection on the slope's sign); a pitch rate that changes sign marks an interior
-    /// pitch extremum (the root of the cubic's derivative, a quadratic), and that quadratic's
-    /// vertex an interior pitch-rate extremum. Without this the
+    /// cubic (bisection on the slope's sign; a clearance that dips and recovers between two
+    /// closing ends is not searched); every root of the cubic's derivative (a quadratic) inside
+    /// the step is a pitch extremum, and that quadratic's vertex a pitch-rate extremum. Without this the
     /// extrema are grid samples, wrong by up to 1/2 f'' (h/2)^2 (240 h^2 m for a danger point
     /// passing the door edge at 30 m/s), which would bind the step. Velocities must be the
     /// ones inside the step: at an event, the state before the impact.
@@ -356,11 +356,10 @@ impl Recorder<'_> {
         let a = 6.0 * p0 + 3.0 * m0 - 6.0 * p1 + 3.0 * m1;
         let b = -6.0 * p0 - 4.0 * m0 + 6.0 * p1 - 2.0 * m1;
         let c = m0;
-        if y0[5] * y1[5] < 0.0 {
-            for s in quadratic_roots_in_unit(a, b, c).into_iter().flatten() {
-                let th = hermite(p0, m0, p1, m1, s);
-                self.out.max_pitch_deg = self.out.max_pitch_deg.max(th.to_degrees().abs());
-            }
+        // Every root inside the step (the rate may also dip through zero and back).
+        for s in quadratic_roots_in_unit(a, b, c).into_iter().flatten() {
+            let th = hermite(p0, m0, p1, m1, s);
+            self.out.max_pitch_deg = self.out.max_pitch_deg.max(th.to_degrees().abs());
         }
         // Pitch rate: the quadratic's vertex, when inside the step (O(h^3): one order below
         // the position's, still far below the grid sample's O(h^2)).
@@ -623,23 +622,18 @@ pub fn simulate(
                     }
                 }
             }
-            if let Some((slot, h_in, f_in)) =
-                d.missed_touch(&set, cleared, t, &y, &y1, h, &ev_start, &ev_end)
-            {
-                // The touch lies before the exit; compare where it is located.
-                let f0 = ws.ev_start[slot];
-                let hs = events::locate(
-                    &d,
-                    &set,
-                    cleared,
-                    t,
-                    &y,
-                    h_in,
-                    slot,
-                    f0,
-                    f_in,
-                    &mut ws.ev_buf,
-                );
+            if let Some((hs, slot)) = d.missed_touch(
+                &set,
+                cleared,
+                t,
+                &y,
+                &y1,
+                h,
+                &ev_start,
+                &ev_end,
+                &ws.ev_start,
+                &mut ws.ev_buf,
+            ) {
                 if best.is_none_or(|(b, _)| hs < b) {
                     best = Some((hs, slot));
                 }

@@ -115,6 +115,11 @@ impl ChainParams {
         self.seg_ea.clone_from(&m.seg_ea_n);
         self.seg_b.clone_from(&m.seg_b_ns);
         self.seg_mat.clone_from(&m.seg_material);
+        // The drag pass takes segments 1..=n_line_seg as line and the rest as canopy.
+        debug_assert!(m.seg_material[1..]
+            .iter()
+            .enumerate()
+            .all(|(k, &mat)| (mat == 0) == (k < m.line_segments)));
         self.seg_pullout.clear();
         self.seg_pullout.extend(
             m.seg_material
