@@ -5,8 +5,11 @@ mod phase1_common;
 
 use phase1_common::{build, run_plain};
 
-use airdrop_mc::model::extraction::ExtractionOutcome;
+use airdrop_mc::campaign::CampaignSpec;
+use airdrop_mc::model::extraction::{self, ExtractionOutcome};
+use airdrop_mc::model::Model;
 use airdrop_mc::run::RunStatus;
+use airdrop_mc::scenario::paths;
 
 fn table_row(k: f64, o: &ExtractionOutcome) -> String {
     let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
@@ -97,6 +100,19 @@ fn compare_fields(a: &ExtractionOutcome, b: &ExtractionOutcome) -> f64 {
     worst
 }
 
+/// Phase 1 of draw `id` of the built-in dispersion campaign at step `dt` (with its wind).
+fn dispersed_phase1(spec: &CampaignSpec, id: u64, dt: f64) -> ExtractionOutcome {
+    let sampler = spec.sampler();
+    let mut inputs = Vec::new();
+    sampler.inputs(id, &mut inputs);
+    let s = spec.scenario_for(&inputs).expect("a valid draw");
+    let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
+    let m = Model::build(&s).expect("model");
+    let wind = m.env.wind_field(sampler.run_seed(id));
+    let mut ws = extraction::ExtractionWorkspace::default();
+    extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
+}
+
 /// Step study: the summary at the shipped step agrees with a run at half the step to 1 %
 /// (MODEL.md's rule), for the reference K and across the sweep's table.
 #[test]
@@ -163,27 +179,15 @@ fn heel_from_the_start_above_the_analytic_traction_ratio() {
 #[test]
 #[ignore]
 fn step_study_over_the_dispersion() {
-    use airdrop_mc::campaign::CampaignSpec;
-    use airdrop_mc::model::{extraction, Model};
-    use airdrop_mc::scenario::paths;
     let spec = CampaignSpec::builtin().expect("built-in campaign");
-    let sampler = spec.sampler();
-    let mut inputs = Vec::new();
     for dt in [4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
         let (mut worst, mut worst_id, mut differ) = (0.0f64, 0, Vec::new());
         let mut diverged = Vec::new();
         for id in 0..400u64 {
-            sampler.inputs(id, &mut inputs);
-            let s = spec.scenario_for(&inputs).expect("a valid draw");
-            let seed = sampler.run_seed(id);
-            let phase1 = |dt: f64| {
-                let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
-                let m = Model::build(&s).expect("model");
-                let wind = m.env.wind_field(seed);
-                let mut ws = extraction::ExtractionWorkspace::default();
-                extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
-            };
-            let (a, b) = (phase1(dt), phase1(0.5 * dt));
+            let (a, b) = (
+                dispersed_phase1(&spec, id, dt),
+                dispersed_phase1(&spec, id, 0.5 * dt),
+            );
             if a.status == RunStatus::Diverged {
                 diverged.push(id);
             }
@@ -219,26 +223,15 @@ fn step_study_over_the_dispersion() {
 /// most 3 of the `N` here (2.5%, three times the rate measured on 400 draws).
 #[test]
 fn shipped_step_is_within_one_percent_of_half_the_step_over_the_dispersion() {
-    use airdrop_mc::campaign::CampaignSpec;
-    use airdrop_mc::model::{extraction, Model};
-    use airdrop_mc::scenario::paths;
     const N: u64 = 120;
     let spec = CampaignSpec::builtin().expect("built-in campaign");
-    let sampler = spec.sampler();
-    let mut inputs = Vec::new();
     let (mut worst, mut worst_id, mut exits, mut grazes) = (0.0f64, 0, 0, Vec::new());
     for id in 0..N {
-        sampler.inputs(id, &mut inputs);
-        let s = spec.scenario_for(&inputs).expect("a valid draw");
-        let seed = sampler.run_seed(id);
-        let phase1 = |dt: f64| {
-            let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
-            let m = Model::build(&s).expect("model");
-            let wind = m.env.wind_field(seed);
-            let mut ws = extraction::ExtractionWorkspace::default();
-            extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
-        };
-        let (a, b) = (phase1(s.solver.dt_s), phase1(0.5 * s.solver.dt_s));
+        let dt = spec.base.solver.dt_s;
+        let (a, b) = (
+            dispersed_phase1(&spec, id, dt),
+            dispersed_phase1(&spec, id, 0.5 * dt),
+        );
         assert_eq!(
             a.status, b.status,
             "draw {id}: {:?} / {:?}",
@@ -286,22 +279,10 @@ fn shipped_step_is_within_one_percent_of_half_the_step_over_the_dispersion() {
 /// boundary fired forever. `Dyn::missed_touch` now locates such touches.
 #[test]
 fn corner_lands_on_the_ramp_and_passes_the_sill_within_one_step() {
-    use airdrop_mc::campaign::CampaignSpec;
-    use airdrop_mc::model::{extraction, Model};
-    use airdrop_mc::scenario::paths;
     let spec = CampaignSpec::builtin().expect("built-in campaign");
-    let sampler = spec.sampler();
-    let mut inputs = Vec::new();
     for id in [88u64, 95, 138] {
-        sampler.inputs(id, &mut inputs);
-        let s = spec.scenario_for(&inputs).expect("a valid draw");
         for dt in [0.01, 0.02] {
-            let s = paths::set_f64(&s, "solver.dt_s", dt).unwrap();
-            let m = Model::build(&s).expect("model");
-            let wind = m.env.wind_field(sampler.run_seed(id));
-            let mut ws = extraction::ExtractionWorkspace::default();
-            let o =
-                extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None);
+            let o = dispersed_phase1(&spec, id, dt);
             assert_eq!(o.status, RunStatus::Ok, "draw {id}, dt {dt}: {:?}", o.error);
             assert!(
                 o.status_sequence.contains(&"FLAT_RAMP"),
