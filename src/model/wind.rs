@@ -53,7 +53,8 @@ impl WindField {
         let big_h = self.band_top_m;
         let q = big_h / 4.0;
         let v = self.gust_max_mps;
-        if h_m <= q || h_m > big_h {
+        // No gust: skip the cosine (every phase-1 stage evaluates the pull's airspeed).
+        if v == 0.0 || h_m <= q || h_m > big_h {
             0.0
         } else if h_m <= 2.0 * q {
             0.5 * v * (1.0 - (std::f64::consts::PI * (h_m - q) / q).cos())
