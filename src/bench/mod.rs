@@ -477,10 +477,11 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         .map(|(n, s)| scenario_cost(n, s, e))
         .collect();
     let campaign_runs = if e.quick { 48 } else { 2000 };
-    // Best of a few campaigns in the quick form (short, so exposed to load bursts).
+    // Best of 3 campaigns of each kind (the quick ones are short and exposed to load bursts; the
+    // full ones run tens of seconds each on a machine whose other tenants come and go).
     let (mut one, mut all) = (f64::MAX, f64::MAX);
     let (mut one_cpu, mut all_cpu) = (f64::MAX, f64::MAX);
-    for _ in 0..e.repeats(3, 1) {
+    for _ in 0..e.repeats(3, 3) {
         let (w, c) = campaign_times(campaign_runs, 1, &Physics)?;
         one = one.min(w);
         one_cpu = one_cpu.min(c);
