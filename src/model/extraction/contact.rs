@@ -15,7 +15,7 @@
 
 use nalgebra::Vector3;
 
-use super::geometry::{body_axes, cross, perp, Body, Floor, V2};
+use super::geometry::{body_axes, cross, perp, rotate_with, Body, Floor, V2};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -100,8 +100,7 @@ pub fn kinematics_with_axes(
     let w = u[2];
     match kind {
         Kind::Corner { corner, seg } => {
-            let b = body.corners_body_m[corner];
-            let r = axes.0 * b.x + axes.1 * b.y;
+            let r = rotate_with(axes, body.corners_body_m[corner]);
             let p = cg + r;
             let vp = vc + perp(r) * w;
             let (n, t) = (floor.normals[seg], floor.tangents[seg]);

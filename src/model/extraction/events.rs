@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::contact::{kinematics, kinematics_with_axes, ContactKin, Kind};
-use super::geometry::{body_axes, cross, LEADING, TRAILING, V2};
+use super::geometry::{body_axes, cross, rotate_with, LEADING, TRAILING, V2};
 use super::kane::{self, flat_segment, ActiveSet, Friction, Shape, Solution, MAX_ACTIVE};
 use super::ExtractionModel;
 use crate::model::wind::WindField;
@@ -96,8 +96,7 @@ impl Dyn<'_> {
         let mut f = Vector3::new(g.x, g.y, 0.0);
         let mag = self.traction_n(t);
         if mag != 0.0 {
-            let b = m.body.corners_body_m[LEADING];
-            let r = axes.0 * b.x + axes.1 * b.y;
+            let r = rotate_with(axes, m.body.corners_body_m[LEADING]);
             let p = V2::new(q[0], q[1]) + r;
             let line = m.chute_bay_m - p;
             let e = line / line.norm();

@@ -27,8 +27,14 @@ pub fn body_axes(theta: f64) -> (V2, V2) {
 /// Bay-frame offset of the body-frame vector `b` at pitch `theta`.
 #[inline]
 pub fn rotate(theta: f64, b: V2) -> V2 {
-    let (t, n) = body_axes(theta);
-    t * b.x + n * b.y
+    rotate_with(body_axes(theta), b)
+}
+
+/// [`rotate`] with the body axes given (`body_axes(theta)`): the points of one state share one
+/// sine and cosine.
+#[inline]
+pub fn rotate_with(axes: (V2, V2), b: V2) -> V2 {
+    axes.0 * b.x + axes.1 * b.y
 }
 
 /// The cargo floor: a polyline with strictly increasing x; its last vertex is the sill.

@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 use crate::summary::Summary;
 
 use events::{clear_slot, split, Dyn, EventEval, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
-use geometry::{body_axes, clearance, clearance_with_gradient, perp, Body, Floor, V2};
+use geometry::{body_axes, clearance, clearance_with_gradient, perp, rotate_with, Body, Floor, V2};
 use kane::{ActiveSet, Inertia};
 
 const REQUIRED: &str = "for deployment.mode = after_extraction";
@@ -324,9 +324,9 @@ impl Recorder<'_> {
         o.max_pitch_deg = o.max_pitch_deg.max(y[2].to_degrees().abs());
         o.max_pitch_rate_dps = o.max_pitch_rate_dps.max(y[5].to_degrees().abs());
         let c = V2::new(y[0], y[1]);
-        let (tb, nb) = body_axes(y[2]);
+        let axes = body_axes(y[2]);
         for (i, b) in self.m.body.danger_body_m.iter().enumerate() {
-            let p = c + tb * b.x + nb * b.y;
+            let p = c + rotate_with(axes, *b);
             let d = clearance(&self.m.ceiling, p);
             if o.danger_clearance_m.is_none_or(|m| d < m) {
                 o.danger_clearance_m = Some(d);
@@ -374,9 +374,9 @@ impl Recorder<'_> {
         let body = &self.m.body;
         let (c0, c1) = (V2::new(y0[0], y0[1]), V2::new(y1[0], y1[1]));
         let (v0, v1) = (V2::new(y0[3], y0[4]), V2::new(y1[3], y1[4]));
-        let ((ta, na), (tb, nb)) = (body_axes(y0[2]), body_axes(y1[2]));
+        let (axes0, axes1) = (body_axes(y0[2]), body_axes(y1[2]));
         for (i, b) in body.danger_body_m.iter().enumerate() {
-            let (r0, r1) = (ta * b.x + na * b.y, tb * b.x + nb * b.y);
+            let (r0, r1) = (rotate_with(axes0, *b), rotate_with(axes1, *b));
             let (p0, p1) = (c0 + r0, c1 + r1);
             let (m0, m1) = ((v0 + perp(r0) * y0[5]) * h, (v1 + perp(r1) * y1[5]) * h);
             let slope = |s: f64| {

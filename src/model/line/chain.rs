@@ -204,6 +204,12 @@ fn coefficients(p: &ChainParams, m: usize, vn: f64, vt: f64) -> (f64, f64) {
     }
 }
 
+/// 1/2 rho d times the wetted length of node i (half of each adjacent segment).
+#[inline(always)]
+fn wetted(half_rho_d: f64, seg_len: &[f64], i: usize) -> f64 {
+    half_rho_d * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1])
+}
+
 /// Split the relative air velocity (ux, uy) of node i along the tangent (tx, ty) (not
 /// normalised): normal and tangential vectors and magnitudes. A zero tangent (coincident
 /// neighbours, measure zero) has no direction: all of the relative velocity is then normal.
@@ -446,7 +452,7 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
                     // redone with the full fits (same values where both apply: identical).
                     let mut power_law = 0u32;
                     for i in first..last + 1 {
-                        let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                        let f = wetted(hrd, seg_len, i);
                         let (rn, rt) = (k * vn[i], k * vt[i]);
                         let cn = if rn > RN_CRITICAL {
                             CN_SUPERCRITICAL
@@ -462,7 +468,7 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
                         for i in first..last + 1 {
                             let (rn, rt) = (k * vn[i], k * vt[i]);
                             if rn <= RN_POWER_LAW_MAX || rt <= RT_POWER_LAW_MAX {
-                                let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                                let f = wetted(hrd, seg_len, i);
                                 drag_n[i] = webster_normal(rn) * f * vn[i];
                                 drag_t[i] = webster_tangential(rt) * f * vt[i];
                             }
@@ -471,7 +477,7 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
                 }
                 DragCoefficients::Constant { normal, tangential } => {
                     for i in first..last + 1 {
-                        let f = hrd * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1]);
+                        let f = wetted(hrd, seg_len, i);
                         drag_n[i] = normal * f * vn[i];
                         drag_t[i] = tangential * f * vt[i];
                     }
