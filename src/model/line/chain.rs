@@ -74,18 +74,8 @@ pub struct Scratch {
     /// Tension vector of segment k (towards node k), N/|l| times (r_k - r_k-1).
     pub seg_gx: Vec<f64>,
     pub seg_gy: Vec<f64>,
-    /// Per node: normal and tangential relative air velocity (vectors and magnitudes).
-    pub vnx: Vec<f64>,
-    pub vny: Vec<f64>,
-    pub vtx: Vec<f64>,
-    pub vty: Vec<f64>,
-    pub vn: Vec<f64>,
-    pub vt: Vec<f64>,
     /// Tension of segment k (index 0 unused).
     pub tension: Vec<f64>,
-    /// Per node: normal and tangential drag factors (force = factor x the velocity vector).
-    pub drag_n: Vec<f64>,
-    pub drag_t: Vec<f64>,
     pub wind_x: Vec<f64>,
     pub bridle_tension: f64,
     /// Pull-out resistance acting between the last deployed node and the bag (0 while closing).
@@ -155,15 +145,7 @@ impl ChainParams {
             &mut scratch.seg_len,
             &mut scratch.seg_gx,
             &mut scratch.seg_gy,
-            &mut scratch.vnx,
-            &mut scratch.vny,
-            &mut scratch.vtx,
-            &mut scratch.vty,
-            &mut scratch.vn,
-            &mut scratch.vt,
             &mut scratch.tension,
-            &mut scratch.drag_n,
-            &mut scratch.drag_t,
             &mut scratch.wind_x,
         ] {
             b.clear();
@@ -210,37 +192,81 @@ fn wetted(half_rho_d: f64, seg_len: &[f64], i: usize) -> f64 {
     half_rho_d * (0.5 * seg_len[i] + 0.5 * seg_len[i + 1])
 }
 
-/// Split the relative air velocity (ux, uy) of node i along the tangent (tx, ty) (not
-/// normalised): normal and tangential vectors and magnitudes. A zero tangent (coincident
-/// neighbours, measure zero) has no direction: all of the relative velocity is then normal.
+/// The relative air velocity of a node split along its tangent.
+#[derive(Clone, Copy)]
+struct Split {
+    /// Tangential part (vector).
+    ax: f64,
+    ay: f64,
+    /// Normal part (vector).
+    nx: f64,
+    ny: f64,
+    /// Magnitudes of the normal and tangential parts.
+    vn: f64,
+    vt: f64,
+}
+
+/// Split the relative air velocity (ux, uy) along the tangent (tx, ty) (not normalised). A zero
+/// tangent (coincident neighbours, measure zero) has no direction: all of the relative velocity
+/// is then normal.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn tangent_split(
-    tx: f64,
-    ty: f64,
-    ux: f64,
-    uy: f64,
-    i: usize,
-    vnx: &mut [f64],
-    vny: &mut [f64],
-    vtx: &mut [f64],
-    vty: &mut [f64],
-    vn: &mut [f64],
-    vt: &mut [f64],
-) {
+fn split(tx: f64, ty: f64, ux: f64, uy: f64) -> Split {
     let tl2 = (tx * tx + ty * ty).max(f64::MIN_POSITIVE);
     let itl = 1.0 / tl2.sqrt();
     let (tx, ty) = (tx * itl, ty * itl);
     let c = ux * tx + uy * ty;
     let (ax, ay) = (c * tx, c * ty);
-    let (nx, ny) = (ux - ax, uy - ay);
-    vtx[i] = ax;
-    vty[i] = ay;
-    vnx[i] = nx;
-    vny[i] = ny;
-    // In the plane |v_N| = |u x t| for a unit t: no square root.
-    vn[i] = (ux * ty - uy * tx).abs();
-    vt[i] = c.abs();
+    Split {
+        ax,
+        ay,
+        nx: ux - ax,
+        ny: uy - ay,
+        // In the plane |v_N| = |u x t| for a unit t: no square root.
+        vn: (ux * ty - uy * tx).abs(),
+        vt: c.abs(),
+    }
+}
+
+/// Force on line/canopy node `i` (1..=nd) from its segments and its drag, in full generality:
+/// the one-sided tangent at the last deployed node, both materials' halves at the node where
+/// line and canopy meet (`nl`), and the drag model's every regime. The vectorised node pass
+/// computes the same expression for the common case; this is its exact fallback.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn node_force_exact(
+    p: &ChainParams,
+    s: &Scratch,
+    i: usize,
+    nd: usize,
+    nl: usize,
+    px: &[f64],
+    py: &[f64],
+    vx: &[f64],
+    vy: &[f64],
+) -> (f64, f64) {
+    let (tx, ty) = if i < nd {
+        (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1])
+    } else {
+        (px[nd] - px[nd - 1], py[nd] - py[nd - 1])
+    };
+    let sp = split(tx, ty, s.wind_x[i] - vx[i], -vy[i]);
+    let sl = &s.seg_len;
+    let (an, at) = if i == nl && nl >= 1 && nl < nd {
+        let (cnl, ctl) = coefficients(p, 0, sp.vn, sp.vt);
+        let (cnr, ctr) = coefficients(p, 1, sp.vn, sp.vt);
+        let fl = p.mat_half_rho_d[0] * (0.5 * sl[i]);
+        let fr = p.mat_half_rho_d[1] * (0.5 * sl[i + 1]);
+        ((cnl * fl + cnr * fr) * sp.vn, (ctl * fl + ctr * fr) * sp.vt)
+    } else {
+        let m = usize::from(i > nl);
+        let f = wetted(p.mat_half_rho_d[m], sl, i);
+        let (cn, ct) = coefficients(p, m, sp.vn, sp.vt);
+        (cn * f * sp.vn, ct * f * sp.vt)
+    };
+    (
+        s.seg_gx[i + 1] - s.seg_gx[i] + an * sp.nx + at * sp.ax,
+        s.seg_gy[i + 1] - s.seg_gy[i] + an * sp.ny + at * sp.ay,
+    )
 }
 
 /// Tension of a tension-only spring-damper of rest length `l0` (1/l0 = `inv_l0`), current
@@ -327,11 +353,16 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     let (fx, fy) = rest.split_at_mut(n);
     dpx.copy_from_slice(vx);
     dpy.copy_from_slice(vy);
-    fx.fill(0.0);
-    fy.fill(0.0);
     let nd = p.n_dep.min(p.n_seg);
     let bag = p.n_seg + 1;
     let pilot = p.n_seg + 2;
+    let g = p.gravity;
+    // Every force slot is assigned before it is added to: the payload from segment 1, nodes
+    // 1..=nd by the node pass, the stowed nodes zeroed at the end, the bag and pilot here.
+    fx[bag] = 0.0;
+    fy[bag] = 0.0;
+    fx[pilot] = 0.0;
+    fy[pilot] = 0.0;
     let wind_x = &mut s.wind_x[..n];
     if let Some(w) = &p.wind {
         let random = w.random_x(p.wind_t0 + t);
@@ -376,137 +407,80 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
         gys[0] = 0.0;
         gxs[nd + 1] = 0.0;
         gys[nd + 1] = 0.0;
-        fx[0] += gxs[1];
-        fy[0] += gys[1];
+        fx[0] = gxs[1];
+        fy[0] = gys[1];
     }
 
-    // Line and canopy nodes: segment forces, plus drag from the adjacent deployed
-    // half-segments. Pass 1 (branch-free, vectorisable): unit tangent and the normal and
-    // tangential relative velocities per node. Pass 2: coefficients and forces.
-    if nd >= 1 {
-        let (px1, py1) = (&px[..nd + 2], &py[..nd + 2]);
-        let (vx1, vy1, wx1) = (&vx[..=nd], &vy[..=nd], &wind_x[..=nd]);
-        let vnx = &mut s.vnx[..=nd];
-        let vny = &mut s.vny[..=nd];
-        let vtx = &mut s.vtx[..=nd];
-        let vty = &mut s.vty[..=nd];
-        let vn = &mut s.vn[..=nd];
-        let vt = &mut s.vt[..=nd];
-        #[allow(clippy::range_plus_one)]
-        for i in 1..nd + 1 {
-            // Interior: r_{i+1} - r_{i-1}; the last deployed node is overwritten below.
-            let tx = px1[i + 1] - px1[i - 1];
-            let ty = py1[i + 1] - py1[i - 1];
-            tangent_split(
-                tx,
-                ty,
-                wx1[i] - vx1[i],
-                -vy1[i],
-                i,
-                vnx,
-                vny,
-                vtx,
-                vty,
-                vn,
-                vt,
-            );
-        }
-        // One-sided tangent at the last deployed node.
-        let tx = px1[nd] - px1[nd - 1];
-        let ty = py1[nd] - py1[nd - 1];
-        tangent_split(
-            tx,
-            ty,
-            wx1[nd] - vx1[nd],
-            -vy1[nd],
-            nd,
-            vnx,
-            vny,
-            vtx,
-            vty,
-            vn,
-            vt,
-        );
-    }
-    // Drag factors per node, one material run at a time (the drag model's match and the
-    // material lookups leave the loop): node i carries the half-segments i and i + 1
-    // (seg_len[nd + 1] = 0: the last deployed node has no right half). The one node where line
-    // and canopy meet sums its two halves' coefficients (fixed up after the runs).
+    // Line and canopy nodes 1..=nd: segment forces plus drag from the adjacent deployed
+    // half-segments, in one branch-free pass per material run (the drag model's match and the
+    // material lookups leave the loop). The pass takes every node as interior with its
+    // material's constant regimes; the few nodes where that is not the whole story are redone
+    // exactly afterwards by `node_force_exact` (same operations in the same order, so a node
+    // both paths cover gets the same bits): the last deployed node (one-sided tangent, no right
+    // half), the node where line and canopy meet (two materials) and any node whose Reynolds
+    // numbers sit in a Webster power-law regime.
     if nd >= 1 {
         s.seg_len[nd + 1] = 0.0;
-        let seg_len = &s.seg_len[..nd + 2];
-        let (vn, vt) = (&s.vn[..=nd], &s.vt[..=nd]);
-        let (drag_n, drag_t) = (&mut s.drag_n[..=nd], &mut s.drag_t[..=nd]);
         let nl = p.n_line_seg.min(nd);
         for (m, first, last) in [(0usize, 1usize, nl), (1, nl + 1, nd)] {
             if first > last {
                 continue;
             }
             let hrd = p.mat_half_rho_d[m];
-            match p.mat_drag[m] {
-                DragCoefficients::Webster => {
-                    let k = p.mat_d_over_nu[m];
-                    // Mostly both Reynolds numbers sit in constant regimes (R_N > 100:
-                    // 1.27 or 0.3; R_T > 100.55: 0.062): a branch-free, vectorised pass
-                    // takes those values, then the few nodes in a power-law regime are
-                    // redone with the full fits (same values where both apply: identical).
-                    let mut power_law = 0u32;
-                    for i in first..last + 1 {
-                        let f = wetted(hrd, seg_len, i);
-                        let (rn, rt) = (k * vn[i], k * vt[i]);
-                        let cn = if rn > RN_CRITICAL {
-                            CN_SUPERCRITICAL
-                        } else {
-                            CN_SUBCRITICAL
-                        };
-                        power_law |=
-                            u32::from(rn <= RN_POWER_LAW_MAX) | u32::from(rt <= RT_POWER_LAW_MAX);
-                        drag_n[i] = cn * f * vn[i];
-                        drag_t[i] = CT_HIGH * f * vt[i];
-                    }
-                    if power_law != 0 {
-                        for i in first..last + 1 {
-                            let (rn, rt) = (k * vn[i], k * vt[i]);
-                            if rn <= RN_POWER_LAW_MAX || rt <= RT_POWER_LAW_MAX {
-                                let f = wetted(hrd, seg_len, i);
-                                drag_n[i] = webster_normal(rn) * f * vn[i];
-                                drag_t[i] = webster_tangential(rt) * f * vt[i];
-                            }
-                        }
-                    }
-                }
+            let (webster, k, cn_hi, cn_lo, ct) = match p.mat_drag[m] {
+                DragCoefficients::Webster => (
+                    true,
+                    p.mat_d_over_nu[m],
+                    CN_SUPERCRITICAL,
+                    CN_SUBCRITICAL,
+                    CT_HIGH,
+                ),
                 DragCoefficients::Constant { normal, tangential } => {
-                    for i in first..last + 1 {
-                        let f = wetted(hrd, seg_len, i);
-                        drag_n[i] = normal * f * vn[i];
-                        drag_t[i] = tangential * f * vt[i];
+                    (false, 0.0, normal, normal, tangential)
+                }
+            };
+            // Slices of exactly the run's extent (plus the neighbours it reads), so that the
+            // loop carries no bounds checks and vectorises.
+            let len = last + 1 - first;
+            let (pxs, pys) = (&px[first - 1..last + 2], &py[first - 1..last + 2]);
+            let (vxs, vys, wxs) = (&vx[first..=last], &vy[first..=last], &wind_x[first..=last]);
+            let sls = &s.seg_len[first..last + 2];
+            let (gxs, gys) = (&s.seg_gx[first..last + 2], &s.seg_gy[first..last + 2]);
+            let (fxs, fys) = (&mut fx[first..=last], &mut fy[first..=last]);
+            let ims = &p.inv_mass[first..=last];
+            let mut power_law = 0u64;
+            for j in 0..len {
+                let tx = pxs[j + 2] - pxs[j];
+                let ty = pys[j + 2] - pys[j];
+                let (ux, uy) = (wxs[j] - vxs[j], -vys[j]);
+                let sp = split(tx, ty, ux, uy);
+                let f = hrd * (0.5 * sls[j] + 0.5 * sls[j + 1]);
+                let (rn, rt) = (k * sp.vn, k * sp.vt);
+                let cn = if rn > RN_CRITICAL { cn_hi } else { cn_lo };
+                power_law |= u64::from(rn <= RN_POWER_LAW_MAX) | u64::from(rt <= RT_POWER_LAW_MAX);
+                let (an, at) = (cn * f * sp.vn, ct * f * sp.vt);
+                let fxj = gxs[j + 1] - gxs[j] + an * sp.nx + at * sp.ax;
+                let fyj = gys[j + 1] - gys[j] + an * sp.ny + at * sp.ay;
+                fxs[j] = fxj * ims[j];
+                fys[j] = fyj * ims[j] - g;
+            }
+            if webster && power_law != 0 {
+                for i in first..=last {
+                    let (tx, ty) = (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1]);
+                    let sp = split(tx, ty, wind_x[i] - vx[i], -vy[i]);
+                    if k * sp.vn <= RN_POWER_LAW_MAX || k * sp.vt <= RT_POWER_LAW_MAX {
+                        let (fxi, fyi) = node_force_exact(p, s, i, nd, nl, px, py, vx, vy);
+                        (fx[i], fy[i]) = (fxi * p.inv_mass[i], fyi * p.inv_mass[i] - g);
                     }
                 }
             }
         }
         if nl >= 1 && nl < nd {
-            let i = nl;
-            let (cnl, ctl) = coefficients(p, 0, vn[i], vt[i]);
-            let (cnr, ctr) = coefficients(p, 1, vn[i], vt[i]);
-            let fl = p.mat_half_rho_d[0] * (0.5 * seg_len[i]);
-            let fr = p.mat_half_rho_d[1] * (0.5 * seg_len[i + 1]);
-            drag_n[i] = (cnl * fl + cnr * fr) * vn[i];
-            drag_t[i] = (ctl * fl + ctr * fr) * vt[i];
+            let (fxi, fyi) = node_force_exact(p, s, nl, nd, nl, px, py, vx, vy);
+            (fx[nl], fy[nl]) = (fxi * p.inv_mass[nl], fyi * p.inv_mass[nl] - g);
         }
-    }
-    // Line and canopy nodes: segment forces plus drag (branch-free, vectorisable).
-    {
-        let gxs = &s.seg_gx[..nd + 2];
-        let gys = &s.seg_gy[..nd + 2];
-        let (vnx, vny, vtx, vty) = (&s.vnx[..=nd], &s.vny[..=nd], &s.vtx[..=nd], &s.vty[..=nd]);
-        let (drag_n, drag_t) = (&s.drag_n[..=nd], &s.drag_t[..=nd]);
-        let (fx1, fy1) = (&mut fx[..=nd], &mut fy[..=nd]);
-        #[allow(clippy::range_plus_one)]
-        for i in 1..nd + 1 {
-            let (an, at) = (drag_n[i], drag_t[i]);
-            fx1[i] += gxs[i + 1] - gxs[i] + an * vnx[i] + at * vtx[i];
-            fy1[i] += gys[i + 1] - gys[i] + an * vny[i] + at * vty[i];
-        }
+        // The last deployed node stays a force: the pull-out link and the bag add to it below.
+        (fx[nd], fy[nd]) = node_force_exact(p, s, nd, nd, nl, px, py, vx, vy);
     }
 
     // Pull-out resistance between the last deployed node and the bag, while they separate.
@@ -600,12 +574,17 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
         fy[bag] = sy;
     }
 
-    let inv_mass = &p.inv_mass[..n];
-    let g = p.gravity;
-    for i in 0..n {
-        fx[i] *= inv_mass[i];
-        fy[i] = fy[i] * inv_mass[i] - g;
+    // Accelerations of the nodes the node pass left as forces (nodes 1..nd were scaled there).
+    let mut to_acceleration = |i: usize| {
+        fx[i] *= p.inv_mass[i];
+        fy[i] = fy[i] * p.inv_mass[i] - g;
+    };
+    to_acceleration(0);
+    if nd >= 1 {
+        to_acceleration(nd);
     }
+    to_acceleration(bag);
+    to_acceleration(pilot);
     // Stowed nodes ride in the bag: no derivative of their own.
     for i in (nd + 1)..=p.n_seg {
         dpx[i] = 0.0;
@@ -649,6 +628,7 @@ impl Rk4Buffers {
 
     /// One classic RK4 step from `t` to `t + h`. `after_k1` sees the scratch and k1 of the
     /// state at `t` (diagnostics, traces) before the later stages overwrite the scratch.
+    /// Returns whether every component of the new state is finite.
     pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
         &mut self,
         p: &ChainParams,
@@ -656,7 +636,7 @@ impl Rk4Buffers {
         t: f64,
         h: f64,
         after_k1: F,
-    ) {
+    ) -> bool {
         match kernel() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
@@ -674,7 +654,7 @@ impl Rk4Buffers {
         t: f64,
         h: f64,
         after_k1: F,
-    ) {
+    ) -> bool {
         self.step_body(p, s, t, h, after_k1)
     }
 
@@ -686,7 +666,7 @@ impl Rk4Buffers {
         t: f64,
         h: f64,
         mut after_k1: F,
-    ) {
+    ) -> bool {
         let len = self.y.len();
         derivative_body(p, s, t, &self.y, &mut self.k1);
         after_k1(s, &self.y, &self.k1);
@@ -705,9 +685,15 @@ impl Rk4Buffers {
             &self.k3[..len],
             &self.k4[..len],
         );
+        // Any NaN or infinity in the new state: an integer OR over the exponent bits, in the
+        // same pass (vectorises, unlike a floating-point sum, whose order must be kept).
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        let mut non_finite = 0u64;
         for i in 0..len {
             y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            non_finite |= u64::from(y[i].to_bits() & EXP == EXP);
         }
+        non_finite == 0
     }
 }
 
@@ -715,5 +701,191 @@ impl Rk4Buffers {
 fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
     for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
         *o = yi + a * ki;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fused, vectorised node pass against a node-by-node transcription of MODEL.md's line
+    //! forces (a second formulation: per-segment force vectors added to both end nodes, drag per
+    //! half-segment with each half's own material and coefficients, no fast paths).
+    use super::*;
+    use crate::model::atmosphere;
+    use crate::model::line::aero::{webster_normal, webster_tangential};
+    use crate::model::EnvModel;
+    use crate::scenario::Scenario;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn coefficient_pair(d: DragCoefficients, re_n: f64, re_t: f64) -> (f64, f64) {
+        match d {
+            DragCoefficients::Webster => (webster_normal(re_n), webster_tangential(re_t)),
+            DragCoefficients::Constant { normal, tangential } => (normal, tangential),
+        }
+    }
+
+    /// Accelerations (ax, ay) of nodes 1..=nd and a force scale per node, by the reference.
+    fn reference(p: &ChainParams, y: &[f64], wind_x: &[f64]) -> Vec<(f64, f64, f64)> {
+        let n = p.n_nodes;
+        let nd = p.n_dep;
+        let (px, py, vx, vy) = (&y[..n], &y[n..2 * n], &y[2 * n..3 * n], &y[3 * n..]);
+        let air = atmosphere::air(py[0]);
+        let (rho, nu) = (air.density_kgm3, air.kinematic_viscosity_m2s);
+        let mut f = vec![(0.0, 0.0, 0.0); nd + 1];
+        for k in 1..=nd {
+            let (dx, dy) = (px[k] - px[k - 1], py[k] - py[k - 1]);
+            let l = dx.hypot(dy);
+            let l0 = p.seg_l0[k];
+            let rate = (dx * (vx[k] - vx[k - 1]) + dy * (vy[k] - vy[k - 1])) / l;
+            let t = if l > l0 {
+                (p.seg_ea[k] * (l - l0) / l0 + p.seg_b[k] * rate / l0).max(0.0)
+            } else {
+                0.0
+            };
+            let (ex, ey) = (dx / l, dy / l);
+            // Rounding scale: l - l0 carries an error of ~ulp(l), i.e. EA ulp(l) / l0 ~ EA eps
+            // in the tension, and the separation rate one of ~|dv| eps.
+            let dv = (vx[k] - vx[k - 1]).hypot(vy[k] - vy[k - 1]);
+            let err = t + p.seg_ea[k] * l / l0 + p.seg_b[k] * dv / l0;
+            f[k - 1].0 += t * ex;
+            f[k - 1].1 += t * ey;
+            f[k - 1].2 += err;
+            f[k].0 -= t * ex;
+            f[k].1 -= t * ey;
+            f[k].2 += err;
+        }
+        for (i, fi) in f.iter_mut().enumerate().skip(1) {
+            let (tx, ty) = if i < nd {
+                (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1])
+            } else {
+                (px[i] - px[i - 1], py[i] - py[i - 1])
+            };
+            let tl = tx.hypot(ty);
+            let (tx, ty) = (tx / tl, ty / tl);
+            let (ux, uy) = (wind_x[i] - vx[i], -vy[i]);
+            let c = ux * tx + uy * ty;
+            let (utx, uty) = (c * tx, c * ty);
+            let (unx, uny) = (ux - utx, uy - uty);
+            let (vn, vt) = (unx.hypot(uny), c.abs());
+            // Half of segment i (left) and, except at the last deployed node, of i + 1.
+            let mut halves = vec![i];
+            if i < nd {
+                halves.push(i + 1);
+            }
+            for k in halves {
+                let m = p.seg_mat[k] as usize;
+                let d = p.mat_d[m];
+                let l = (px[k] - px[k - 1]).hypot(py[k] - py[k - 1]);
+                let (cn, ct) = coefficient_pair(p.mat_drag[m], d * vn / nu, d * vt / nu);
+                let q = 0.5 * rho * d * 0.5 * l;
+                fi.0 += q * (cn * vn * unx + ct * vt * utx);
+                fi.1 += q * (cn * vn * uny + ct * vt * uty);
+                // The split of u is exact to ~eps |u|, so each part's error is ~eps |u|.
+                let u = ux.hypot(uy);
+                fi.2 += q * (cn + ct) * u * u;
+            }
+        }
+        // The pull-out link on the last deployed node while it and the bag separate.
+        let bag = p.bag();
+        let (rx, ry) = (px[bag] - px[nd], py[bag] - py[nd]);
+        if !p.stretched && rx * (vx[bag] - vx[nd]) + ry * (vy[bag] - vy[nd]) > 0.0 {
+            let fp = p.seg_pullout[nd + 1];
+            let r = rx.hypot(ry);
+            f[nd].0 += fp * rx / r;
+            f[nd].1 += fp * ry / r;
+            f[nd].2 += fp;
+        }
+        (0..=nd)
+            .map(|i| {
+                let im = p.inv_mass[i];
+                (
+                    f[i].0 * im,
+                    f[i].1 * im - p.gravity,
+                    f[i].2 * im + p.gravity,
+                )
+            })
+            .collect()
+    }
+
+    /// Random partly deployed states of the missile chain: node speeds relative to the air from
+    /// mm/s (Webster's power-law regimes, R < 100) to hundreds of m/s (supercritical normal
+    /// flow), slack and taut segments, the line/canopy junction deployed or not; both drag
+    /// models.
+    #[test]
+    fn fused_node_pass_matches_a_node_by_node_reference() {
+        let s = Scenario::missile_line_sail();
+        let env = EnvModel::build(&s).unwrap();
+        let m = LineModel::build(&s, &env, None).unwrap();
+        let mut p = ChainParams::default();
+        let mut sc = Scratch::default();
+        p.resize(&m, &mut sc);
+        let n = p.n_nodes;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut regimes = [0usize; 3];
+        for case in 0..400 {
+            // Every fourth case after line stretch (all deployed, the bag on the apex: the apex
+            // itself then also carries the bag's forces and is not compared).
+            p.stretched = case % 4 == 3;
+            p.n_dep = if p.stretched {
+                p.n_seg
+            } else {
+                rng.random_range(2..p.n_seg)
+            };
+            p.mat_drag[1] = if case % 3 == 0 {
+                m.materials[1].drag
+            } else {
+                DragCoefficients::Constant {
+                    normal: 1.1,
+                    tangential: 0.03,
+                }
+            };
+            for i in 0..n {
+                p.inv_mass[i] = 1.0 / rng.random_range(0.05..5.0);
+            }
+            let mut y = vec![0.0; 4 * n];
+            let (mut x, mut h) = (0.0, 3000.0);
+            let base = [0.0, -1.0, -300.0][(case / 3) % 3] * rng.random::<f64>();
+            for i in 0..n {
+                let l0 = p.seg_l0.get(i).copied().unwrap_or(1.0);
+                // Segments from 95 % to 101 % of their rest length, at random angles.
+                let a: f64 = rng.random_range(-0.6..0.6);
+                // Every other case all slack (no tension: the drag alone is compared, at any
+                // speed); otherwise taut and slack mixed.
+                let stretch = if case % 2 == 0 { 0.999 } else { 1.01 };
+                let l = l0 * rng.random_range(0.95..stretch);
+                x -= l * a.cos();
+                h += l * a.sin();
+                y[i] = x;
+                y[n + i] = h;
+                let scale = [1e-3, 1.0, 300.0][rng.random_range(0..3)];
+                y[2 * n + i] = base + scale * rng.random_range(-1.0..1.0);
+                y[3 * n + i] = scale * rng.random_range(-1.0..1.0);
+            }
+            p.set_air(&atmosphere::air(y[n]));
+            let mut dy = vec![0.0; 4 * n];
+            derivative(&p, &mut sc, 0.0, &y, &mut dy);
+            let r = reference(&p, &y, &sc.wind_x);
+            let compared = if p.stretched { p.n_dep - 1 } else { p.n_dep };
+            for (i, &(ax, ay, scale)) in r.iter().enumerate().take(compared + 1).skip(1) {
+                // Each side is a few dozen correctly rounded operations whose errors `scale`
+                // bounds term by term (see `reference`): agreement to 64 eps of it. A wrong
+                // regime, half-segment or material is off by more than 1e-3 of the drag.
+                let tol = 64.0 * f64::EPSILON * scale;
+                assert!(
+                    (dy[2 * n + i] - ax).abs() <= tol && (dy[3 * n + i] - ay).abs() <= tol,
+                    "case {case} node {i} of {}: ({}, {}) against ({ax}, {ay})",
+                    p.n_dep,
+                    dy[2 * n + i],
+                    dy[3 * n + i]
+                );
+                let air = atmosphere::air(y[n]);
+                let d = p.mat_d[p.seg_mat[i] as usize] / air.kinematic_viscosity_m2s;
+                let re = d * y[2 * n + i].hypot(y[3 * n + i]);
+                regimes[usize::from(re >= 100.0) + usize::from(re >= 1e5)] += 1;
+            }
+        }
+        println!("nodes by Reynolds regime (< 100, < 1e5, above): {regimes:?}");
+        // Every regime was visited often.
+        assert!(regimes.iter().all(|&c| c > 500), "{regimes:?}");
     }
 }

@@ -254,7 +254,7 @@ impl LineWorkspace {
             last_attachment_tension_n,
             ..
         } = self;
-        rk.step(p, s, t0, h, |s, y, k1| {
+        let finite = rk.step(p, s, t0, h, |s, y, k1| {
             sample(
                 p,
                 s,
@@ -271,15 +271,7 @@ impl LineWorkspace {
         });
         self.steps += 1;
         self.t_s = t0 + h;
-        // Any NaN or infinity anywhere: an integer OR over the exponent bits (vectorises,
-        // unlike a floating-point sum, whose order must be kept).
-        const EXP: u64 = 0x7ff0_0000_0000_0000;
-        let non_finite = self
-            .rk
-            .y
-            .iter()
-            .fold(0u64, |acc, v| acc | u64::from(v.to_bits() & EXP == EXP));
-        if non_finite != 0 {
+        if !finite {
             self.status = Some(RunStatus::Diverged);
             self.error = Some(format!(
                 "non-finite line state at t = {:.6} s (phase 2, step {})",
