@@ -180,7 +180,7 @@ fn heel_from_the_start_above_the_analytic_traction_ratio() {
 #[ignore]
 fn step_study_over_the_dispersion() {
     let spec = CampaignSpec::builtin().expect("built-in campaign");
-    for dt in [4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
+    for dt in [5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
         let (mut worst, mut worst_id, mut differ) = (0.0f64, 0, Vec::new());
         let mut diverged = Vec::new();
         for id in 0..400u64 {

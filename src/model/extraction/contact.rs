@@ -45,6 +45,20 @@ pub struct ContactKin {
 }
 
 impl ContactKin {
+    /// All zeros: fills the unused slots of a fixed-size array of active contacts.
+    pub const UNUSED: ContactKin = ContactKin {
+        gap_m: 0.0,
+        j: Vector3::new(0.0, 0.0, 0.0),
+        c: 0.0,
+        jt: Vector3::new(0.0, 0.0, 0.0),
+        ct: 0.0,
+        n: V2::new(0.0, 0.0),
+        t: V2::new(0.0, 0.0),
+        r: V2::new(0.0, 0.0),
+        range_m: [0.0; 2],
+        range_rate_mps: [0.0; 2],
+    };
+
     /// Normal velocity g'.
     pub fn normal_velocity(&self, u: &[f64; 3]) -> f64 {
         self.j.dot(&Vector3::from(*u))

@@ -133,10 +133,9 @@ impl Dyn<'_> {
         u: &[f64; 3],
         axes: (V2, V2),
     ) -> [ContactKin; 3] {
-        // Slots past set.len are never read; any candidate's kinematics fills them.
-        let k0 = self.kin_with(set.ids[0], q, u, axes);
-        let mut out = [k0; MAX_ACTIVE];
-        for i in 1..set.len {
+        // Slots past set.len are never read (zeros: cheaper than copying a computed entry).
+        let mut out = [ContactKin::UNUSED; MAX_ACTIVE];
+        for i in 0..set.len {
             out[i] = self.kin_with(set.ids[i], q, u, axes);
         }
         out

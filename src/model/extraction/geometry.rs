@@ -18,9 +18,28 @@ pub fn cross(a: V2, b: V2) -> f64 {
 }
 
 /// Body axes in the bay frame at pitch `theta`: (t_b towards the leading face, n_b up).
+///
+/// While the face lies flat on a segment (most of an extraction) the pitch rate is exactly zero,
+/// so every RK4 stage, event function and recorder sample of a step asks for the same angle: a
+/// one-entry cache per thread (keyed by the angle's bits; the function is pure, so the results
+/// are the same bits either way) saves a sine and cosine each time.
 #[inline]
 pub fn body_axes(theta: f64) -> (V2, V2) {
-    let (s, c) = theta.sin_cos();
+    thread_local! {
+        static LAST: std::cell::Cell<(u64, f64, f64)> = const { std::cell::Cell::new((0, 0.0, 1.0)) };
+    }
+    // The initial entry is theta = +0 (bits 0): sin 0 = 0, cos 0 = 1.
+    let bits = theta.to_bits();
+    let (s, c) = LAST.with(|last| {
+        let (b, s, c) = last.get();
+        if b == bits {
+            (s, c)
+        } else {
+            let (s, c) = theta.sin_cos();
+            last.set((bits, s, c));
+            (s, c)
+        }
+    });
     (V2::new(c, s), V2::new(-s, c))
 }
 
