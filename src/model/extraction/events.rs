@@ -243,38 +243,13 @@ impl Dyn<'_> {
             let sol = self.solve(set, t, y);
             let a = sol.acc;
             derivative = Some([y[3], y[4], y[5], a[0], a[1], a[2]]);
-            let force_margin_n = FORCE_EVENT_REL * self.m.body.mass_kg * self.m.gravity_mps2;
             let axes = body_axes(q[2]);
             for i in 0..nc {
                 let k = self.kin_with(i, &q, &u, axes);
-                match (0..set.len).find(|&a| set.ids[a] == i) {
-                    Some(a) => {
-                        out[4 * i] = sol.lambda_n[a] + force_margin_n;
-                        out[4 * i + 1] = k.range_m[0];
-                        out[4 * i + 2] = k.range_m[1];
-                        let unit = set.unit_of(a);
-                        if set.unit_lead(unit) == a {
-                            out[4 * i + 3] = match set.friction[unit] {
-                                Friction::Slide(sigma) => sigma * k.slip_velocity(&u),
-                                Friction::Stick => {
-                                    let lam: f64 = (0..set.len)
-                                        .filter(|&b| set.unit_of(b) == unit)
-                                        .map(|b| sol.lambda_n[b])
-                                        .sum();
-                                    self.m.static_friction * lam * (1.0 + STICK_REL_TOL)
-                                        - sol.friction_n[unit].abs()
-                                }
-                            };
-                        }
-                    }
-                    None => {
-                        if k.in_range(RANGE_TOL_M) {
-                            out[4 * i] = k.gap_m + GAP_EVENT_M;
-                            if i < 64 {
-                                in_range |= 1 << i;
-                            }
-                        }
-                    }
+                let (v, range) = self.candidate_slots(set, &sol, i, &k, &u);
+                out[4 * i..4 * i + 4].copy_from_slice(&v);
+                if range && i < 64 {
+                    in_range |= 1 << i;
                 }
             }
         }
@@ -285,6 +260,88 @@ impl Dyn<'_> {
             derivative,
             in_range,
         }
+    }
+
+    /// The 4 event slots of candidate `i` (kinematics `k`) under `set` with solution `sol`,
+    /// and whether an inactive candidate is in range (its gap then counts).
+    fn candidate_slots(
+        &self,
+        set: &ActiveSet,
+        sol: &Solution,
+        i: usize,
+        k: &ContactKin,
+        u: &[f64; 3],
+    ) -> ([f64; 4], bool) {
+        let mut out = [1.0; 4];
+        match (0..set.len).find(|&a| set.ids[a] == i) {
+            Some(a) => {
+                let force_margin_n = FORCE_EVENT_REL * self.m.body.mass_kg * self.m.gravity_mps2;
+                out[0] = sol.lambda_n[a] + force_margin_n;
+                out[1] = k.range_m[0];
+                out[2] = k.range_m[1];
+                let unit = set.unit_of(a);
+                if set.unit_lead(unit) == a {
+                    out[3] = match set.friction[unit] {
+                        Friction::Slide(sigma) => sigma * k.slip_velocity(u),
+                        Friction::Stick => {
+                            let lam: f64 = (0..set.len)
+                                .filter(|&b| set.unit_of(b) == unit)
+                                .map(|b| sol.lambda_n[b])
+                                .sum();
+                            self.m.static_friction * lam * (1.0 + STICK_REL_TOL)
+                                - sol.friction_n[unit].abs()
+                        }
+                    };
+                }
+                (out, false)
+            }
+            None => {
+                let range = k.in_range(RANGE_TOL_M);
+                if range {
+                    out[0] = k.gap_m + GAP_EVENT_M;
+                }
+                (out, range)
+            }
+        }
+    }
+
+    /// One event function, `slot` of [`Dyn::events`], alone (the same value): the root finder
+    /// needs only the one it brackets, and an inactive candidate's gap needs neither Kane's
+    /// equations nor the other candidates' kinematics.
+    pub fn event_slot(
+        &self,
+        set: &ActiveSet,
+        cleared: bool,
+        t: f64,
+        y: &State,
+        slot: usize,
+    ) -> f64 {
+        let nc = self.m.candidates.len();
+        let (q, u) = split(y);
+        if slot == clear_slot(nc) {
+            return if set.len == 0 && !cleared {
+                self.corners_aft_of_sill(&q)
+            } else {
+                1.0
+            };
+        }
+        if !self.m.contacts_enabled || cleared {
+            return 1.0;
+        }
+        let i = slot / 4;
+        let active = set.ids[..set.len].contains(&i);
+        let sol = if active {
+            self.solve(set, t, y)
+        } else {
+            Solution {
+                acc: [0.0; 3],
+                lambda_n: [0.0; MAX_ACTIVE],
+                friction_n: [0.0; MAX_ACTIVE],
+                ok: true,
+            }
+        };
+        let k = self.kin_with(i, &q, &u, body_axes(q[2]));
+        self.candidate_slots(set, &sol, i, &k, &u).0[slot % 4]
     }
 
     /// A touch that the step's end points cannot see: an inactive candidate in range at the
@@ -309,7 +366,6 @@ impl Dyn<'_> {
         start: &EventEval,
         end: &EventEval,
         f0: &[f64],
-        buf: &mut [f64],
     ) -> Option<(f64, usize)> {
         // Inactive candidates in range at the start and not at the end (the mask holds the
         // first 64 candidates; any further ones, on floors of over 20 segments, are checked).
@@ -357,7 +413,7 @@ impl Dyn<'_> {
             }
             if f_lo < 0.0 {
                 let slot = 4 * i;
-                let hs = locate(self, set, cleared, t, y, lo, slot, f0[slot], f_lo, buf);
+                let hs = locate(self, set, cleared, t, y, lo, slot, f0[slot], f_lo);
                 if best.is_none_or(|(b, _)| hs < b) {
                     best = Some((hs, slot));
                 }
@@ -786,11 +842,12 @@ pub fn locate(
     slot: usize,
     f0: f64,
     f1: f64,
-    buf: &mut [f64],
 ) -> f64 {
     let (mut a, mut fa) = (0.0, f0.max(f64::MIN_POSITIVE));
     let (mut b, mut fb) = (h, f1);
     let mut side = 0i8;
+    // Every trial step starts from (t, y): its first RK4 stage is the same each time.
+    let k1 = d.derivative(set, t, y);
     for _ in 0..200 {
         if b - a <= EVENT_TIME_TOL_S {
             break;
@@ -800,9 +857,8 @@ pub fn locate(
         if !(s > a && s < b && s.is_finite()) {
             s = 0.5 * (a + b);
         }
-        let ys = d.rk4(set, t, y, s);
-        d.events(set, cleared, t + s, &ys, buf);
-        let fs = buf[slot];
+        let ys = d.rk4_from(set, t, y, s, &k1);
+        let fs = d.event_slot(set, cleared, t + s, &ys, slot);
         if fs < 0.0 {
             b = s;
             fb = fs;

@@ -245,7 +245,6 @@ impl ExtractionModel {
 pub struct ExtractionWorkspace {
     ev_start: Vec<f64>,
     ev_end: Vec<f64>,
-    ev_buf: Vec<f64>,
 }
 
 /// One traced instant of phase 1.
@@ -506,7 +505,7 @@ pub fn simulate(
 ) -> ExtractionOutcome {
     let d = Dyn { m: model, wind };
     let nslots = clear_slot(model.candidates.len()) + 1;
-    for b in [&mut ws.ev_start, &mut ws.ev_end, &mut ws.ev_buf] {
+    for b in [&mut ws.ev_start, &mut ws.ev_end] {
         b.clear();
         b.resize(nslots, 0.0);
     }
@@ -615,8 +614,7 @@ pub fn simulate(
                 // A function already negative at the start (round-off, or drift of a
                 // constraint inside a long step) triggers only if it gets worse.
                 if f1 < 0.0 && (f0 >= 0.0 || f1 < f0 - GAP_TOUCH_M) {
-                    let hs =
-                        events::locate(&d, &set, cleared, t, &y, h, slot, f0, f1, &mut ws.ev_buf);
+                    let hs = events::locate(&d, &set, cleared, t, &y, h, slot, f0, f1);
                     if best.is_none_or(|(b, _)| hs < b) {
                         best = Some((hs, slot));
                     }
@@ -632,7 +630,6 @@ pub fn simulate(
                 &ev_start,
                 &ev_end,
                 &ws.ev_start,
-                &mut ws.ev_buf,
             ) {
                 if best.is_none_or(|(b, _)| hs < b) {
                     best = Some((hs, slot));
