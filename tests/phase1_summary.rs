@@ -89,19 +89,19 @@ fn summary_fields_match_their_definitions_on_the_trace() {
             "K = {k}: clearance {:?} vs sampled {best}",
             out.danger_clearance_m
         );
-        // The located extrema are the continuous ones. Against the same run at a 40x finer
+        // The located extrema are the continuous ones. Against the same run at a 100x finer
         // step: its grid samples, which err by 1/2 f'' (h_f / 2)^2 with f'' <= v^2 / d for a
         // point passing the door edge at speed v and distance d (v <= 40 m/s, d >= 0.3 m:
         // f'' <= 5.4e3 m/s^2; h_f = 5e-4 s: 1.7e-4 m) and f'' = |theta''| <= 50 rad/s^2 for the
         // pitch away from impacts (1.6e-6 rad = 9e-5 deg); and its own located extrema, which
         // differ from the coarse ones by the integration error alone: the step study has every
-        // field within 3.2e-6 of its half step at 0.02 s (RK4: the error at dt is ~16/15 of
-        // that difference), so 0.48 m x 3.4e-6 = 1.6e-6 m and 26 deg x 3.4e-6 = 9e-5 deg; 1e-5 m
-        // and 5e-4 deg leave a factor 5. The coarse grid's own sampling error (240 h^2 m =
-        // 0.1 m at 0.02 s) is what the location removes.
+        // field within 9.1e-5 of its half step at the shipped 0.05 s (RK4: the error at dt is
+        // ~16/15 of that difference, 9.7e-5), so 0.48 m x 9.7e-5 = 4.7e-5 m and 26 deg x 9.7e-5
+        // = 2.5e-3 deg; 1e-4 m and 5e-3 deg leave a factor 2. The coarse grid's own sampling
+        // error (240 h^2 m = 0.6 m at 0.05 s) is what the location removes.
         let (mf, envf) = build(&[
             ("extraction.traction_ratio", k),
-            ("solver.dt_s", m.dt_s / 40.0),
+            ("solver.dt_s", m.dt_s / 100.0),
         ]);
         let (out_f, fine) = run(&mf, &envf, 1);
         let fine_clear = fine
@@ -117,20 +117,20 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         );
         let located = out.danger_clearance_m.unwrap();
         assert!(
-            (located - clear_f).abs() < 1e-5,
+            (located - clear_f).abs() < 1e-4,
             "K = {k}: located clearance {located} vs fine-step located {clear_f}"
         );
         assert!(
-            (out.max_pitch_deg - pitch_f).abs() < 5e-4,
+            (out.max_pitch_deg - pitch_f).abs() < 5e-3,
             "K = {k}: located max pitch {} vs fine-step located {pitch_f}",
             out.max_pitch_deg
         );
         assert!(
-            located <= fine_clear + 1e-5 && fine_clear - located < 1.7e-4 + 1e-5,
+            located <= fine_clear + 1e-4 && fine_clear - located < 1.7e-4 + 1e-4,
             "K = {k}: located clearance {located} vs fine-step samples {fine_clear}"
         );
         assert!(
-            out.max_pitch_deg >= fine_pitch - 5e-4 && out.max_pitch_deg - fine_pitch < 9e-5 + 5e-4,
+            out.max_pitch_deg >= fine_pitch - 5e-3 && out.max_pitch_deg - fine_pitch < 9e-5 + 5e-3,
             "K = {k}: located max pitch {} vs fine-step samples {fine_pitch}",
             out.max_pitch_deg
         );
