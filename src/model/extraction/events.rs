@@ -363,6 +363,7 @@ impl Dyn<'_> {
         y: &State,
         y1: &State,
         h: f64,
+        stage1: &State,
         start: &EventEval,
         end: &EventEval,
         f0: &[f64],
@@ -401,7 +402,8 @@ impl Dyn<'_> {
                 if mid <= lo || mid >= hi {
                     break;
                 }
-                let ym = self.rk4(set, t, y, mid);
+                // `stage1`: the step's first RK4 stage, the same for every trial from (t, y).
+                let ym = self.rk4_from(set, t, y, mid, stage1);
                 let (qm, um) = split(&ym);
                 let k = self.kin(i, &qm, &um);
                 if k.in_range(RANGE_TOL_M) {

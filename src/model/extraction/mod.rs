@@ -627,6 +627,7 @@ pub fn simulate(
                 &y,
                 &y1,
                 h,
+                &k1,
                 &ev_start,
                 &ev_end,
                 &ws.ev_start,
