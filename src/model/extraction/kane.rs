@@ -131,7 +131,111 @@ impl Inertia {
 
 /// Solve Kane's equations of `set` at (q, u). `q_gen` is the generalized applied force
 /// (F_x, F_y, moment about the CG); `kin[i]` the kinematics of active contact i.
+///
+/// A face flat on a segment with two supports (most of an extraction) takes
+/// [`solve_flat_pair`], the same equations written out for that shape; every other set the
+/// general assembly [`solve_general`]. `tests::flat_pair_matches_the_general_assembly` checks
+/// that the two agree to round-off on the flat sets.
 pub fn solve(
+    set: &ActiveSet,
+    kin: &[ContactKin; MAX_ACTIVE],
+    inertia: &Inertia,
+    u: &[f64; 3],
+    q_gen: &Vector3<f64>,
+) -> Solution {
+    if let (Shape::Flat { .. }, 2) = (set.shape, set.len) {
+        return solve_flat_pair(set, kin, inertia, q_gen);
+    }
+    solve_general(set, kin, inertia, u, q_gen)
+}
+
+/// Kane's equations of a face flat on a segment with two supports sharing one friction unit
+/// (led by contact 0). The face slides along t (u = v_s (t, 0), w = 0, so d = 0); the partial
+/// velocities are slide = (t, 0), push = (n, 0), turn = (0, 0, 1), and with f = -mu sigma
+/// (lambda_0 + lambda_1) (sliding) or f unknown (sticking):
+///
+/// ```text
+///   sliding, z = (v_s', lambda_0, lambda_1):     sticking, z = (lambda_0, lambda_1, f):
+///   [ m t.t  c_s0  c_s1 ]                         [ -t.J0  -t.J1  -t.Jt0 ]
+///   [ m n.t  c_p0  c_p1 ] z = (t.Q, n.Q, Q_z)     [ -n.J0  -n.J1  -n.Jt0 ] z = (t.Q, n.Q, Q_z)
+///   [ 0      c_r0  c_r1 ]                         [ -J0_z  -J1_z  -Jt0_z ]
+///   c_wi = -w.J_i + mu sigma w.Jt_0
+/// ```
+///
+/// (w.V over the first two components for slide and push, the third for turn: the general
+/// assembly's rows with their zeros left out), solved by cofactors (Cramer's rule).
+fn solve_flat_pair(
+    set: &ActiveSet,
+    kin: &[ContactKin; MAX_ACTIVE],
+    inertia: &Inertia,
+    q_gen: &Vector3<f64>,
+) -> Solution {
+    let (t, n) = (kin[0].t, kin[0].n);
+    let (j0, j1, jt) = (kin[0].j, kin[1].j, kin[0].jt);
+    let slide = |v: &Vector3<f64>| t.x * v.x + t.y * v.y;
+    let push = |v: &Vector3<f64>| n.x * v.x + n.y * v.y;
+    let m = inertia.mass_kg;
+    let mu = inertia.friction;
+    let b = [slide(q_gen), push(q_gen), q_gen.z];
+    let a = match set.friction[0] {
+        Friction::Slide(sigma) => {
+            let ms = mu * sigma;
+            let (st, pt, rt) = (ms * slide(&jt), ms * push(&jt), ms * jt.z);
+            [
+                [
+                    m * (t.x * t.x + t.y * t.y),
+                    st - slide(&j0),
+                    st - slide(&j1),
+                ],
+                [m * (n.x * t.x + n.y * t.y), pt - push(&j0), pt - push(&j1)],
+                [0.0, rt - j0.z, rt - j1.z],
+            ]
+        }
+        Friction::Stick => [
+            [-slide(&j0), -slide(&j1), -slide(&jt)],
+            [-push(&j0), -push(&j1), -push(&jt)],
+            [-j0.z, -j1.z, -jt.z],
+        ],
+    };
+    // Cramer's rule: z_k = det(A with column k replaced by b) / det(A).
+    let det3 = |c0: [f64; 3], c1: [f64; 3], c2: [f64; 3]| {
+        c0[0] * (c1[1] * c2[2] - c1[2] * c2[1]) - c1[0] * (c0[1] * c2[2] - c0[2] * c2[1])
+            + c2[0] * (c0[1] * c1[2] - c0[2] * c1[1])
+    };
+    let col = |k: usize| [a[0][k], a[1][k], a[2][k]];
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let det = det3(c0, c1, c2);
+    let z = [
+        det3(b, c1, c2) / det,
+        det3(c0, b, c2) / det,
+        det3(c0, c1, b) / det,
+    ];
+    let mut sol = Solution {
+        acc: [0.0; 3],
+        lambda_n: [0.0; MAX_ACTIVE],
+        friction_n: [0.0; MAX_ACTIVE],
+        ok: true,
+    };
+    match set.friction[0] {
+        Friction::Slide(sigma) => {
+            sol.acc = [t.x * z[0], t.y * z[0], 0.0];
+            sol.lambda_n[0] = z[1];
+            sol.lambda_n[1] = z[2];
+            sol.friction_n[0] = -mu * sigma * (z[1] + z[2]);
+        }
+        Friction::Stick => {
+            sol.lambda_n[0] = z[0];
+            sol.lambda_n[1] = z[1];
+            sol.friction_n[0] = z[2];
+        }
+    }
+    sol.ok = det != 0.0 && z.iter().all(|v| v.is_finite());
+    sol
+}
+
+/// [`solve`] for any active set: the partial velocities, the auxiliary directions and d of its
+/// shape, then one 3x3 system in (u_ind', lambda, f_stick).
+pub fn solve_general(
     set: &ActiveSet,
     kin: &[ContactKin; MAX_ACTIVE],
     inertia: &Inertia,
@@ -314,4 +418,131 @@ pub fn solve(
     }
     sol.ok = acc.iter().all(|v| v.is_finite());
     sol
+}
+
+#[cfg(test)]
+mod tests {
+    //! The flat two-support path against the general assembly (a second formulation of the same
+    //! equations) over random flat sets: both friction states, segments at any slope, supports
+    //! anywhere under the face, applied loads of either sign.
+    use super::*;
+    use nalgebra::Matrix3;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn contact(t: V2, n: V2, r: V2) -> ContactKin {
+        ContactKin {
+            gap_m: 0.0,
+            j: Vector3::new(n.x, n.y, r.x * n.y - r.y * n.x),
+            c: 0.0,
+            jt: Vector3::new(t.x, t.y, r.x * t.y - r.y * t.x),
+            ct: 0.0,
+            n,
+            t,
+            r,
+            range_m: [1.0; 2],
+            range_rate_mps: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn flat_pair_matches_the_general_assembly() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut set = ActiveSet::free();
+        set.len = 2;
+        set.ids = [0, 1, 0];
+        set.kinds = [
+            Kind::Corner { corner: 0, seg: 0 },
+            Kind::Corner { corner: 1, seg: 0 },
+            Kind::Corner { corner: 0, seg: 0 },
+        ];
+        set.shape = Shape::Flat { seg: 0 };
+        set.units = 1;
+        for case in 0..2000 {
+            set.friction[0] = match case % 3 {
+                0 => Friction::Stick,
+                1 => Friction::Slide(1.0),
+                _ => Friction::Slide(-1.0),
+            };
+            let phi: f64 = rng.random_range(-0.3..0.3);
+            let (t, n) = (
+                V2::new(phi.cos(), phi.sin()),
+                V2::new(-phi.sin(), phi.cos()),
+            );
+            let (h, l) = (rng.random_range(0.5..2.5), rng.random_range(1.0..6.0));
+            let xc = rng.random_range(0.2..0.8) * l;
+            let r0 = t * (-xc) + n * (-0.5 * h);
+            let r1 = t * (rng.random_range(0.1..1.0) * (l - xc)) + n * (-0.5 * h);
+            let kin = [contact(t, n, r0), contact(t, n, r1), contact(t, n, r0)];
+            let m = rng.random_range(500.0..20000.0);
+            let inertia = Inertia {
+                mass_kg: m,
+                inertia_kgm2: m * (l * l + h * h) / 12.0,
+                friction: rng.random_range(0.0..0.6),
+            };
+            let g = 9.80665 * m;
+            let q = Vector3::new(
+                rng.random_range(-2.0..2.0) * g,
+                rng.random_range(-2.0..0.5) * g,
+                rng.random_range(-3.0..3.0) * g,
+            );
+            let u = [rng.random_range(-10.0..10.0), 0.0, 0.0];
+            let fast = solve_flat_pair(&set, &kin, &inertia, &q);
+            let general = solve_general(&set, &kin, &inertia, &u, &q);
+            assert!(fast.ok && general.ok, "case {case}");
+            // Both solve one 3x3 system in double precision: they may differ by ~eps times
+            // its condition number (estimated as |A|_F |A^-1|_F of the system the general
+            // path assembles, rebuilt here from its definition) times the solution's size;
+            // 64 times that. A wrong entry would differ by O(1) of the forces.
+            let sl = Vector3::new(t.x, t.y, 0.0);
+            let cols = [sl, Vector3::new(n.x, n.y, 0.0), Vector3::new(0.0, 0.0, 1.0)];
+            let mdiag = inertia.m();
+            let mut a = Matrix3::zeros();
+            for (row, w) in cols.iter().enumerate() {
+                match set.friction[0] {
+                    Friction::Slide(s) => {
+                        a[(row, 0)] = w.component_mul(&mdiag).dot(&sl);
+                        for i in 0..2 {
+                            a[(row, 1 + i)] =
+                                -w.dot(&kin[i].j) + inertia.friction * s * w.dot(&kin[0].jt);
+                        }
+                    }
+                    Friction::Stick => {
+                        for i in 0..2 {
+                            a[(row, i)] = -w.dot(&kin[i].j);
+                        }
+                        a[(row, 2)] = -w.dot(&kin[0].jt);
+                    }
+                }
+            }
+            let kappa = a.norm() * a.try_inverse().unwrap().norm();
+            let scale = fast
+                .lambda_n
+                .iter()
+                .chain(&fast.friction_n)
+                .fold(0.0f64, |s, v| s.max(v.abs()));
+            let tol_force = 64.0 * f64::EPSILON * kappa * scale;
+            let tol_acc = tol_force / m;
+            for k in 0..3 {
+                assert!(
+                    (fast.acc[k] - general.acc[k]).abs() <= tol_acc,
+                    "case {case}: acc {:?} vs {:?}",
+                    fast.acc,
+                    general.acc
+                );
+                assert!(
+                    (fast.lambda_n[k] - general.lambda_n[k]).abs() <= tol_force,
+                    "case {case}: lambda {:?} vs {:?}",
+                    fast.lambda_n,
+                    general.lambda_n
+                );
+                assert!(
+                    (fast.friction_n[k] - general.friction_n[k]).abs() <= tol_force,
+                    "case {case}: friction {:?} vs {:?}",
+                    fast.friction_n,
+                    general.friction_n
+                );
+            }
+        }
+    }
 }
