@@ -366,7 +366,13 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     let wind_x = &mut s.wind_x[..n];
     if let Some(w) = &p.wind {
         let random = w.random_x(p.wind_t0 + t);
-        for i in 0..n {
+        // The payload and the deployed nodes, then the bag and the pilot: stowed nodes ride in
+        // the bag and feel no air (their slots are never read), and the gust's cosine per node
+        // is most of a windy run.
+        for i in 0..=nd {
+            wind_x[i] = w.velocity_x_given_random(py[i], random);
+        }
+        for i in [bag, pilot] {
             wind_x[i] = w.velocity_x_given_random(py[i], random);
         }
     }
