@@ -56,7 +56,12 @@ fn generic_and_simd_kernels_give_bit_identical_runs() {
 #[ignore]
 fn line_step_workload() {
     let mut ws = airdrop_mc::bench::deployed_chain(50);
-    for _ in 0..2000 {
+    // LINE_STEPS: how many steps (default 2000); two counts differ by the steps alone.
+    let steps: usize = std::env::var("LINE_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2000);
+    for _ in 0..steps {
         std::hint::black_box(ws.step(None));
     }
     println!("{} nodes", ws.node_count());
