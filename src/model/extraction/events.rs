@@ -152,9 +152,7 @@ impl Dyn<'_> {
                 .component_div(&self.m.inertia().m());
             return Solution {
                 acc: [a.x, a.y, a.z],
-                lambda_n: [0.0; MAX_ACTIVE],
-                friction_n: [0.0; MAX_ACTIVE],
-                ok: true,
+                ..Solution::NONE
             };
         }
         let kin = self.active_kin_with(set, &q, &u, axes);
@@ -333,12 +331,7 @@ impl Dyn<'_> {
         let sol = if active {
             self.solve(set, t, y)
         } else {
-            Solution {
-                acc: [0.0; 3],
-                lambda_n: [0.0; MAX_ACTIVE],
-                friction_n: [0.0; MAX_ACTIVE],
-                ok: true,
-            }
+            Solution::NONE
         };
         let k = self.kin_with(i, &q, &u, body_axes(q[2]));
         self.candidate_slots(set, &sol, i, &k, &u).0[slot % 4]

@@ -115,6 +115,16 @@ pub struct Solution {
     pub ok: bool,
 }
 
+impl Solution {
+    /// No acceleration and no contact force, solvable: the start every solver fills in.
+    pub const NONE: Solution = Solution {
+        acc: [0.0; 3],
+        lambda_n: [0.0; MAX_ACTIVE],
+        friction_n: [0.0; MAX_ACTIVE],
+        ok: true,
+    };
+}
+
 /// Mass properties and friction for the solvers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia {
@@ -210,12 +220,7 @@ fn solve_flat_pair(
         det3(c0, b, c2) / det,
         det3(c0, c1, b) / det,
     ];
-    let mut sol = Solution {
-        acc: [0.0; 3],
-        lambda_n: [0.0; MAX_ACTIVE],
-        friction_n: [0.0; MAX_ACTIVE],
-        ok: true,
-    };
+    let mut sol = Solution::NONE;
     match set.friction[0] {
         Friction::Slide(sigma) => {
             sol.acc = [t.x * z[0], t.y * z[0], 0.0];
@@ -243,12 +248,7 @@ pub fn solve_general(
     q_gen: &Vector3<f64>,
 ) -> Solution {
     let mdiag = inertia.m();
-    let mut sol = Solution {
-        acc: [0.0; 3],
-        lambda_n: [0.0; MAX_ACTIVE],
-        friction_n: [0.0; MAX_ACTIVE],
-        ok: true,
-    };
+    let mut sol = Solution::NONE;
     if set.len == 0 {
         let a = q_gen.component_div(&mdiag);
         sol.acc = [a.x, a.y, a.z];
