@@ -269,6 +269,102 @@ fn node_force_exact(
     )
 }
 
+/// Tension vectors of segments k = 1..len between nodes k-1 and k (index 0 untouched), and
+/// each segment's length and tension. A function of its own so that its slices are parameters:
+/// Rust marks `&mut` parameters as aliasing nothing, which spares the vectoriser its run-time
+/// overlap checks between every output and every input (hundreds of instructions per call
+/// when the loop was written inline on slices of the structs' fields).
+#[inline(always)]
+fn segment_pass(
+    [px, py, vx, vy]: [&[f64]; 4],
+    [l0s, il0s, eas, bs]: [&[f64]; 4],
+    seg_len: &mut [f64],
+    tension: &mut [f64],
+    gxs: &mut [f64],
+    gys: &mut [f64],
+) {
+    let n = px.len();
+    let (py, vx, vy) = (&py[..n], &vx[..n], &vy[..n]);
+    let (l0s, il0s, eas, bs) = (&l0s[..n], &il0s[..n], &eas[..n], &bs[..n]);
+    let (seg_len, tension, gxs, gys) = (
+        &mut seg_len[..n],
+        &mut tension[..n],
+        &mut gxs[..n],
+        &mut gys[..n],
+    );
+    for k in 1..n {
+        let dx = px[k] - px[k - 1];
+        let dyy = py[k] - py[k - 1];
+        let l = (dx * dx + dyy * dyy).sqrt();
+        seg_len[k] = l;
+        let dot = dx * (vx[k] - vx[k - 1]) + dyy * (vy[k] - vy[k - 1]);
+        let inv_l = if l > 0.0 { 1.0 / l } else { 0.0 };
+        // Tension-only: max(0, EA eps + B eps') while l > l0, else 0 (no push, no damping).
+        let eps = (l - l0s[k]) * il0s[k];
+        let t = (eas[k] * eps + bs[k] * dot * il0s[k] * inv_l).max(0.0);
+        let tn = if l > l0s[k] { t } else { 0.0 };
+        tension[k] = tn;
+        let g = tn * inv_l;
+        gxs[k] = g * dx;
+        gys[k] = g * dyy;
+    }
+}
+
+/// The constants of one material run of the node pass.
+#[derive(Clone, Copy)]
+struct NodeRun {
+    /// 1/2 rho d of the material.
+    hrd: f64,
+    /// d / nu (Reynolds number per m/s; 0 for constant coefficients).
+    k: f64,
+    /// C_N above and below the critical Reynolds number, and C_T.
+    cn_hi: f64,
+    cn_lo: f64,
+    ct: f64,
+    g: f64,
+}
+
+/// Accelerations of the nodes j = 0..len of one material run taken as interior nodes with the
+/// material's constant regimes (`pos` holds the run's nodes and one neighbour on each side,
+/// `seg_len` and `seg_g` the segments from the left neighbour's on). Returns non-zero if a node
+/// is in a Webster power-law regime (the caller redoes those exactly). A function of its own
+/// for the same reason as [`segment_pass`]: parameters carry the no-alias facts.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn node_pass(
+    c: NodeRun,
+    [pxs, pys]: [&[f64]; 2],
+    [vxs, vys, wxs]: [&[f64]; 3],
+    sls: &[f64],
+    [gxs, gys]: [&[f64]; 2],
+    ims: &[f64],
+    fxs: &mut [f64],
+    fys: &mut [f64],
+) -> u64 {
+    let len = ims.len();
+    let (pxs, pys) = (&pxs[..len + 2], &pys[..len + 2]);
+    let (vxs, vys, wxs) = (&vxs[..len], &vys[..len], &wxs[..len]);
+    let (sls, gxs, gys) = (&sls[..len + 1], &gxs[..len + 1], &gys[..len + 1]);
+    let (fxs, fys) = (&mut fxs[..len], &mut fys[..len]);
+    let mut power_law = 0u64;
+    for j in 0..len {
+        let tx = pxs[j + 2] - pxs[j];
+        let ty = pys[j + 2] - pys[j];
+        let (ux, uy) = (wxs[j] - vxs[j], -vys[j]);
+        let sp = split(tx, ty, ux, uy);
+        let f = c.hrd * (0.5 * sls[j] + 0.5 * sls[j + 1]);
+        let (rn, rt) = (c.k * sp.vn, c.k * sp.vt);
+        let cn = if rn > RN_CRITICAL { c.cn_hi } else { c.cn_lo };
+        power_law |= u64::from(rn <= RN_POWER_LAW_MAX) | u64::from(rt <= RT_POWER_LAW_MAX);
+        let (an, at) = (cn * f * sp.vn, c.ct * f * sp.vt);
+        let fxj = gxs[j + 1] - gxs[j] + an * sp.nx + at * sp.ax;
+        let fyj = gys[j + 1] - gys[j] + an * sp.ny + at * sp.ay;
+        fxs[j] = fxj * ims[j];
+        fys[j] = fyj * ims[j] - c.g;
+    }
+    power_law
+}
+
 /// Tension of a tension-only spring-damper of rest length `l0` (1/l0 = `inv_l0`), current
 /// length `l`, separation rate `dot` = (r_j - r_i).(v_j - v_i): max(0, EA eps + B eps') while
 /// l > l0, zero (no push, no damping) while slack.
@@ -381,33 +477,21 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     // Deployed segments k = 1..=nd between nodes k-1 and k: tension vectors first (no
     // loop-carried dependency), node sums afterwards.
     {
-        let seg_len = &mut s.seg_len[..=nd];
-        let tension = &mut s.tension[..=nd];
+        segment_pass(
+            [&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]],
+            [
+                &p.seg_l0[..=nd],
+                &p.seg_inv_l0[..=nd],
+                &p.seg_ea[..=nd],
+                &p.seg_b[..=nd],
+            ],
+            &mut s.seg_len[..=nd],
+            &mut s.tension[..=nd],
+            &mut s.seg_gx[..=nd],
+            &mut s.seg_gy[..=nd],
+        );
         let gxs = &mut s.seg_gx[..nd + 2];
         let gys = &mut s.seg_gy[..nd + 2];
-        let l0s = &p.seg_l0[..=nd];
-        let il0s = &p.seg_inv_l0[..=nd];
-        let eas = &p.seg_ea[..=nd];
-        let bs = &p.seg_b[..=nd];
-        let (px1, py1, vx1, vy1) = (&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]);
-        // A half-open range (an inclusive one defeats LLVM's vectoriser).
-        #[allow(clippy::range_plus_one)]
-        for k in 1..nd + 1 {
-            let dx = px1[k] - px1[k - 1];
-            let dyy = py1[k] - py1[k - 1];
-            let l = (dx * dx + dyy * dyy).sqrt();
-            seg_len[k] = l;
-            let dot = dx * (vx1[k] - vx1[k - 1]) + dyy * (vy1[k] - vy1[k - 1]);
-            let inv_l = if l > 0.0 { 1.0 / l } else { 0.0 };
-            // Tension-only: max(0, EA eps + B eps') while l > l0, else 0 (no push, no damping).
-            let eps = (l - l0s[k]) * il0s[k];
-            let t = (eas[k] * eps + bs[k] * dot * il0s[k] * inv_l).max(0.0);
-            let tn = if l > l0s[k] { t } else { 0.0 };
-            tension[k] = tn;
-            let g = tn * inv_l;
-            gxs[k] = g * dx;
-            gys[k] = g * dyy;
-        }
         // No segment beyond the last deployed node (the pull-out link is added below).
         gxs[0] = 0.0;
         gys[0] = 0.0;
@@ -445,31 +529,23 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
                     (false, 0.0, normal, normal, tangential)
                 }
             };
-            // Slices of exactly the run's extent (plus the neighbours it reads), so that the
-            // loop carries no bounds checks and vectorises.
-            let len = last + 1 - first;
-            let (pxs, pys) = (&px[first - 1..last + 2], &py[first - 1..last + 2]);
-            let (vxs, vys, wxs) = (&vx[first..=last], &vy[first..=last], &wind_x[first..=last]);
-            let sls = &s.seg_len[first..last + 2];
-            let (gxs, gys) = (&s.seg_gx[first..last + 2], &s.seg_gy[first..last + 2]);
-            let (fxs, fys) = (&mut fx[first..=last], &mut fy[first..=last]);
-            let ims = &p.inv_mass[first..=last];
-            let mut power_law = 0u64;
-            for j in 0..len {
-                let tx = pxs[j + 2] - pxs[j];
-                let ty = pys[j + 2] - pys[j];
-                let (ux, uy) = (wxs[j] - vxs[j], -vys[j]);
-                let sp = split(tx, ty, ux, uy);
-                let f = hrd * (0.5 * sls[j] + 0.5 * sls[j + 1]);
-                let (rn, rt) = (k * sp.vn, k * sp.vt);
-                let cn = if rn > RN_CRITICAL { cn_hi } else { cn_lo };
-                power_law |= u64::from(rn <= RN_POWER_LAW_MAX) | u64::from(rt <= RT_POWER_LAW_MAX);
-                let (an, at) = (cn * f * sp.vn, ct * f * sp.vt);
-                let fxj = gxs[j + 1] - gxs[j] + an * sp.nx + at * sp.ax;
-                let fyj = gys[j + 1] - gys[j] + an * sp.ny + at * sp.ay;
-                fxs[j] = fxj * ims[j];
-                fys[j] = fyj * ims[j] - g;
-            }
+            let power_law = node_pass(
+                NodeRun {
+                    hrd,
+                    k,
+                    cn_hi,
+                    cn_lo,
+                    ct,
+                    g,
+                },
+                [&px[first - 1..last + 2], &py[first - 1..last + 2]],
+                [&vx[first..=last], &vy[first..=last], &wind_x[first..=last]],
+                &s.seg_len[first..last + 2],
+                [&s.seg_gx[first..last + 2], &s.seg_gy[first..last + 2]],
+                &p.inv_mass[first..=last],
+                &mut fx[first..=last],
+                &mut fy[first..=last],
+            );
             if webster && power_law != 0 {
                 for i in first..=last {
                     let (tx, ty) = (px[i + 1] - px[i - 1], py[i + 1] - py[i - 1]);
