@@ -857,8 +857,15 @@ fn execute(
         });
 
         pool.install(|| {
-            (0..shard_total)
+            // One run per rayon job: a run is milliseconds, far above a job's cost, and rayon
+            // cannot split a leaf once a worker has started it. With its default adaptive
+            // splitting the last leaves held tens of runs, and one core idled for 0.1-0.2 s at
+            // the end of every campaign while the other finished its leaf.
+            // (A usize range: rayon indexes, and so splits on demand, only ranges of usize.)
+            (0..usize::try_from(shard_total).expect("a shard's run count fits in usize"))
                 .into_par_iter()
+                .with_max_len(1)
+                .map(|j| j as u64)
                 .filter(|j| !done.contains_index(*j))
                 .for_each_with(tx, |tx, j| {
                     if abort.load(Ordering::Relaxed) {
