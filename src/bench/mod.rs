@@ -317,6 +317,10 @@ pub struct BenchReport {
     /// Process CPU seconds of the same campaigns (all threads).
     pub campaign_1thread_cpu_s: f64,
     pub campaign_all_cpu_s: f64,
+    /// Of the fastest all-thread campaign: its process CPU seconds over wall seconds times the
+    /// threads, the share of the cores' time the process kept busy (what the runner controls;
+    /// speedup = threads x work ratio x utilization, the work ratio being the host's part).
+    pub campaign_all_utilization: f64,
     /// Per-row cost of writing Parquet parts over the per-run cost of a campaign run (one
     /// thread of CPU each).
     pub writer_over_run: f64,
@@ -388,6 +392,7 @@ impl BenchReport {
             "campaign_runs_per_s_all": self.campaign_runs as f64 / self.campaign_all_s,
             "parallel_speedup": self.parallel_speedup(),
             "parallel_work_ratio": self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
+            "parallel_utilization": self.campaign_all_utilization,
             "writer_over_run": self.writer_over_run,
             "overhead_over_run": self.overhead_over_run,
             "normalised": Value::Object(norm),
@@ -440,12 +445,15 @@ impl BenchReport {
             self.parallel_speedup()
         ));
         o.push_str(&format!(
-            "  CPU seconds: {:.2} on 1 thread, {:.2} on {} (work ratio {:.3}; 1 = no parallel \
-             overhead, the wall speedup then depends on free cores)\n",
+            "  CPU seconds: {:.2} on 1 thread, {:.2} on {} (work ratio {:.3}: CPU per run alone \
+             over CPU per run with every core busy, the host's part); utilization {:.3} of the \
+             {} cores' time (the runner's part)\n",
             self.campaign_1thread_cpu_s,
             self.campaign_all_cpu_s,
             self.threads,
-            self.campaign_1thread_cpu_s / self.campaign_all_cpu_s
+            self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
+            self.campaign_all_utilization,
+            self.threads,
         ));
         o.push_str(&format!(
             "Parquet writing per row: {:.2} % of a run; everything but the physics (sampling, \
@@ -481,11 +489,15 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     // full ones run tens of seconds each on a machine whose other tenants come and go).
     let (mut one, mut all) = (f64::MAX, f64::MAX);
     let (mut one_cpu, mut all_cpu) = (f64::MAX, f64::MAX);
+    let mut utilization = f64::NAN;
     for _ in 0..e.repeats(3, 3) {
         let (w, c) = campaign_times(campaign_runs, 1, &Physics)?;
         one = one.min(w);
         one_cpu = one_cpu.min(c);
         let (w, c) = campaign_times(campaign_runs, threads, &Physics)?;
+        if w < all {
+            utilization = c / (w * threads as f64);
+        }
         all = all.min(w);
         all_cpu = all_cpu.min(c);
     }
@@ -515,6 +527,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         campaign_all_s: all,
         campaign_1thread_cpu_s: one_cpu,
         campaign_all_cpu_s: all_cpu,
+        campaign_all_utilization: utilization,
         writer_over_run,
         overhead_over_run,
     })
@@ -597,6 +610,7 @@ mod tests {
             campaign_all_s: 5.0 * run_s,
             campaign_1thread_cpu_s: 10.0 * run_s,
             campaign_all_cpu_s: 10.0 * run_s,
+            campaign_all_utilization: 1.0,
             writer_over_run: 0.001,
             overhead_over_run: 0.002,
         }
