@@ -100,7 +100,9 @@ pub fn kinematics(
 }
 
 /// [`kinematics`] with the body axes at q[2] given (`body_axes(q[2])`): the candidates of one
-/// state share one sine and cosine.
+/// state share one sine and cosine. Inlined: the result (21 doubles) is then built where the
+/// caller stores it instead of being returned through memory and copied.
+#[inline(always)]
 pub fn kinematics_with_axes(
     kind: Kind,
     floor: &Floor,

@@ -111,6 +111,7 @@ impl Dyn<'_> {
     }
 
     /// [`Dyn::kin`] with the body axes at q[2] given.
+    #[inline(always)]
     pub fn kin_with(&self, cand: usize, q: &[f64; 3], u: &[f64; 3], axes: (V2, V2)) -> ContactKin {
         kinematics_with_axes(
             self.m.candidates[cand],
@@ -134,11 +135,14 @@ impl Dyn<'_> {
         axes: (V2, V2),
     ) -> [ContactKin; 3] {
         // Slots past set.len are never read (zeros: cheaper than copying a computed entry).
-        let mut out = [ContactKin::UNUSED; MAX_ACTIVE];
-        for i in 0..set.len {
-            out[i] = self.kin_with(set.ids[i], q, u, axes);
-        }
-        out
+        // Each slot is written once, in place (no zero fill then copy over it).
+        std::array::from_fn(|i| {
+            if i < set.len {
+                self.kin_with(set.ids[i], q, u, axes)
+            } else {
+                ContactKin::UNUSED
+            }
+        })
     }
 
     /// Kane's equations of `set` at (t, y).
