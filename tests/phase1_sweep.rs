@@ -132,7 +132,9 @@ fn shipped_step_is_within_one_percent_of_half_the_step() {
 /// difference of the summary between dt and dt/2 over the sweep's table of K.
 #[test]
 fn step_study_table() {
-    for dt in [5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
+    for dt in [
+        2e-1, 1.5e-1, 1e-1, 7.5e-2, 5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3,
+    ] {
         let mut worst: f64 = 0.0;
         let mut worst_k = 0.0;
         let mut mismatch = Vec::new();
@@ -180,7 +182,9 @@ fn heel_from_the_start_above_the_analytic_traction_ratio() {
 #[ignore]
 fn step_study_over_the_dispersion() {
     let spec = CampaignSpec::builtin().expect("built-in campaign");
-    for dt in [5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3] {
+    for dt in [
+        2e-1, 1.5e-1, 1e-1, 7.5e-2, 5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3,
+    ] {
         let (mut worst, mut worst_id, mut differ) = (0.0f64, 0, Vec::new());
         let mut diverged = Vec::new();
         for id in 0..400u64 {
