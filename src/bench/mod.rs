@@ -168,26 +168,35 @@ pub fn scenario_cost(name: &'static str, s: &Scenario, e: Effort) -> ScenarioCos
     let mut ws = Workspace::default();
     // Warm the workspace buffers (the first run sizes them).
     std::hint::black_box(run::run(&model, 0, &mut ws, None));
-    let all = min_time(passes, || {
-        for seed in 0..seeds {
-            std::hint::black_box(run::run(&model, seed, &mut ws, None));
-        }
-    });
-    let phase1_s = model.extraction.as_ref().map(|ex| {
-        let t = min_time(passes, || {
+    // The whole runs and phase 1 alone alternate pass by pass, so that both minima come from
+    // the same stretches of the host's speed (phase 2's vector code and phase 1's scalar code
+    // do not slow alike when another tenant shares the core).
+    let (mut all, mut phase1) = (Duration::MAX, Duration::MAX);
+    for _ in 0..passes {
+        all = all.min(min_time(1, || {
             for seed in 0..seeds {
-                let wind = model.env.wind_field(seed);
-                std::hint::black_box(extraction::simulate(
-                    ex,
-                    &model.env,
-                    &wind,
-                    &mut ws.extraction,
-                    None,
-                ));
+                std::hint::black_box(run::run(&model, seed, &mut ws, None));
             }
-        });
-        t.as_secs_f64() / seeds as f64
-    });
+        }));
+        if let Some(ex) = model.extraction.as_ref() {
+            phase1 = phase1.min(min_time(1, || {
+                for seed in 0..seeds {
+                    let wind = model.env.wind_field(seed);
+                    std::hint::black_box(extraction::simulate(
+                        ex,
+                        &model.env,
+                        &wind,
+                        &mut ws.extraction,
+                        None,
+                    ));
+                }
+            }));
+        }
+    }
+    let phase1_s = model
+        .extraction
+        .as_ref()
+        .map(|_| phase1.as_secs_f64() / seeds as f64);
     ScenarioCost {
         name,
         run_s: all.as_secs_f64() / seeds as f64,
