@@ -230,9 +230,11 @@ fn split(tx: f64, ty: f64, ux: f64, uy: f64) -> Split {
 /// Force on line/canopy node `i` (1..=nd) from its segments and its drag, in full generality:
 /// the one-sided tangent at the last deployed node, both materials' halves at the node where
 /// line and canopy meet (`nl`), and the drag model's every regime. The vectorised node pass
-/// computes the same expression for the common case; this is its exact fallback.
+/// computes the same expression for the common case; this is its exact fallback. Inlined at its
+/// three call sites (it runs twice per derivative): the call's spills and reloads were a fifth
+/// of its cost.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn node_force_exact(
     p: &ChainParams,
     s: &Scratch,
