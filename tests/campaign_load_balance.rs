@@ -1,8 +1,8 @@
 //! Regression test `campaign_tail_leaves_no_core_idle`: with rayon's default adaptive
 //! splitting, the runner's jobs held tens of runs each near the end; a job cannot be split once
-//! a worker has started it, so one core idled while the other finished its job (0.4-6 % of the
-//! cores' time idle over 2,000-run campaigns of the physics, 0.1-0.2 s each). One run per job
-//! fixed it (0.2-0.3 % idle, the start and the closing scan).
+//! a worker has started it, so one core idled while the other finished its job (0.4-5.6 % of
+//! the cores' time idle over six 2,000-run campaigns of the physics, up to 1.25 s of a core).
+//! One run per job fixed it (0.2-0.3 % idle: the start and the closing scan).
 
 mod campaign_common;
 
@@ -44,10 +44,12 @@ impl Engine for Sleepy {
     }
 }
 
-#[test]
-fn campaign_tail_leaves_no_core_idle() {
-    let spec = spec(&heavy_spec_text("balance", 1000, "random", 256));
-    let dir = fresh_dir("balance");
+/// One 1,000-run campaign on 2 threads: (gap between the two workers' last finishes, longest
+/// run), in seconds.
+fn tail_gap_s(round: usize) -> (f64, f64) {
+    let name = format!("balance-{round}");
+    let spec = spec(&heavy_spec_text(&name, 1000, "random", 256));
+    let dir = fresh_dir(&name);
     let mut o = Options::new(&dir);
     o.threads = Some(2);
     let e = Sleepy {
@@ -61,17 +63,26 @@ fn campaign_tail_leaves_no_core_idle() {
         finish.values().min().unwrap(),
         finish.values().max().unwrap(),
     );
-    let gap = (*last - *first).as_secs_f64();
     let longest = e.longest_ns.load(Ordering::Relaxed) as f64 * 1e-9;
+    ((*last - *first).as_secs_f64(), longest)
+}
+
+#[test]
+fn campaign_tail_leaves_no_core_idle() {
     // With one run per job, a worker that finds nothing left to take leaves the other at most
     // one run from its end: the gap between the workers' last finishes is at most the longest
-    // run. Twice that allows for the waking of a sleeping thread on a loaded machine; the old
-    // splitting left gaps of many runs.
-    assert!(
-        gap <= 2.0 * longest,
-        "one worker finished {:.1} ms before the other (longest run {:.1} ms): a core idled at \
-         the end while the other finished a job of several runs",
-        gap * 1e3,
-        longest * 1e3
-    );
+    // run. Twice that allows for the waking of a sleeping thread on a loaded machine (the new
+    // runner stayed under 0.54 of the bound in 40 tries, with up to 4 CPU hogs on 2 cores).
+    // Three campaigns, every one within the bound: the old splitting passed a single campaign
+    // now and then (3 of 28 tries) and left gaps of many runs otherwise.
+    for round in 0..3 {
+        let (gap, longest) = tail_gap_s(round);
+        assert!(
+            gap <= 2.0 * longest,
+            "campaign {round}: one worker finished {:.1} ms before the other (longest run \
+             {:.1} ms): a core idled at the end while the other finished a job of several runs",
+            gap * 1e3,
+            longest * 1e3
+        );
+    }
 }
