@@ -328,7 +328,8 @@ pub struct BenchReport {
     pub campaign_all_cpu_s: f64,
     /// Of the fastest all-thread campaign: its process CPU seconds over wall seconds times the
     /// threads, the share of the cores' time the process kept busy (what the runner controls;
-    /// speedup = threads x work ratio x utilization, the work ratio being the host's part).
+    /// speedup ~ threads x work ratio x utilization, the work ratio being the host's part; the
+    /// quick form's 48-run campaigns are too short for either to be more than host noise).
     pub campaign_all_utilization: f64,
     /// Per-row cost of writing Parquet parts over the per-run cost of a campaign run (one
     /// thread of CPU each).

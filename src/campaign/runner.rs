@@ -861,7 +861,8 @@ fn execute(
             // cannot split a leaf once a worker has started it. With its default adaptive
             // splitting the last leaves held tens of runs, and one core idled for 0.1-0.2 s at
             // the end of every campaign while the other finished its leaf.
-            // (A usize range: rayon indexes, and so splits on demand, only ranges of usize.)
+            // (A usize range: rayon does not index ranges of u64, and `with_max_len` needs an
+            // indexed iterator.)
             (0..usize::try_from(shard_total).expect("a shard's run count fits in usize"))
                 .into_par_iter()
                 .with_max_len(1)
