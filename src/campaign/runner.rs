@@ -859,8 +859,8 @@ fn execute(
         pool.install(|| {
             // One run per rayon job: a run is milliseconds, far above a job's cost, and rayon
             // cannot split a leaf once a worker has started it. With its default adaptive
-            // splitting the last leaves held tens of runs, and one core idled for 0.1-0.2 s at
-            // the end of every campaign while the other finished its leaf.
+            // splitting the last leaves held tens of runs, and one core idled at the end of
+            // every campaign (up to 1.25 s in 2,000 runs) while the other finished its leaf.
             // (A usize range: rayon does not index ranges of u64, and `with_max_len` needs an
             // indexed iterator.)
             (0..usize::try_from(shard_total).expect("a shard's run count fits in usize"))
