@@ -273,10 +273,9 @@ fn node_force_exact(
 
 /// Tension vectors of segments k = 1..n-1 between nodes k-1 and k (n = `px.len()`; index 0
 /// untouched), and each segment's length and tension. A function of its own so that its slices
-/// are parameters:
-/// Rust marks `&mut` parameters as aliasing nothing, which spares the vectoriser its run-time
-/// overlap checks between every output and every input (hundreds of instructions per call
-/// when the loop was written inline on slices of the structs' fields).
+/// are parameters: Rust marks `&mut` parameters as aliasing nothing, which spares the vectoriser
+/// its run-time overlap checks between every output and every input (hundreds of instructions
+/// per call when the loop was written inline on slices of the structs' fields).
 #[inline(always)]
 fn segment_pass(
     [px, py, vx, vy]: [&[f64]; 4],
