@@ -172,3 +172,11 @@ fn unknown_subcommand_or_flag_is_usage_error() {
     let o = airdrop(&["simulate", "--no-such-flag"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn bench_with_no_quartets_is_refused() {
+    refused(
+        &["bench", "--quick", "--quartets", "0"],
+        &["--quartets", "0", "at least 1"],
+    );
+}

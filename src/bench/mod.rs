@@ -23,6 +23,8 @@ use crate::summary::Summary;
 #[derive(Clone, Copy, Debug)]
 pub struct Effort {
     pub quick: bool,
+    /// ABBA quartets of campaigns behind the parallel speedup (None: 1 quick, 3 full).
+    pub quartets: Option<usize>,
 }
 
 impl Effort {
@@ -32,6 +34,19 @@ impl Effort {
         } else {
             full
         }
+    }
+    /// The campaign size of the parallel measurement: 2,000 runs as issue #5 asks (quick: 48,
+    /// a quarter of a second: host noise, kept only so that the CI form exercises the path).
+    pub fn parallel_campaign_runs(self) -> u64 {
+        if self.quick {
+            48
+        } else {
+            2000
+        }
+    }
+    /// ABBA quartets behind the parallel speedup.
+    pub fn parallel_quartets(self) -> usize {
+        self.quartets.unwrap_or(self.repeats(1, 3))
     }
 }
 
@@ -307,6 +322,172 @@ pub fn peak_rss_kb() -> Option<u64> {
     l.split_whitespace().nth(1)?.parse().ok()
 }
 
+/// One ABBA quartet of campaigns: 1 thread, all threads, all threads, 1 thread, back to back.
+/// The host's speed drifts by up to 1.4x within a minute (docs/performance.md); in this order a
+/// drift that is linear over the quartet slows both kinds alike, so their ratio keeps it out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quartet {
+    /// Wall seconds of the two 1-thread campaigns and of the two all-thread ones.
+    pub one_s: [f64; 2],
+    pub all_s: [f64; 2],
+    /// Process CPU seconds of the same campaigns.
+    pub one_cpu_s: [f64; 2],
+    pub all_cpu_s: [f64; 2],
+}
+
+impl Quartet {
+    /// 1-thread wall time over all-thread wall time, both summed over the quartet.
+    pub fn speedup(&self) -> f64 {
+        (self.one_s[0] + self.one_s[1]) / (self.all_s[0] + self.all_s[1])
+    }
+    /// CPU per run alone over CPU per run with every core busy (below 1: runs cost more while
+    /// both cores were busy; the host's part of the speedup).
+    pub fn work_ratio(&self) -> f64 {
+        (self.one_cpu_s[0] + self.one_cpu_s[1]) / (self.all_cpu_s[0] + self.all_cpu_s[1])
+    }
+    /// The all-thread campaigns' CPU over wall time x threads (below 1: a core had nothing of
+    /// ours to run; the runner's part). speedup = threads x work ratio x utilization exactly
+    /// when the 1-thread campaigns' CPU equals their wall time.
+    pub fn utilization(&self, threads: usize) -> f64 {
+        (self.all_cpu_s[0] + self.all_cpu_s[1]) / ((self.all_s[0] + self.all_s[1]) * threads as f64)
+    }
+}
+
+/// The median of `v` (the mean of the middle two for an even count; NaN if empty).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+    }
+}
+
+/// The parallel speedup of the built-in heavy-cargo campaign: all threads over one.
+#[derive(Clone, Debug)]
+pub struct ParallelReport {
+    pub threads: usize,
+    pub campaign_runs: u64,
+    pub quartets: Vec<Quartet>,
+}
+
+impl ParallelReport {
+    /// The median over quartets of each quartet's speedup. (The best-of-3 minima used before
+    /// session 5 were biased low: the fastest 1-thread campaign catches one vCPU at its
+    /// fastest, while an all-thread campaign needs both at once, so its minimum is less extreme.)
+    pub fn speedup(&self) -> f64 {
+        median(
+            &self
+                .quartets
+                .iter()
+                .map(Quartet::speedup)
+                .collect::<Vec<_>>(),
+        )
+    }
+    pub fn work_ratio(&self) -> f64 {
+        median(
+            &self
+                .quartets
+                .iter()
+                .map(Quartet::work_ratio)
+                .collect::<Vec<_>>(),
+        )
+    }
+    pub fn utilization(&self) -> f64 {
+        let t = self.threads;
+        median(
+            &self
+                .quartets
+                .iter()
+                .map(|q| q.utilization(t))
+                .collect::<Vec<_>>(),
+        )
+    }
+    /// The fastest campaign of each kind (for runs per second; CPU seconds likewise).
+    pub fn best_one_s(&self) -> f64 {
+        self.quartets
+            .iter()
+            .flat_map(|q| q.one_s)
+            .fold(f64::NAN, f64::min)
+    }
+    pub fn best_all_s(&self) -> f64 {
+        self.quartets
+            .iter()
+            .flat_map(|q| q.all_s)
+            .fold(f64::NAN, f64::min)
+    }
+    pub fn best_one_cpu_s(&self) -> f64 {
+        self.quartets
+            .iter()
+            .flat_map(|q| q.one_cpu_s)
+            .fold(f64::NAN, f64::min)
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "campaign_runs": self.campaign_runs,
+            "campaign_runs_per_s_1thread": self.campaign_runs as f64 / self.best_one_s(),
+            "campaign_runs_per_s_all": self.campaign_runs as f64 / self.best_all_s(),
+            "parallel_speedup": self.speedup(),
+            "parallel_speedup_quartets": self.quartets.iter().map(Quartet::speedup).collect::<Vec<_>>(),
+            "parallel_work_ratio": self.work_ratio(),
+            "parallel_utilization": self.utilization(),
+        })
+    }
+
+    pub fn to_text(&self) -> String {
+        let q: Vec<String> = self
+            .quartets
+            .iter()
+            .map(|q| format!("{:.2}", q.speedup()))
+            .collect();
+        format!(
+            "campaign heavy-cargo-dispersion, {} runs: {:.1} runs/s on 1 thread, {:.1} on {} \
+             (fastest of each): parallel speedup {:.2} (median of {} ABBA quartets: {})\n  \
+             work ratio {:.3} (CPU per run alone over CPU per run with every core busy, the \
+             host's part); utilization {:.3} of the {} cores' time (the runner's part)\n",
+            self.campaign_runs,
+            self.campaign_runs as f64 / self.best_one_s(),
+            self.campaign_runs as f64 / self.best_all_s(),
+            self.threads,
+            self.speedup(),
+            self.quartets.len(),
+            q.join(", "),
+            self.work_ratio(),
+            self.utilization(),
+            self.threads,
+        )
+    }
+}
+
+/// The parallel measurement alone: `quartets` ABBA quartets of `runs`-run campaigns.
+pub fn measure_parallel(
+    runs: u64,
+    quartets: usize,
+    engine: &dyn Engine,
+) -> Result<ParallelReport, crate::campaign::CampaignError> {
+    let threads = hardware_threads();
+    let mut out = Vec::with_capacity(quartets);
+    for _ in 0..quartets.max(1) {
+        let (o0, oc0) = campaign_times(runs, 1, engine)?;
+        let (a0, ac0) = campaign_times(runs, threads, engine)?;
+        let (a1, ac1) = campaign_times(runs, threads, engine)?;
+        let (o1, oc1) = campaign_times(runs, 1, engine)?;
+        out.push(Quartet {
+            one_s: [o0, o1],
+            all_s: [a0, a1],
+            one_cpu_s: [oc0, oc1],
+            all_cpu_s: [ac0, ac1],
+        });
+    }
+    Ok(ParallelReport {
+        threads,
+        campaign_runs: runs,
+        quartets: out,
+    })
+}
+
 /// Everything `airdrop bench` reports.
 #[derive(Clone, Debug)]
 pub struct BenchReport {
@@ -320,17 +501,8 @@ pub struct BenchReport {
     pub kernel: Kernel,
     pub line_ns_generic_50: f64,
     pub scenarios: Vec<ScenarioCost>,
-    pub campaign_runs: u64,
-    pub campaign_1thread_s: f64,
-    pub campaign_all_s: f64,
-    /// Process CPU seconds of the same campaigns (all threads).
-    pub campaign_1thread_cpu_s: f64,
-    pub campaign_all_cpu_s: f64,
-    /// Of the fastest all-thread campaign: its process CPU seconds over wall seconds times the
-    /// threads, the share of the cores' time the process kept busy (what the runner controls;
-    /// speedup ~ threads x work ratio x utilization, the work ratio being the host's part; the
-    /// quick form's 48-run campaigns are too short for either to be more than host noise).
-    pub campaign_all_utilization: f64,
+    /// The heavy-cargo campaign on 1 thread and on all (ABBA quartets).
+    pub parallel: ParallelReport,
     /// Per-row cost of writing Parquet parts over the per-run cost of a campaign run (one
     /// thread of CPU each).
     pub writer_over_run: f64,
@@ -348,7 +520,7 @@ impl BenchReport {
             .unwrap_or(f64::NAN)
     }
     pub fn parallel_speedup(&self) -> f64 {
-        self.campaign_1thread_s / self.campaign_all_s
+        self.parallel.speedup()
     }
 
     /// Time-like figures divided by the reference time (dimensionless; larger is slower).
@@ -363,7 +535,7 @@ impl BenchReport {
         }
         v.push((
             "campaign_run_1thread".to_string(),
-            self.campaign_1thread_cpu_s / self.campaign_runs as f64 / r,
+            self.parallel.best_one_cpu_s() / self.parallel.campaign_runs as f64 / r,
         ));
         v
     }
@@ -386,7 +558,7 @@ impl BenchReport {
         for (k, v) in self.normalised() {
             norm.insert(k, json!(v));
         }
-        json!({
+        let mut out = json!({
             "cpu": self.cpu,
             "threads": self.threads,
             "quick": self.quick,
@@ -397,16 +569,14 @@ impl BenchReport {
             "ns_per_node_step_by_segments": Value::Object(line),
             "runs_per_s_per_core": Value::Object(rps),
             "phase1_over_phase2": Value::Object(p1),
-            "campaign_runs": self.campaign_runs,
-            "campaign_runs_per_s_1thread": self.campaign_runs as f64 / self.campaign_1thread_s,
-            "campaign_runs_per_s_all": self.campaign_runs as f64 / self.campaign_all_s,
-            "parallel_speedup": self.parallel_speedup(),
-            "parallel_work_ratio": self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
-            "parallel_utilization": self.campaign_all_utilization,
             "writer_over_run": self.writer_over_run,
             "overhead_over_run": self.overhead_over_run,
             "normalised": Value::Object(norm),
-        })
+        });
+        if let (Some(o), Value::Object(par)) = (out.as_object_mut(), self.parallel.to_json()) {
+            o.extend(par);
+        }
+        out
     }
 
     pub fn to_text(&self) -> String {
@@ -445,26 +615,7 @@ impl BenchReport {
             }
             o.push('\n');
         }
-        o.push_str(&format!(
-            "campaign heavy-cargo-dispersion, {} runs: {:.1} runs/s on 1 thread, {:.1} on {}: \
-             parallel speedup {:.2}\n",
-            self.campaign_runs,
-            self.campaign_runs as f64 / self.campaign_1thread_s,
-            self.campaign_runs as f64 / self.campaign_all_s,
-            self.threads,
-            self.parallel_speedup()
-        ));
-        o.push_str(&format!(
-            "  CPU seconds: {:.2} on 1 thread, {:.2} on {} (work ratio {:.3}: CPU per run alone \
-             over CPU per run with every core busy, the host's part); utilization {:.3} of the \
-             {} cores' time (the runner's part)\n",
-            self.campaign_1thread_cpu_s,
-            self.campaign_all_cpu_s,
-            self.threads,
-            self.campaign_1thread_cpu_s / self.campaign_all_cpu_s,
-            self.campaign_all_utilization,
-            self.threads,
-        ));
+        o.push_str(&self.parallel.to_text());
         o.push_str(&format!(
             "Parquet writing per row: {:.2} % of a run; everything but the physics (sampling, \
              scenario from the draw, channel, writer): {:.2} %\n",
@@ -494,23 +645,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         .iter()
         .map(|(n, s)| scenario_cost(n, s, e))
         .collect();
-    let campaign_runs = if e.quick { 48 } else { 2000 };
-    // Best of 3 campaigns of each kind (the quick ones are short and exposed to load bursts; the
-    // full ones run tens of seconds each on a machine whose other tenants come and go).
-    let (mut one, mut all) = (f64::MAX, f64::MAX);
-    let (mut one_cpu, mut all_cpu) = (f64::MAX, f64::MAX);
-    let mut utilization = f64::NAN;
-    for _ in 0..e.repeats(3, 3) {
-        let (w, c) = campaign_times(campaign_runs, 1, &Physics)?;
-        one = one.min(w);
-        one_cpu = one_cpu.min(c);
-        let (w, c) = campaign_times(campaign_runs, threads, &Physics)?;
-        if w < all {
-            utilization = c / (w * threads as f64);
-        }
-        all = all.min(w);
-        all_cpu = all_cpu.min(c);
-    }
+    let parallel = measure_parallel(e.parallel_campaign_runs(), e.parallel_quartets(), &Physics)?;
     // A real, fully filled row for the writer measurement.
     let model = Model::build(&Scenario::heavy_cargo()).expect("heavy cargo builds");
     let row = run::run(&model, 0, &mut Workspace::default(), None);
@@ -520,7 +655,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     for _ in 0..e.repeats(2, 3) {
         writer = writer.min(campaign_times(fixed_runs, 1, &fixed)?.1);
     }
-    let run_cpu_s = one_cpu / campaign_runs as f64;
+    let run_cpu_s = parallel.best_one_cpu_s() / parallel.campaign_runs as f64;
     let overhead_over_run = (writer / fixed_runs as f64) / run_cpu_s;
     let writer_over_run = parquet_s_per_row(&fixed.0, e)? / run_cpu_s;
     Ok(BenchReport {
@@ -532,12 +667,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         kernel,
         line_ns_generic_50,
         scenarios,
-        campaign_runs,
-        campaign_1thread_s: one,
-        campaign_all_s: all,
-        campaign_1thread_cpu_s: one_cpu,
-        campaign_all_cpu_s: all_cpu,
-        campaign_all_utilization: utilization,
+        parallel,
         writer_over_run,
         overhead_over_run,
     })
@@ -615,12 +745,16 @@ mod tests {
                 run_s,
                 phase1_s: Some(run_s / 4.0),
             }],
-            campaign_runs: 10,
-            campaign_1thread_s: 10.0 * run_s,
-            campaign_all_s: 5.0 * run_s,
-            campaign_1thread_cpu_s: 10.0 * run_s,
-            campaign_all_cpu_s: 10.0 * run_s,
-            campaign_all_utilization: 1.0,
+            parallel: ParallelReport {
+                threads: 2,
+                campaign_runs: 10,
+                quartets: vec![Quartet {
+                    one_s: [10.0 * run_s; 2],
+                    all_s: [5.0 * run_s; 2],
+                    one_cpu_s: [10.0 * run_s; 2],
+                    all_cpu_s: [10.0 * run_s; 2],
+                }],
+            },
             writer_over_run: 0.001,
             overhead_over_run: 0.002,
         }
@@ -650,6 +784,33 @@ mod tests {
             .unwrap()
             .remove("run_heavy-cargo");
         assert!(regressions(&slow_machine, &partial, 2.0).is_err());
+    }
+
+    /// The ABBA order cancels a host that slows linearly over the quartet: every campaign's time
+    /// is its work times a slowness 1 + c k at its position k = 0..3, and the 1-thread work is
+    /// exactly twice the all-thread work. A best-of-each estimate reads the drift instead.
+    #[test]
+    fn abba_quartet_cancels_linear_drift() {
+        let slow = |k: f64| 1.0 + 0.1 * k;
+        let q = Quartet {
+            one_s: [10.0 * slow(0.0), 10.0 * slow(3.0)],
+            all_s: [5.0 * slow(1.0), 5.0 * slow(2.0)],
+            one_cpu_s: [10.0 * slow(0.0), 10.0 * slow(3.0)],
+            all_cpu_s: [10.0 * slow(1.0), 10.0 * slow(2.0)],
+        };
+        assert!((q.speedup() - 2.0).abs() < 1e-12, "{}", q.speedup());
+        assert!((q.work_ratio() - 1.0).abs() < 1e-12);
+        assert!((q.utilization(2) - 1.0).abs() < 1e-12);
+        // The minima (1-thread at k = 0, all-thread at k = 1) would read 10 / 5.5 = 1.82.
+        let best = q.one_s[0].min(q.one_s[1]) / q.all_s[0].min(q.all_s[1]);
+        assert!((best - 10.0 / 5.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn median_of_odd_even_and_empty() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
     }
 
     #[test]

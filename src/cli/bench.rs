@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use crate::bench::{measure, regressions, Effort};
+use crate::bench::{cpu_model, measure, measure_parallel, regressions, Effort};
+use crate::campaign::Physics;
 use crate::error::InputError;
 
 /// A figure this many times slower than the baseline (in reference units) fails `--check`:
@@ -26,6 +27,13 @@ pub struct BenchArgs {
     /// both measured as a ratio to the reference computation of their own run.
     #[arg(long, value_name = "BASELINE.json")]
     pub check: Option<PathBuf>,
+    /// ABBA quartets (1 thread, all, all, 1) of the campaign behind the parallel speedup, which
+    /// is their median (default 3; 1 with --quick). More quartets narrow the host's noise.
+    #[arg(long, value_name = "N")]
+    pub quartets: Option<usize>,
+    /// Measure the parallel speedup only (the 2,000-run campaigns; 48 runs with --quick).
+    #[arg(long, conflicts_with = "check")]
+    pub parallel_only: bool,
 }
 
 pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
@@ -42,7 +50,36 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
             Some(v)
         }
     };
-    let report = measure(Effort { quick: a.quick }).map_err(|e| CliError::Io(e.to_string()))?;
+    if a.quartets == Some(0) {
+        return Err(InputError::new("--quartets", 0, "must be at least 1").into());
+    }
+    let effort = Effort {
+        quick: a.quick,
+        quartets: a.quartets,
+    };
+    if a.parallel_only {
+        let report = measure_parallel(
+            effort.parallel_campaign_runs(),
+            effort.parallel_quartets(),
+            &Physics,
+        )
+        .map_err(|e| CliError::Io(e.to_string()))?;
+        if a.json {
+            let mut v = report.to_json();
+            v["cpu"] = cpu_model().into();
+            v["threads"] = report.threads.into();
+            println!("{v}");
+        } else {
+            println!(
+                "machine: {} ({} hardware threads)",
+                cpu_model(),
+                report.threads
+            );
+            print!("{}", report.to_text());
+        }
+        return Ok(());
+    }
+    let report = measure(effort).map_err(|e| CliError::Io(e.to_string()))?;
     if a.json {
         println!("{}", report.to_json());
     } else {
