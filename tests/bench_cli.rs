@@ -40,10 +40,22 @@ fn parallel_only_reports_each_quartet_and_their_median() {
         Some(s[1]),
         "median of {q:?}"
     );
-    // A speedup, whatever the host's noise, is positive and at most the thread count (with
-    // slack for a 48-run campaign's noise: its quarter-second timings have read up to 2.12).
-    let threads = v["threads"].as_f64().unwrap();
-    for x in q {
-        assert!(x > 0.0 && x < 1.25 * threads, "{x}");
+    // Each quartet's four campaigns are reported, and its speedup is their ABBA ratio.
+    let walls = v["parallel_quartet_wall_s"]
+        .as_array()
+        .expect("campaign times");
+    assert_eq!(walls.len(), 3);
+    for (w, x) in walls.iter().zip(&q) {
+        let w: Vec<f64> = w
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t.as_f64().unwrap())
+            .collect();
+        assert_eq!(w.len(), 4);
+        assert!(w.iter().all(|t| *t > 0.0 && t.is_finite()), "{w:?}");
+        let abba = (w[0] + w[3]) / (w[1] + w[2]);
+        assert!((abba - x).abs() <= 1e-12 * x, "{abba} vs {x}");
     }
+    assert_eq!(v["quick"], serde_json::Value::Bool(true));
 }

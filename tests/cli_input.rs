@@ -177,6 +177,20 @@ fn unknown_subcommand_or_flag_is_usage_error() {
 fn bench_with_no_quartets_is_refused() {
     refused(
         &["bench", "--quick", "--quartets", "0"],
-        &["--quartets", "0", "at least 1"],
+        &["--quartets = 0", "at least 1"],
     );
+}
+
+/// The regression check compares the quick form's fixed sample: more quartets, or the parallel
+/// measurement alone, are refused with it.
+#[test]
+fn bench_check_refuses_quartets_and_parallel_only() {
+    for extra in [
+        ["--quartets", "3"].as_slice(),
+        ["--parallel-only"].as_slice(),
+    ] {
+        let mut args = vec!["bench", "--quick", "--check", "benches/baseline.json"];
+        args.extend_from_slice(extra);
+        refused(&args, &["cannot be used with"]);
+    }
 }

@@ -431,6 +431,13 @@ impl ParallelReport {
             "campaign_runs_per_s_all": self.campaign_runs as f64 / self.best_all_s(),
             "parallel_speedup": self.speedup(),
             "parallel_speedup_quartets": self.quartets.iter().map(Quartet::speedup).collect::<Vec<_>>(),
+            // Wall seconds of each quartet's campaigns in the order run (1, all, all, 1 threads),
+            // so that other estimators can be computed from the same campaigns.
+            "parallel_quartet_wall_s": self
+                .quartets
+                .iter()
+                .map(|q| [q.one_s[0], q.all_s[0], q.all_s[1], q.one_s[1]])
+                .collect::<Vec<_>>(),
             "parallel_work_ratio": self.work_ratio(),
             "parallel_utilization": self.utilization(),
         })
@@ -468,12 +475,26 @@ pub fn measure_parallel(
     engine: &dyn Engine,
 ) -> Result<ParallelReport, crate::campaign::CampaignError> {
     let threads = hardware_threads();
-    let mut out = Vec::with_capacity(quartets);
-    for _ in 0..quartets.max(1) {
-        let (o0, oc0) = campaign_times(runs, 1, engine)?;
-        let (a0, ac0) = campaign_times(runs, threads, engine)?;
-        let (a1, ac1) = campaign_times(runs, threads, engine)?;
-        let (o1, oc1) = campaign_times(runs, 1, engine)?;
+    Ok(ParallelReport {
+        threads,
+        campaign_runs: runs,
+        quartets: abba_quartets(quartets, threads, |t| campaign_times(runs, t, engine))?,
+    })
+}
+
+/// `n` (at least 1) ABBA quartets, each timed campaign being `campaign(threads)` -> (wall,
+/// CPU) seconds: 1 thread, `all` threads, `all` threads, 1 thread.
+pub fn abba_quartets<E>(
+    n: usize,
+    all: usize,
+    mut campaign: impl FnMut(usize) -> Result<(f64, f64), E>,
+) -> Result<Vec<Quartet>, E> {
+    let mut out = Vec::with_capacity(n.max(1));
+    for _ in 0..n.max(1) {
+        let (o0, oc0) = campaign(1)?;
+        let (a0, ac0) = campaign(all)?;
+        let (a1, ac1) = campaign(all)?;
+        let (o1, oc1) = campaign(1)?;
         out.push(Quartet {
             one_s: [o0, o1],
             all_s: [a0, a1],
@@ -481,11 +502,7 @@ pub fn measure_parallel(
             all_cpu_s: [ac0, ac1],
         });
     }
-    Ok(ParallelReport {
-        threads,
-        campaign_runs: runs,
-        quartets: out,
-    })
+    Ok(out)
 }
 
 /// Everything `airdrop bench` reports.
@@ -786,24 +803,32 @@ mod tests {
         assert!(regressions(&slow_machine, &partial, 2.0).is_err());
     }
 
-    /// The ABBA order cancels a host that slows linearly over the quartet: every campaign's time
-    /// is its work times a slowness 1 + c k at its position k = 0..3, and the 1-thread work is
-    /// exactly twice the all-thread work. A best-of-each estimate reads the drift instead.
+    /// The ABBA order cancels a host that slows linearly over time. A fake clock: the k-th
+    /// campaign (k = 0, 1, 2, ... across quartets) takes its work times the slowness 1 + c k,
+    /// the 1-thread work being exactly twice the 2-thread work. Each quartet then reads 2 up
+    /// to rounding (its 1-thread campaigns sit at k and k + 3, its 2-thread ones at k + 1 and
+    /// k + 2); any other order of the four (1, 2, 1, 2, say) reads the drift.
     #[test]
-    fn abba_quartet_cancels_linear_drift() {
-        let slow = |k: f64| 1.0 + 0.1 * k;
-        let q = Quartet {
-            one_s: [10.0 * slow(0.0), 10.0 * slow(3.0)],
-            all_s: [5.0 * slow(1.0), 5.0 * slow(2.0)],
-            one_cpu_s: [10.0 * slow(0.0), 10.0 * slow(3.0)],
-            all_cpu_s: [10.0 * slow(1.0), 10.0 * slow(2.0)],
-        };
-        assert!((q.speedup() - 2.0).abs() < 1e-12, "{}", q.speedup());
-        assert!((q.work_ratio() - 1.0).abs() < 1e-12);
-        assert!((q.utilization(2) - 1.0).abs() < 1e-12);
-        // The minima (1-thread at k = 0, all-thread at k = 1) would read 10 / 5.5 = 1.82.
-        let best = q.one_s[0].min(q.one_s[1]) / q.all_s[0].min(q.all_s[1]);
-        assert!((best - 10.0 / 5.5).abs() < 1e-12);
+    fn abba_quartets_cancel_linear_drift() {
+        let mut k = 0.0;
+        let qs = abba_quartets::<()>(3, 2, |threads| {
+            let work = if threads == 1 { 10.0 } else { 5.0 };
+            let t = work * (1.0 + 0.1 * k);
+            k += 1.0;
+            Ok((t, t * threads as f64))
+        })
+        .unwrap();
+        assert_eq!(qs.len(), 3);
+        for q in &qs {
+            assert!((q.speedup() - 2.0).abs() < 1e-12, "{}", q.speedup());
+            assert!((q.work_ratio() - 1.0).abs() < 1e-12);
+            assert!((q.utilization(2) - 1.0).abs() < 1e-12);
+        }
+        // The first quartet's campaigns came first: 1 thread at k = 0, then 2 threads at 1.
+        assert_eq!(qs[0].one_s[0], 10.0);
+        assert_eq!(qs[0].all_s[0], 5.0 * 1.1);
+        // A failing campaign stops the measurement.
+        assert!(abba_quartets(2, 2, |_| Err::<(f64, f64), _>("x")).is_err());
     }
 
     #[test]

@@ -29,7 +29,9 @@ pub struct BenchArgs {
     pub check: Option<PathBuf>,
     /// ABBA quartets (1 thread, all, all, 1) of the campaign behind the parallel speedup, which
     /// is their median (default 3; 1 with --quick). More quartets narrow the host's noise.
-    #[arg(long, value_name = "N")]
+    /// (Not with --check: the baseline's campaign figure is the minimum over the quick form's
+    /// two 1-thread campaigns, and more campaigns would make the check more lenient.)
+    #[arg(long, value_name = "N", conflicts_with = "check")]
     pub quartets: Option<usize>,
     /// Measure the parallel speedup only (the 2,000-run campaigns; 48 runs with --quick).
     #[arg(long, conflicts_with = "check")]
@@ -67,6 +69,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         if a.json {
             let mut v = report.to_json();
             v["cpu"] = cpu_model().into();
+            v["quick"] = a.quick.into();
             v["threads"] = report.threads.into();
             println!("{v}");
         } else {
