@@ -373,55 +373,35 @@ pub struct ParallelReport {
 }
 
 impl ParallelReport {
-    /// The median over quartets of each quartet's speedup. (The best-of-3 minima used before
-    /// session 5 were biased low: the fastest 1-thread campaign catches one vCPU at its
-    /// fastest, while an all-thread campaign needs both at once, so its minimum is less extreme.)
+    /// The median over quartets of `f`.
+    fn median_of(&self, f: impl Fn(&Quartet) -> f64) -> f64 {
+        median(&self.quartets.iter().map(f).collect::<Vec<_>>())
+    }
+    /// The smallest of the campaign figures `f` picks from each quartet (NaN if none).
+    fn least_of(&self, f: impl Fn(&Quartet) -> [f64; 2]) -> f64 {
+        self.quartets.iter().flat_map(f).fold(f64::NAN, f64::min)
+    }
+    /// The median over quartets of each quartet's speedup. (Before session 5 the bench took
+    /// the fastest campaign of each kind instead: a median over quartets narrows as quartets
+    /// are added, a ratio of two minima does not; docs/performance.md.)
     pub fn speedup(&self) -> f64 {
-        median(
-            &self
-                .quartets
-                .iter()
-                .map(Quartet::speedup)
-                .collect::<Vec<_>>(),
-        )
+        self.median_of(Quartet::speedup)
     }
     pub fn work_ratio(&self) -> f64 {
-        median(
-            &self
-                .quartets
-                .iter()
-                .map(Quartet::work_ratio)
-                .collect::<Vec<_>>(),
-        )
+        self.median_of(Quartet::work_ratio)
     }
     pub fn utilization(&self) -> f64 {
-        let t = self.threads;
-        median(
-            &self
-                .quartets
-                .iter()
-                .map(|q| q.utilization(t))
-                .collect::<Vec<_>>(),
-        )
+        self.median_of(|q| q.utilization(self.threads))
     }
     /// The fastest campaign of each kind (for runs per second; CPU seconds likewise).
     pub fn best_one_s(&self) -> f64 {
-        self.quartets
-            .iter()
-            .flat_map(|q| q.one_s)
-            .fold(f64::NAN, f64::min)
+        self.least_of(|q| q.one_s)
     }
     pub fn best_all_s(&self) -> f64 {
-        self.quartets
-            .iter()
-            .flat_map(|q| q.all_s)
-            .fold(f64::NAN, f64::min)
+        self.least_of(|q| q.all_s)
     }
     pub fn best_one_cpu_s(&self) -> f64 {
-        self.quartets
-            .iter()
-            .flat_map(|q| q.one_cpu_s)
-            .fold(f64::NAN, f64::min)
+        self.least_of(|q| q.one_cpu_s)
     }
 
     pub fn to_json(&self) -> serde_json::Value {
@@ -829,6 +809,34 @@ mod tests {
         assert_eq!(qs[0].all_s[0], 5.0 * 1.1);
         // A failing campaign stops the measurement.
         assert!(abba_quartets(2, 2, |_| Err::<(f64, f64), _>("x")).is_err());
+    }
+
+    /// The fastest campaign of each kind is picked across quartets and positions; the work
+    /// ratio and utilization are medians like the speedup.
+    #[test]
+    fn fastest_campaigns_and_medians_across_quartets() {
+        let q = |one: [f64; 2], all: [f64; 2]| Quartet {
+            one_s: one,
+            all_s: all,
+            one_cpu_s: one,
+            all_cpu_s: [2.0 * all[0], 2.0 * all[1]],
+        };
+        let r = ParallelReport {
+            threads: 2,
+            campaign_runs: 10,
+            quartets: vec![q([12.0, 11.0], [6.0, 7.0]), q([13.0, 10.0], [5.5, 6.5])],
+        };
+        assert_eq!(r.best_one_s(), 10.0);
+        assert_eq!(r.best_all_s(), 5.5);
+        assert_eq!(r.best_one_cpu_s(), 10.0);
+        // Speedups 23/13 and 23/12: the median of two is their mean.
+        assert!((r.speedup() - 0.5 * (23.0 / 13.0 + 23.0 / 12.0)).abs() < 1e-15);
+        assert_eq!(r.utilization(), 1.0);
+        let empty = ParallelReport {
+            quartets: Vec::new(),
+            ..r
+        };
+        assert!(empty.best_one_s().is_nan() && empty.speedup().is_nan());
     }
 
     #[test]
