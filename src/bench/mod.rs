@@ -323,7 +323,7 @@ pub fn peak_rss_kb() -> Option<u64> {
 }
 
 /// One ABBA quartet of campaigns: 1 thread, all threads, all threads, 1 thread, back to back.
-/// The host's speed drifts by up to 1.4x within a minute (docs/performance.md); in this order a
+/// The host's speed drifts by up to 1.5x within a minute (docs/performance.md); in this order a
 /// drift that is linear over the quartet slows both kinds alike, so their ratio keeps it out.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quartet {

@@ -1,10 +1,11 @@
-//! The host's parallel ceiling (docs/performance.md, "Parallel speedup"): ABBA quartets of the
+//! A scalar-load reference for the parallel speedup (docs/performance.md, "Parallel speedup"):
+//! ABBA quartets of the
 //! 2,000-run heavy-cargo campaign with the real physics, each next to a quartet of the same
 //! campaign whose engine burns a fixed scalar load of about one run's cost (the bench's reference
 //! computation) and returns a fixed row. What the scalar load reaches is the runner and the host;
-//! the physics' shortfall from it is the host's vector contention.
+//! the physics, whose line model the host's slow state hits far harder, spreads more around it.
 //!
-//! `cargo run --release --example parallel_ceiling -- [ROUNDS]` (default 5, ~90 s a round).
+//! `cargo run --release --example parallel_scalar_load -- [ROUNDS]` (default 5, ~90 s a round).
 use airdrop_mc::bench::{measure_parallel, reference_kernel};
 use airdrop_mc::campaign::{Engine, Physics};
 use airdrop_mc::model::Model;
