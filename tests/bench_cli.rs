@@ -2,6 +2,15 @@
 
 use std::process::Command;
 
+/// A JSON array of numbers as f64s.
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
 #[test]
 fn parallel_only_reports_each_quartet_and_their_median() {
     let o = Command::new(env!("CARGO_BIN_EXE_airdrop"))
@@ -26,12 +35,7 @@ fn parallel_only_reports_each_quartet_and_their_median() {
     ] {
         assert!(v.get(k).is_some(), "no key {k}: {v}");
     }
-    let q: Vec<f64> = v["parallel_speedup_quartets"]
-        .as_array()
-        .expect("an array of quartet speedups")
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
+    let q = floats(&v["parallel_speedup_quartets"]);
     assert_eq!(q.len(), 3);
     let mut s = q.clone();
     s.sort_by(f64::total_cmp);
@@ -46,16 +50,14 @@ fn parallel_only_reports_each_quartet_and_their_median() {
         .expect("campaign times");
     assert_eq!(walls.len(), 3);
     for (w, x) in walls.iter().zip(&q) {
-        let w: Vec<f64> = w
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| t.as_f64().unwrap())
-            .collect();
+        let w = floats(w);
         assert_eq!(w.len(), 4);
         assert!(w.iter().all(|t| *t > 0.0 && t.is_finite()), "{w:?}");
+        // The bench computes the same two sums and quotient from the same doubles; only the
+        // JSON round trip (at most 1 ulp per parsed number without serde_json's
+        // float_roundtrip) separates them: 5 numbers in, 3 roundings each side, under 8 eps.
         let abba = (w[0] + w[3]) / (w[1] + w[2]);
-        assert!((abba - x).abs() <= 1e-12 * x, "{abba} vs {x}");
+        assert!((abba - x).abs() <= 8.0 * f64::EPSILON * x, "{abba} vs {x}");
     }
     assert_eq!(v["quick"], serde_json::Value::Bool(true));
 }
