@@ -233,7 +233,13 @@ fn plot_draws_the_sweep_charts_of_kept_traces() {
 fn resume_leaves_no_half_trace() {
     let s = spec(&grid_text("keep-resume", 10));
     let dir = fresh_dir("keep-resume");
-    run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
+    // One thread, so that rows reach the writer in run order and the second part holds run 2
+    // alone. (With one run per rayon job, two threads could deliver runs 1 and 2 before run 0:
+    // the part named after run 1 then held both, and removing it left 1 run done, not 2; the
+    // test failed that way once in CI.)
+    let mut first = Options::new(&dir);
+    first.threads = Some(1);
+    run_campaign(&s, &first, &Physics).unwrap();
     let before: Vec<_> = (0..3)
         .map(|id| trace_cells(&trace_path(&dir, id)))
         .collect();
