@@ -145,8 +145,10 @@ fn campaign_text(c: &CampaignCase) -> String {
         .join("\n")
 }
 
-/// Column name -> SHA-256 of its cells in run_id order.
-fn column_hashes(dir: &Path) -> (usize, BTreeMap<String, String>) {
+/// Row count, and column name -> SHA-256 of its cells in run_id order.
+type ColumnHashes = (usize, BTreeMap<String, String>);
+
+fn column_hashes(dir: &Path) -> ColumnHashes {
     let (names, rows) = read_dir_table(dir);
     let mut out = BTreeMap::new();
     for (j, name) in names.iter().enumerate() {
@@ -161,7 +163,7 @@ fn column_hashes(dir: &Path) -> (usize, BTreeMap<String, String>) {
     (rows.len(), out)
 }
 
-fn run_campaign(c: &CampaignCase) -> (usize, BTreeMap<String, String>) {
+fn run_campaign(c: &CampaignCase) -> ColumnHashes {
     let dir = fresh_dir(&format!("golden-{}", c.file));
     let spec = dir.join("spec.toml");
     std::fs::write(&spec, campaign_text(c)).unwrap();
@@ -195,7 +197,7 @@ fn shipped_results_match_the_golden_record() {
         .iter()
         .map(|c| (c.name.clone(), simulate(c)))
         .collect();
-    let camps: Vec<(&str, (usize, BTreeMap<String, String>))> = CAMPAIGNS
+    let camps: Vec<(&str, ColumnHashes)> = CAMPAIGNS
         .iter()
         .map(|c| (c.file, run_campaign(c)))
         .collect();
