@@ -125,7 +125,10 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
-        let extra = [("airdrop.run_id".to_string(), a.run_id.to_string())];
+        let extra = [
+            ("airdrop.run_id".to_string(), a.run_id.to_string()),
+            crate::output::trace::summary_metadata(&summary),
+        ];
         crate::output::trace::write_run_trace(tp, trace, s, seed, &extra)
             .map_err(|e| CliError::Io(format!("writing trace {}: {e}", tp.display())))?;
     }

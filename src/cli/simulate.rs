@@ -39,8 +39,14 @@ pub fn simulate(a: &SimulateArgs) -> Result<(), CliError> {
     let mut trace = a.trace.as_ref().map(|_| RunTrace::new(a.trace_every));
     let summary = run(&model, a.seed, &mut ws, trace.as_mut());
     if let (Some(path), Some(trace)) = (&a.trace, &trace) {
-        crate::output::trace::write_run_trace(path, trace, &scenario, a.seed, &[])
-            .map_err(|e| CliError::Io(format!("writing trace {}: {e}", path.display())))?;
+        crate::output::trace::write_run_trace(
+            path,
+            trace,
+            &scenario,
+            a.seed,
+            &[crate::output::trace::summary_metadata(&summary)],
+        )
+        .map_err(|e| CliError::Io(format!("writing trace {}: {e}", path.display())))?;
     }
     if a.json {
         println!("{}", summary.to_json());

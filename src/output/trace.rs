@@ -117,6 +117,12 @@ pub fn write_trace(
 /// scenario, and the scenario, seed and engine version in the file metadata (what `airdrop plot`
 /// reads), followed by `extra` metadata. The one writer behind `simulate --trace`,
 /// `rerun --trace` and the traces a campaign keeps.
+/// The run's summary as file metadata `airdrop.summary` (its `simulate --json` object), so
+/// the charts of a trace can quote the summary's own figures.
+pub fn summary_metadata(summary: &crate::summary::Summary) -> (String, String) {
+    ("airdrop.summary".to_string(), summary.to_json().to_string())
+}
+
 pub fn write_run_trace(
     path: &Path,
     trace: &RunTrace,

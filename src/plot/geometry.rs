@@ -130,6 +130,20 @@ pub fn largest_bow(points: &[[f64; 2]], bag: usize) -> Option<Bow> {
     })
 }
 
+/// The range holding the middle `share` of the finite values (from the (1 - share) / 2 to the
+/// (1 + share) / 2 empirical quantile, as the nearest ranks); `None` if there are none.
+pub fn central_range(values: &[f64], share: f64) -> Option<(f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let tail = (1.0 - share.clamp(0.0, 1.0)) / 2.0;
+    let k = ((tail * n as f64).floor() as usize).min(n - 1);
+    Some((v[k], v[n - 1 - k]))
+}
+
 /// Equal-width histogram of `values` over [min, max] with `bins` bins (the maximum falls in
 /// the last bin). Returns (lower edges, bin width, counts); `None` if there are no values.
 /// All-equal values get one unit-wide bin centred on them.

@@ -13,8 +13,10 @@
 
 pub mod campaign;
 pub mod data;
+pub mod frame;
 pub mod geometry;
 pub mod single;
+pub mod stats;
 pub mod style;
 pub mod sweep;
 pub mod trace_data;

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::frame::Axis;
 use super::geometry::{self, Bow, PayloadBox};
 use super::style::{self, axis, draw_err, num, Fonts, Glyph, FAMILY};
 use super::trace_data::{P1Row, P2Frame, TraceData};
@@ -62,7 +63,13 @@ pub fn plan_trace(data: Arc<TraceData>, opts: &PlotOptions) -> Result<Plan, Plot
     }
 
     let p2_times: Vec<f64> = data.phase2.iter().map(|f| f.t_s).collect();
-    let default_frames = evenly(p2_times.len(), DEFAULT_INSTANTS);
+    // Straightening ends at line stretch: the default shapes span the deployment up to it
+    // (the whole trace when the trace does not say when it came).
+    let stretch = data.summary_f64("line_stretch_time_s");
+    let until = stretch.map_or(p2_times.len(), |ts| {
+        p2_times.iter().filter(|&&t| t <= ts).count().max(1)
+    });
+    let default_frames = evenly(until, DEFAULT_INSTANTS);
     let frames = pick_instants(
         "--line-at",
         &p2_times,
@@ -82,7 +89,7 @@ pub fn plan_trace(data: Arc<TraceData>, opts: &PlotOptions) -> Result<Plan, Plot
             frames,
             frame: opts.line_frame,
             full_line_m,
-            title: format!("Line shapes during straightening{title_tag}"),
+            title: format!("Line shapes{title_tag}"),
         }));
         charts.push(Box::new(TensionChart {
             data: data.clone(),
@@ -274,10 +281,6 @@ impl BayChart {
                 )
             })
             .collect();
-        let (t0, t1) = (
-            d.phase1.first().map_or(0.0, |r| r.t_s),
-            d.phase1.last().map_or(1.0, |r| r.t_s),
-        );
         let red = RGBColor(214, 39, 40);
         let mark = RGBColor(200, 0, 0);
         let grey = RGBColor(120, 120, 120);
@@ -295,10 +298,11 @@ impl BayChart {
             ("floor and ramp".to_string(), Glyph::Line(BLACK, 3)),
             ("ceiling".to_string(), Glyph::Line(grey, 3)),
         ];
-        for (t, status, _) in &outlines {
+        let colours = style::ordered_colours(outlines.len());
+        for ((t, status, _), c) in outlines.iter().zip(&colours) {
             entries.push((
                 format!("payload at {} s ({status})", num(*t)),
-                Glyph::Line(style::scale_colour(*t, t0, t1), 2),
+                Glyph::Line(*c, 2),
             ));
         }
         entries.push(("CG path".to_string(), Glyph::Line(red, 2)));
@@ -314,8 +318,6 @@ impl BayChart {
         let area = &area
             .titled(&self.title, (FAMILY, f.title))
             .map_err(draw_err)?;
-        let area = &style::with_side_legend(area, f, &entries)?;
-        let f_chart = Fonts { title: 0, ..f };
         let xs = bay
             .floor_x_m
             .iter()
@@ -340,21 +342,29 @@ impl BayChart {
                     .iter()
                     .flat_map(|r| r.danger_m.iter().flatten().map(|p| p[1])),
             );
-        let (Some(xr), Some(yr)) = (finite_range(xs), finite_range(ys)) else {
+        let (Some(xd), Some(yd)) = (finite_range(xs), finite_range(ys)) else {
             return Err(PlotError::Draw("bay: no finite coordinates".into()));
         };
-        let (xr, yr) = style::equal_aspect(
-            area.dim_in_pixel(),
-            f_chart,
-            geometry::padded(xr.0, xr.1, 0.03),
-            geometry::padded(yr.0, yr.1, 0.05),
-        );
-        let mut ctx = style::build(area, f, "", xr, yr)?;
-        style::mesh(
-            &mut ctx,
+        // Room above the data for the closest-approach label.
+        let xr = geometry::padded(xd.0, xd.1, 0.03);
+        let yr = geometry::padded(yd.0, yd.1, 0.06);
+        let yr = (yr.0, yr.1 + 0.12 * (yr.1 - yr.0));
+        // Equal scale: the chart takes the size the bay's proportions give it, the legend
+        // the space left over.
+        let (chart, rest, side) = style::equal_scale_split(area, f, xr, yr);
+        style::draw_legend(
+            &rest,
             f,
-            &axis("bay x (aft)", "m"),
-            &axis("bay y (up)", "m"),
+            &entries,
+            if side == style::Rest::Below { 3 } else { 1 },
+        )?;
+        let area = &chart;
+        let mut ctx = style::panel(
+            area,
+            f,
+            "",
+            Axis::new(axis("bay x (aft)", "m"), xr, xd),
+            Axis::new(axis("bay y (up)", "m"), yr, yd),
         )?;
 
         let floor = geometry::points(&bay.floor_x_m, &bay.floor_y_m);
@@ -364,8 +374,7 @@ impl BayChart {
         ctx.draw_series(LineSeries::new(ceiling, grey.stroke_width(3)))
             .map_err(draw_err)?;
 
-        for (t, _, o) in &outlines {
-            let c = style::scale_colour(*t, t0, t1);
+        for ((_, _, o), c) in outlines.iter().zip(&colours) {
             ctx.draw_series(LineSeries::new(
                 o.iter().map(|p| pair(*p)),
                 c.stroke_width(2),
@@ -392,7 +401,9 @@ impl BayChart {
                 .map_err(draw_err)?;
         }
 
-        if let (Some(a), Some(label)) = (closest, closest_label) {
+        // The closest approach's figures are in the legend (beside the cross they would hide
+        // the paths).
+        if let Some(a) = closest {
             let (p, q) = (a.at_m, a.ceiling_m);
             ctx.draw_series(std::iter::once(PathElement::new(
                 vec![pair(p), pair(q)],
@@ -403,12 +414,6 @@ impl BayChart {
                 pair(p),
                 9,
                 mark.stroke_width(3),
-            )))
-            .map_err(draw_err)?;
-            ctx.draw_series(std::iter::once(Text::new(
-                label,
-                (p[0], p[1] + 0.04 * (yr.1 - yr.0)),
-                style::text_style(f.note, mark),
             )))
             .map_err(draw_err)?;
         }
@@ -470,8 +475,8 @@ impl PitchChart {
             .map_err(draw_err)?;
         let panels = area.split_evenly((3, 1));
         let changes = d.status_changes();
-        let tr = finite_range(d.phase1.iter().map(|r| r.t_s)).unwrap_or((0.0, 1.0));
-        let tr = geometry::padded(tr.0, tr.1, 0.01);
+        let td = finite_range(d.phase1.iter().map(|r| r.t_s)).unwrap_or((0.0, 1.0));
+        let tr = geometry::padded(td.0, td.1, 0.01);
         type Get = fn(&P1Row) -> f64;
         let series: [(&str, &str, &str, Get, RGBColor); 3] = [
             (
@@ -499,8 +504,8 @@ impl PitchChart {
         for (k, (panel, (caption, desc, unit, get, colour))) in
             panels.iter().zip(series).enumerate()
         {
-            let yr = finite_range(d.phase1.iter().map(get)).unwrap_or((-1.0, 1.0));
-            let yr = geometry::padded(yr.0, yr.1, 0.08);
+            let yd = finite_range(d.phase1.iter().map(get)).unwrap_or((-1.0, 1.0));
+            let yr = geometry::padded(yd.0, yd.1, 0.08);
             // Room above the data for the status names in the top panel.
             let yr = if k == 0 {
                 (yr.0, yr.1 + 0.3 * (yr.1 - yr.0))
@@ -511,14 +516,19 @@ impl PitchChart {
                 title: f.label,
                 ..f
             };
-            let mut ctx = style::build(panel, small, caption, tr, yr)?;
             // The time axis is shared: described once, under the bottom panel.
             let x_desc = if k == 2 {
                 axis("time t", "s")
             } else {
                 String::new()
             };
-            style::mesh(&mut ctx, f, &x_desc, &axis(desc, unit))?;
+            let mut ctx = style::panel(
+                panel,
+                small,
+                caption,
+                Axis::new(x_desc, tr, td),
+                Axis::new(axis(desc, unit), yr, yd),
+            )?;
             ctx.draw_series(LineSeries::new(
                 d.phase1
                     .iter()
@@ -555,18 +565,18 @@ impl PhasePlaneChart {
             .map(|r| (r.pitch_rate_dps, r.theta_deg))
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
-        let xr = finite_range(pts.iter().map(|p| p.0)).unwrap_or((-1.0, 1.0));
-        let yr = finite_range(pts.iter().map(|p| p.1)).unwrap_or((-1.0, 1.0));
-        let xr = geometry::padded(xr.0, xr.1, 0.08);
-        let yr = geometry::padded(yr.0, yr.1, 0.08);
+        let xd = finite_range(pts.iter().map(|p| p.0)).unwrap_or((-1.0, 1.0));
+        let yd = finite_range(pts.iter().map(|p| p.1)).unwrap_or((-1.0, 1.0));
+        let xr = geometry::padded(xd.0, xd.1, 0.08);
+        let yr = geometry::padded(yd.0, yd.1, 0.08);
         // Headroom for the legend above the trajectory.
         let yr = (yr.0, yr.1 + 0.25 * (yr.1 - yr.0));
-        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
-        style::mesh(
-            &mut ctx,
+        let mut ctx = style::panel(
+            area,
             f,
-            &axis("pitch rate", "deg/s"),
-            &axis("pitch angle", "deg"),
+            &self.title,
+            Axis::new(axis("pitch rate", "deg/s"), xr, xd),
+            Axis::new(axis("pitch angle", "deg"), yr, yd),
         )?;
         let c = style::SERIES[0];
         ctx.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
@@ -646,9 +656,34 @@ impl LineShapesChart {
         }
     }
 
+    /// The bow of a frame as the summary's `line_sail_index` counts it: only up to line
+    /// stretch (when the trace says when that was), and only with a long enough chord.
+    fn counted_bow(&self, fr: &P2Frame) -> Option<Bow> {
+        match self.data.summary_f64("line_stretch_time_s") {
+            Some(ts) if fr.t_s > ts => None,
+            _ => frame_bow(fr, self.full_line_m),
+        }
+    }
+
+    /// The title's figure: the summary's `line_sail_index` when the trace carries the
+    /// summary, else the largest counted bow over every traced frame; with its time.
+    pub fn largest_bow(&self) -> Option<(f64, Option<f64>)> {
+        let traced = self
+            .data
+            .phase2
+            .iter()
+            .filter_map(|fr| self.counted_bow(fr).map(|b| (fr.t_s, b.ratio)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match self.data.summary_f64("line_sail_index") {
+            Some(index) => Some((index, None)),
+            None => traced.map(|(t, r)| (r, Some(t))),
+        }
+    }
+
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let f = Fonts::of(area);
         let d = &self.data;
+        let stretch = d.summary_f64("line_stretch_time_s");
         // Payload to bag only: the pilot flies a bridle length ahead and would squash the
         // shape to a few pixels.
         let shapes: Vec<(f64, Vec<[f64; 2]>, Option<Bow>)> = self
@@ -662,37 +697,52 @@ impl LineShapesChart {
                     .iter()
                     .map(|n| [n.x_m - s[0], n.y_m - s[1]])
                     .collect();
-                let bow = frame_bow(fr, self.full_line_m).map(|b| Bow {
+                let bow = self.counted_bow(fr).map(|b| Bow {
                     foot_m: [b.foot_m[0] - s[0], b.foot_m[1] - s[1]],
                     ..b
                 });
                 (fr.t_s, pts, bow)
             })
             .collect();
-        // The run's largest bow over every traced frame (not only the drawn ones).
-        let peak = d
-            .phase2
-            .iter()
-            .filter_map(|fr| frame_bow(fr, self.full_line_m).map(|b| (fr.t_s, b.ratio)))
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        let title = match peak {
-            Some((t, r)) => format!("{} - largest bow {} at {} s", self.title, num(r), num(t)),
-            None => self.title.clone(),
+        let title = match (self.largest_bow(), stretch) {
+            (Some((r, None)), Some(ts)) => format!(
+                "{}: line sail index {} to stretch at {} s",
+                self.title,
+                num(r),
+                num(ts)
+            ),
+            (Some((r, Some(t))), _) => {
+                format!("{} - largest bow {} at {} s", self.title, num(r), num(t))
+            }
+            (Some((r, None)), None) => format!("{} - line sail index {}", self.title, num(r)),
+            (None, _) => self.title.clone(),
         };
-        let (t0, t1) = (
-            shapes.first().map_or(0.0, |s| s.0),
-            shapes.last().map_or(1.0, |s| s.0),
-        );
+        let colours = style::ordered_colours(shapes.len());
         let bag_c = RGBColor(60, 60, 60);
         let bow_c = RGBColor(200, 0, 0);
+        // The frame nearest line stretch is the one marked.
+        let stretch_frame = stretch.and_then(|ts| {
+            (0..shapes.len()).min_by(|&a, &b| {
+                (shapes[a].0 - ts)
+                    .abs()
+                    .total_cmp(&(shapes[b].0 - ts).abs())
+            })
+        });
         let mut entries: Vec<(String, Glyph)> = shapes
             .iter()
-            .map(|(t, _, bow)| {
-                let label = match bow {
+            .enumerate()
+            .map(|(k, (t, _, bow))| {
+                let mut label = match bow {
                     Some(b) => format!("{} s, bow {}", num(*t), num(b.ratio)),
                     None => format!("{} s", num(*t)),
                 };
-                (label, Glyph::Line(style::scale_colour(*t, t0, t1), 2))
+                if stretch_frame == Some(k) {
+                    label.push_str(" (line stretch)");
+                } else if stretch.is_some_and(|ts| *t > ts) {
+                    label.push_str(" (after stretch)");
+                }
+                let w = if stretch_frame == Some(k) { 4 } else { 2 };
+                (label, Glyph::Line(colours[k], w))
             })
             .collect();
         entries.push(("bag".into(), Glyph::Dot(bag_c)));
@@ -704,27 +754,37 @@ impl LineShapesChart {
         }
         let area = &area.titled(&title, (FAMILY, f.title)).map_err(draw_err)?;
         let area = &style::with_side_legend(area, f, &entries)?;
-        let xr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[0])))
+        let xd = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[0])))
             .unwrap_or((-1.0, 1.0));
-        let yr = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[1])))
+        let yd = finite_range(shapes.iter().flat_map(|s| s.1.iter().map(|p| p[1])))
             .unwrap_or((-1.0, 1.0));
-        let (xr, yr) = style::equal_aspect(
-            area.dim_in_pixel(),
-            Fonts { title: 0, ..f },
-            geometry::padded(xr.0, xr.1, 0.05),
-            geometry::padded(yr.0, yr.1, 0.1),
-        );
-        let mut ctx = style::build(area, f, "", xr, yr)?;
-        let (xd, yd) = match self.frame {
+        // Scaled to the line on both axes (not to equal scale: a bow of 1 % of a 30 m line
+        // would be a few pixels); the exaggeration is given on the y axis.
+        let xr = geometry::padded(xd.0, xd.1, 0.05);
+        let yr = geometry::padded(yd.0, yd.1, 0.1);
+        let ((pw, ph), _) = style::plot_box(area.dim_in_pixel(), f);
+        let exaggeration = ((xr.1 - xr.0) / pw) / ((yr.1 - yr.0) / ph);
+        let (xl, yl) = match self.frame {
             LineFrame::Payload => ("x from the payload (forward)", "y from the payload (up)"),
             LineFrame::Ground => ("ground x (forward)", "height y (up)"),
         };
-        style::mesh(&mut ctx, f, &axis(xd, "m"), &axis(yd, "m"))?;
-        for (t, pts, _) in &shapes {
-            let c = style::scale_colour(*t, t0, t1);
+        let yl = if exaggeration > 1.5 {
+            format!("{}, scale x{:.0}", axis(yl, "m"), exaggeration)
+        } else {
+            axis(yl, "m")
+        };
+        let mut ctx = style::panel(
+            area,
+            f,
+            "",
+            Axis::new(axis(xl, "m"), xr, xd),
+            Axis::new(yl, yr, yd),
+        )?;
+        for (k, (_, pts, _)) in shapes.iter().enumerate() {
+            let w = if stretch_frame == Some(k) { 4 } else { 2 };
             ctx.draw_series(LineSeries::new(
                 pts.iter().map(|p| pair(*p)),
-                c.stroke_width(2),
+                colours[k].stroke_width(w),
             ))
             .map_err(draw_err)?;
         }
@@ -767,46 +827,63 @@ impl TensionChart {
         "line_tension".into()
     }
 
+    /// The bundle's breaking force (line count times one line's), from the trace's scenario.
+    pub fn breaking_force_n(&self) -> Option<f64> {
+        let s = self.data.scenario.as_ref()?;
+        Some(f64::from(s.line.count) * s.line.breaking_force_n)
+    }
+
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let f = Fonts::of(area);
+        // In kN: line tensions are tens to hundreds of kN.
         let s: Vec<(f64, f64)> = self
             .data
             .node_series(0)
             .into_iter()
-            .map(|(t, n)| (t, n.tension_n))
+            .map(|(t, n)| (t, n.tension_n / 1e3))
             .filter(|p| p.1.is_finite())
             .collect();
-        let xr = finite_range(s.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
-        let yr = finite_range(s.iter().map(|p| p.1).chain([0.0])).unwrap_or((0.0, 1.0));
-        let xr = geometry::padded(xr.0, xr.1, 0.01);
-        let yr = (yr.0, yr.1 + 0.12 * (yr.1 - yr.0).max(1.0));
-        let mut ctx = style::build(area, f, &self.title, xr, yr)?;
-        style::mesh(
-            &mut ctx,
+        let breaking = self.breaking_force_n().map(|b| b / 1e3);
+        let xd = finite_range(s.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
+        let yd =
+            finite_range(s.iter().map(|p| p.1).chain([0.0]).chain(breaking)).unwrap_or((0.0, 1.0));
+        let xr = geometry::padded(xd.0, xd.1, 0.01);
+        // Headroom above the curve for the legend.
+        let yr = (yd.0, yd.1 + 0.2 * (yd.1 - yd.0).max(1.0));
+        let mut ctx = style::panel(
+            area,
             f,
-            &axis("phase-2 time t", "s"),
-            &axis("tension", "N"),
+            &self.title,
+            Axis::new(axis("phase-2 time t", "s"), xr, xd),
+            Axis::new(axis("tension", "kN"), yr, yd),
         )?;
         let c = style::SERIES[0];
         ctx.draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))
             .map_err(draw_err)?
             .label("attachment tension")
             .legend(style::line_glyph(c, 2));
+        if let Some(b) = breaking {
+            let r = RGBColor(200, 0, 0);
+            ctx.draw_series(DashedLineSeries::new(
+                [(xr.0, b), (xr.1, b)],
+                10,
+                6,
+                r.stroke_width(2),
+            ))
+            .map_err(draw_err)?
+            .label(format!("bundle breaking strength {} kN", num(b)))
+            .legend(style::line_glyph(r, 2));
+        }
         if let Some(&peak) = s.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+            // The peak's figures go in the legend, not beside the curve they would cover.
             let m = style::SERIES[3];
-            let label = format!("peak {} N at {} s", num(peak.1), num(peak.0));
+            let label = format!("peak {} kN at {} s", num(peak.1), num(peak.0));
             ctx.draw_series(std::iter::once(Circle::new(peak, 7, m.filled())))
                 .map_err(draw_err)?
-                .label(label.clone())
+                .label(label)
                 .legend(style::dot_glyph(m));
-            ctx.draw_series(std::iter::once(Text::new(
-                format!("  {label}"),
-                peak,
-                style::text_style(f.note, RGBColor(40, 40, 40)),
-            )))
-            .map_err(draw_err)?;
         }
-        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+        style::legend(&mut ctx, f, SeriesLabelPosition::UpperRight)
     }
 }
 impl_chart!(TensionChart);
@@ -826,15 +903,12 @@ impl OverloadChart {
         let area = area
             .titled(&self.title, (FAMILY, f.title))
             .map_err(draw_err)?;
-        let panels = area.split_evenly((2, 1));
-        let small = Fonts {
-            title: f.label,
-            ..f
-        };
-        for (panel, (node, caption)) in panels
-            .iter()
-            .zip([(0i64, "Payload"), (1i64, "First line node")])
-        {
+        // The payload's overload is what the cargo feels: the larger panel. The first line
+        // node rings at thousands of g on a much finer time scale; its axis covers the middle
+        // 98 % of its samples (the peaks beyond are given in its caption).
+        let (_, h) = area.dim_in_pixel();
+        let (top, bottom) = area.split_vertically(h * 3 / 5);
+        let series = |node: i64| {
             let s = self.data.node_series(node);
             let xs: Vec<(f64, f64)> = s
                 .iter()
@@ -846,30 +920,63 @@ impl OverloadChart {
                 .map(|(t, n)| (*t, n.overload_y_g))
                 .filter(|p| p.1.is_finite())
                 .collect();
-            let tr = finite_range(s.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
-            let yr =
-                finite_range(xs.iter().chain(&ys).map(|p| p.1).chain([0.0])).unwrap_or((-1.0, 1.0));
-            let yr = geometry::padded(yr.0, yr.1, 0.08);
+            (xs, ys)
+        };
+        let nodes = [series(0), series(1)];
+        // One time axis for both panels.
+        let td = finite_range(
+            nodes
+                .iter()
+                .flat_map(|(a, b)| a.iter().chain(b).map(|p| p.0)),
+        )
+        .unwrap_or((0.0, 1.0));
+        let tr = geometry::padded(td.0, td.1, 0.01);
+        let small = Fonts {
+            title: f.label,
+            ..f
+        };
+        for (k, (panel, (xs, ys))) in [&top, &bottom].into_iter().zip(nodes).enumerate() {
+            let values: Vec<f64> = xs.iter().chain(&ys).map(|p| p.1).collect();
+            let (lo, hi) = if k == 0 {
+                geometry::min_max(&values).unwrap_or((-1.0, 1.0))
+            } else {
+                geometry::central_range(&values, 0.98).unwrap_or((-1.0, 1.0))
+            };
+            let (lo, hi) = (lo.min(0.0), hi.max(0.0));
+            let caption = if k == 0 {
+                "Payload".to_string()
+            } else {
+                let (a, b) = geometry::min_max(&values).unwrap_or((lo, hi));
+                if a < lo || b > hi {
+                    format!(
+                        "First line node (extremes {} g and {} g beyond the axis)",
+                        num(a),
+                        num(b)
+                    )
+                } else {
+                    "First line node".to_string()
+                }
+            };
+            let yd = (lo, hi);
+            let yr = geometry::padded(lo, hi, 0.06);
             // Headroom for the legend above the curves.
-            let yr = (yr.0, yr.1 + 0.4 * (yr.1 - yr.0));
-            let mut ctx = style::build(
+            let yr = (yr.0, yr.1 + 0.3 * (yr.1 - yr.0));
+            let mut ctx = style::panel(
                 panel,
                 small,
-                caption,
-                geometry::padded(tr.0, tr.1, 0.01),
-                yr,
+                &caption,
+                Axis::new(axis("phase-2 time t", "s"), tr, td),
+                Axis::new(axis("overload", "g"), yr, yd),
             )?;
-            style::mesh(
-                &mut ctx,
-                f,
-                &axis("phase-2 time t", "s"),
-                &axis("overload", "g"),
-            )?;
-            for (k, (pts, lab)) in [(xs, "x (forward)"), (ys, "y (up)")]
+            for (c_k, (pts, lab)) in [(xs, "x (forward)"), (ys, "y (up)")]
                 .into_iter()
                 .enumerate()
             {
-                let c = style::series_colour(k);
+                let c = style::series_colour(c_k);
+                let pts: Vec<(f64, f64)> = pts
+                    .into_iter()
+                    .map(|(t, v)| (t, v.clamp(yr.0, yr.1)))
+                    .collect();
                 ctx.draw_series(LineSeries::new(pts, c.stroke_width(2)))
                     .map_err(draw_err)?
                     .label(format!("overload {lab}"))

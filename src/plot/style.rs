@@ -6,6 +6,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::frame::{self, Axis, Panel};
 use super::PlotError;
 
 /// DejaVu Sans (Bitstream Vera licence, see assets/fonts/LICENSE-DejaVu.txt), bundled so text
@@ -86,6 +87,14 @@ pub fn scale_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
     };
     // The top of viridis is a pale yellow that vanishes on white: stop at 90 %.
     ViridisRGB::get_color(0.9 * h)
+}
+
+/// `n` colours in order along the viridis scale, evenly spaced whatever the instants they stand
+/// for (colouring by time gives nearly equal colours to instants close in time).
+pub fn ordered_colours(n: usize) -> Vec<RGBColor> {
+    (0..n)
+        .map(|k| scale_colour(k as f64, 0.0, n.saturating_sub(1).max(1) as f64))
+        .collect()
 }
 
 /// The unit implied by a name's suffix (the engine's key convention), "" when none is known.
@@ -203,39 +212,19 @@ pub fn build<'a, DB: DrawingBackend>(
     b.build_cartesian_2d(x.0..x.1, y.0..y.1).map_err(draw_err)
 }
 
-/// Widen one of the ranges so that a metre is as long on both axes of a chart that
-/// [`build`] makes on an area of `dim` pixels (its label areas and caption estimated from the
-/// font sizes, so the match is within a few per cent).
-pub fn equal_aspect(
-    dim: (u32, u32),
-    f: Fonts,
-    x: (f64, f64),
-    y: (f64, f64),
-) -> ((f64, f64), (f64, f64)) {
-    let pw = f64::from(dim.0) - f64::from(f.tick * 5) - 2.0 * f64::from(f.tick);
-    let ph = f64::from(dim.1)
-        - 1.6 * f64::from(f.title)
-        - f64::from((f.label * 3).min(dim.1 / 4))
-        - 2.0 * f64::from(f.tick);
-    let (pw, ph) = (pw.max(1.0), ph.max(1.0));
-    let sx = (x.1 - x.0) / pw;
-    let sy = (y.1 - y.0) / ph;
-    if sx > sy {
-        let c = 0.5 * (y.0 + y.1);
-        let half = 0.5 * sx * ph;
-        (x, (c - half, c + half))
-    } else {
-        let c = 0.5 * (x.0 + x.1);
-        let half = 0.5 * sy * pw;
-        ((c - half, c + half), y)
-    }
-}
-
 /// Text in chart coordinates.
 pub fn text_style(size: u32, c: RGBColor) -> TextStyle<'static> {
     let mut t = TextStyle::from((FAMILY, size).into_font());
     t.color = c.to_backend_color();
     t
+}
+
+/// How many tick labels each axis of a plotting area of `dim` pixels gets: about one per
+/// two label heights on y, one per six label heights on x, so short panels are not crowded.
+pub fn label_counts(dim: (u32, u32), f: Fonts) -> (usize, usize) {
+    let x = (dim.0 / (f.tick * 6)).clamp(3, 11) as usize;
+    let y = (dim.1 / (f.tick * 2)).clamp(3, 10) as usize;
+    (x, y)
 }
 
 /// Grid, ticks and axis descriptions.
@@ -245,10 +234,9 @@ pub fn mesh<DB: DrawingBackend>(
     x_desc: &str,
     y_desc: &str,
 ) -> Result<(), PlotError> {
-    // About one y tick per two tick-label heights, so short panels are not crowded.
-    let (_, ph) = ctx.plotting_area().dim_in_pixel();
-    let y_labels = (ph / (f.tick * 2)).clamp(3, 10) as usize;
+    let (x_labels, y_labels) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
     ctx.configure_mesh()
+        .x_labels(x_labels)
         .y_labels(y_labels)
         .x_desc(x_desc)
         .y_desc(y_desc)
@@ -260,6 +248,28 @@ pub fn mesh<DB: DrawingBackend>(
         .y_label_formatter(&|v| num(*v))
         .draw()
         .map_err(draw_err)
+}
+
+/// A panel with a title (empty: none), the axes `x` and `y` and its grid, recorded for the
+/// axis checks (`frame`).
+pub fn panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    f: Fonts,
+    title: &str,
+    mut x: Axis,
+    mut y: Axis,
+) -> Result<Ctx<'a, DB>, PlotError> {
+    let mut ctx = build(area, f, title, x.range, y.range)?;
+    mesh(&mut ctx, f, &x.label, &y.label)?;
+    let (nx, ny) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
+    x.ticks = frame::tick_labels(x.range, nx);
+    y.ticks = frame::tick_labels(y.range, ny);
+    frame::record(&Panel {
+        caption: title.to_string(),
+        x,
+        y,
+    });
+    Ok(ctx)
 }
 
 /// The legend box.
@@ -304,39 +314,73 @@ pub fn with_side_legend<DB: DrawingBackend>(
     entries: &[(String, Glyph)],
 ) -> Result<DrawingArea<DB, Shift>, PlotError> {
     let (w, _) = area.dim_in_pixel();
+    let legend_w = (legend_column_width(area, f, entries)? + f.tick).min(w * 2 / 5);
+    let (chart, side) = area.split_horizontally(w - legend_w);
+    draw_legend(&side, f, entries, 1)?;
+    Ok(chart)
+}
+
+/// The width in pixels of one legend column holding `entries`.
+fn legend_column_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    f: Fonts,
+    entries: &[(String, Glyph)],
+) -> Result<u32, PlotError> {
     let font = text_style(f.legend, BLACK);
     let mut text_w = 0u32;
     for (label, _) in entries {
         let (tw, _) = area.estimate_text_size(label, &font).map_err(draw_err)?;
         text_w = text_w.max(tw);
     }
+    Ok(text_w + 30 + 2 * f.tick)
+}
+
+/// Draw `entries` in a framed legend on `area`, in as many columns as fit (at most
+/// `max_columns`, filled top to bottom).
+pub fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    f: Fonts,
+    entries: &[(String, Glyph)],
+    max_columns: usize,
+) -> Result<(), PlotError> {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (w, _) = area.dim_in_pixel();
+    let col_w = legend_column_width(area, f, entries)?;
+    let columns = ((w / col_w.max(1)) as usize).clamp(1, max_columns.max(1));
+    let per_col = entries.len().div_ceil(columns);
+    let font = text_style(f.legend, BLACK);
     let glyph_w = 30;
     let pad = f.tick;
-    let legend_w = (text_w + glyph_w + 3 * pad).min(w * 2 / 5);
-    let (chart, side) = area.split_horizontally(w - legend_w);
     let row = (f64::from(f.legend) * 1.45).round() as i32;
-    let top = (f.title * 2) as i32;
-    let (x0, x1) = (0i32, (legend_w - pad) as i32);
-    let y1 = top + row * entries.len() as i32 + pad as i32;
-    side.draw(&Rectangle::new(
+    let top = if max_columns == 1 {
+        (f.title * 2) as i32
+    } else {
+        pad as i32
+    };
+    let x0 = 0i32;
+    let x1 = ((col_w * columns as u32).min(w) - pad) as i32;
+    let y1 = top + row * per_col as i32 + pad as i32;
+    area.draw(&Rectangle::new(
         [(x0, top - pad as i32 / 2), (x1, y1)],
         BLACK.stroke_width(1),
     ))
     .map_err(draw_err)?;
     for (i, (label, g)) in entries.iter().enumerate() {
-        let y = top + row * i as i32 + row / 2;
-        let gx = x0 + pad as i32 / 2;
+        let y = top + row * (i % per_col) as i32 + row / 2;
+        let gx = x0 + pad as i32 / 2 + col_w as i32 * (i / per_col) as i32;
         match *g {
-            Glyph::Line(c, width) => side
+            Glyph::Line(c, width) => area
                 .draw(&PathElement::new(
                     vec![(gx, y), (gx + 22, y)],
                     c.stroke_width(width),
                 ))
                 .map_err(draw_err)?,
-            Glyph::Dot(c) => side
+            Glyph::Dot(c) => area
                 .draw(&Circle::new((gx + 11, y), 5, c.filled()))
                 .map_err(draw_err)?,
-            Glyph::Cross(c) => side
+            Glyph::Cross(c) => area
                 .draw(&Cross::new((gx + 11, y), 6, c.stroke_width(3)))
                 .map_err(draw_err)?,
         }
@@ -345,10 +389,76 @@ pub fn with_side_legend<DB: DrawingBackend>(
             plotters::style::text_anchor::HPos::Left,
             plotters::style::text_anchor::VPos::Center,
         );
-        side.draw(&Text::new(label.clone(), (gx + glyph_w as i32, y), t))
+        area.draw(&Text::new(label.clone(), (gx + glyph_w, y), t))
             .map_err(draw_err)?;
     }
-    Ok(chart)
+    Ok(())
+}
+
+/// Where the space an equal-scale chart leaves over lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rest {
+    Below,
+    Right,
+}
+
+/// The plotting area's size in pixels of a chart that [`build`] makes, without a title, on
+/// an area of `dim` pixels, and the pixels its label areas and margins take on each axis.
+pub fn plot_box(dim: (u32, u32), f: Fonts) -> ((f64, f64), (f64, f64)) {
+    let frame_w = f64::from((f.tick * 5).min(dim.0 / 4)) + 2.0 * f64::from(f.tick);
+    let frame_h = f64::from((f.label * 3).min(dim.1 / 4)) + 2.0 * f64::from(f.tick);
+    (
+        (
+            (f64::from(dim.0) - frame_w).max(1.0),
+            (f64::from(dim.1) - frame_h).max(1.0),
+        ),
+        (frame_w, frame_h),
+    )
+}
+
+/// The size in pixels (width, height) of a chart without a title whose plotting area shows
+/// `x` by `y` at equal scale, as large as fits in `dim`, and on which side room is left.
+pub fn equal_scale_size(
+    dim: (u32, u32),
+    f: Fonts,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> ((u32, u32), Rest) {
+    let ((pw, ph), (fw, fh)) = plot_box(dim, f);
+    let (xs, ys) = (
+        (x.1 - x.0).max(f64::MIN_POSITIVE),
+        (y.1 - y.0).max(f64::MIN_POSITIVE),
+    );
+    let px_per_m = (pw / xs).min(ph / ys);
+    let (w, h) = (xs * px_per_m + fw, ys * px_per_m + fh);
+    let rest = if pw / xs <= ph / ys {
+        Rest::Below
+    } else {
+        Rest::Right
+    };
+    (
+        (
+            (w.ceil() as u32).clamp(1, dim.0),
+            (h.ceil() as u32).clamp(1, dim.1),
+        ),
+        rest,
+    )
+}
+
+/// Split `area` into an area for an equal-scale chart of `x` by `y` (see
+/// [`equal_scale_size`]) and the space left over (below or to the right).
+pub fn equal_scale_split<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    f: Fonts,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>, Rest) {
+    let ((w, h), rest) = equal_scale_size(area.dim_in_pixel(), f, x, y);
+    let (a, b) = match rest {
+        Rest::Below => area.split_vertically(h),
+        Rest::Right => area.split_horizontally(w),
+    };
+    (a, b, rest)
 }
 
 /// A vertical colour bar for `lo..hi` on `area`, labelled `desc`.

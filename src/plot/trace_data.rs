@@ -54,6 +54,16 @@ pub struct TraceData {
     pub phase2: Vec<P2Frame>,
     /// The scenario of the run, from the file metadata `airdrop.scenario` (when present).
     pub scenario: Option<Scenario>,
+    /// The run's summary (`simulate --json` keys), from the file metadata `airdrop.summary`
+    /// (when present).
+    pub summary: Option<serde_json::Map<String, serde_json::Value>>,
+}
+
+impl TraceData {
+    /// A number of the run's summary, when the trace carries it.
+    pub fn summary_f64(&self, key: &str) -> Option<f64> {
+        self.summary.as_ref()?.get(key)?.as_f64()
+    }
 }
 
 impl TraceData {
@@ -179,6 +189,10 @@ impl TraceData {
             danger_names,
             phase2,
             scenario,
+            summary: table
+                .metadata
+                .get("airdrop.summary")
+                .and_then(|t| serde_json::from_str(t).ok()),
         })
     }
 
