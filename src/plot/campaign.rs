@@ -7,8 +7,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::data::Table;
+use super::frame::Axis;
 use super::geometry::{self, Z_95};
-use super::style::{self, axis, capital, draw_err, num, pretty, Fonts};
+use super::style::{self, axis, capital, draw_err, num, pretty, Fonts, Glyph, FAMILY};
 use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
 use crate::summary::SUMMARY_FIELDS;
@@ -76,6 +77,106 @@ fn finite(v: &[Option<f64>]) -> Vec<f64> {
         .collect()
 }
 
+/// The dispersed inputs split into those that vary over the campaign's rows and those that
+/// do not (a `fixed` distribution, or a single run): a fixed input is never a chart's axis.
+pub fn split_inputs(t: &Table) -> (Vec<String>, Vec<String>) {
+    dispersed_inputs(t).into_iter().partition(|n| {
+        let v = t.f64(n).map(|v| finite(&v)).unwrap_or_default();
+        geometry::min_max(&v).is_some_and(|(lo, hi)| hi > lo)
+    })
+}
+
+/// The one-line note that replaces the histogram and CDF of an output that is constant to the
+/// four significant digits the axes print ("all 300 runs: 1.323 m").
+pub fn constant_note(values: &[f64], unit: &str) -> Option<String> {
+    let (lo, hi) = geometry::min_max(values)?;
+    if num(lo) != num(hi) {
+        return None;
+    }
+    let unit = match unit {
+        "" | "-" => String::new(),
+        u => format!(" {}", style::unit_display(u)),
+    };
+    let n = values.len();
+    let all = if n == 1 {
+        "the one run".to_string()
+    } else {
+        format!("all {n} runs")
+    };
+    Some(format!("{all}: {}{unit}", num(lo)))
+}
+
+/// Row-aligned finite pairs of two columns.
+fn pairs_of(t: &Table, x: &str, y: &str) -> (Vec<f64>, Vec<f64>) {
+    let (Some(xs), Some(ys)) = (t.f64(x), t.f64(y)) else {
+        return (Vec::new(), Vec::new());
+    };
+    xs.iter()
+        .zip(&ys)
+        .filter_map(|(a, b)| match (a, b) {
+            (Some(a), Some(b)) if a.is_finite() && b.is_finite() => Some((*a, *b)),
+            _ => None,
+        })
+        .unzip()
+}
+
+/// The input that drives `output` most: the largest |Spearman rank correlation| over the
+/// varying inputs (ties: the first in column order), with the correlation.
+pub fn strongest_input(t: &Table, inputs: &[String], output: &str) -> Option<(String, f64)> {
+    let mut best: Option<(String, f64)> = None;
+    for x in inputs {
+        let (a, b) = pairs_of(t, x, output);
+        if let Some(r) = super::stats::spearman(&a, &b) {
+            if best.as_ref().is_none_or(|(_, br)| r.abs() > br.abs()) {
+                best = Some((x.clone(), r));
+            }
+        }
+    }
+    best
+}
+
+/// What colours a campaign's points: the run's status, and for `ok` runs whether the line
+/// sailed where the campaign knows it.
+pub fn outcome_of(status: Option<&str>, sail: Option<bool>) -> String {
+    match (status, sail) {
+        (Some("ok") | None, Some(true)) => "ok, line sail".into(),
+        (Some("ok") | None, Some(false)) => "ok, no line sail".into(),
+        (Some(s), _) => s.to_string(),
+        (None, None) => "status unknown".into(),
+    }
+}
+
+/// The outcome of every row (see [`outcome_of`]).
+pub fn outcomes(t: &Table) -> Vec<String> {
+    let status = t.str("status");
+    let sail = t.bool("line_sail");
+    (0..t.rows)
+        .map(|i| {
+            outcome_of(
+                status.as_ref().and_then(|s| s[i].as_deref()),
+                sail.as_ref().and_then(|s| s[i]),
+            )
+        })
+        .collect()
+}
+
+/// The thresholds where the engine declares an event on a key output, for the CDFs.
+fn thresholds(t: &Table, field: &str) -> Vec<(f64, String)> {
+    match field {
+        "danger_clearance_m" => vec![(0.0, "danger strike below 0 m".into())],
+        "line_sail_index" => t
+            .metadata
+            .get("airdrop.base_scenario")
+            .and_then(|text| crate::scenario::Scenario::from_toml_str(text, "base").ok())
+            .map(|s| {
+                let v = s.deployment.line_sail_threshold;
+                vec![(v, format!("line sail above {}", num(v)))]
+            })
+            .unwrap_or_default(),
+        _ => Vec::new(),
+    }
+}
+
 pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     let parts = parquet_files(dir, "")?;
     let traces = parquet_files(&dir.join("traces"), "run-")?;
@@ -92,7 +193,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
         .map(|p| Table::read(p))
         .collect::<Result<Vec<_>, _>>()?;
     let table = Table::concat(tables);
-    let inputs = dispersed_inputs(&table);
+    let (inputs, fixed) = split_inputs(&table);
 
     // Every named column is checked before anything is drawn.
     for (y, x) in &opts.scatter {
@@ -102,9 +203,21 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     for x in &opts.sail_inputs {
         need_numeric(&table, "--sail-input", x)?;
     }
+    for x in opts.scatter.iter().map(|p| &p.1).chain(&opts.sail_inputs) {
+        if fixed.contains(x) {
+            return Err(InputError::new(
+                "--scatter / --sail-input",
+                x,
+                "is a fixed input of this campaign (one value in every run), not an axis",
+            )
+            .into());
+        }
+    }
 
     let mut charts: Vec<Box<dyn Chart>> = Vec::new();
     let mut skipped = Vec::new();
+    let outcome = outcomes(&table);
+    let mut varying_outputs = Vec::new();
     if !parts.is_empty() {
         for field in KEY_OUTPUTS {
             let values = table.f64(field).map(|v| finite(&v)).unwrap_or_default();
@@ -112,9 +225,15 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                 skipped.push(format!("hist_{field}, cdf_{field}: no non-null values"));
                 continue;
             }
+            let unit = table.unit(field);
+            if let Some(note) = constant_note(&values, &unit) {
+                skipped.push(format!("hist_{field}, cdf_{field}: {note}"));
+                continue;
+            }
+            varying_outputs.push(field.to_string());
             let dist = Distribution {
                 field: field.to_string(),
-                unit: table.unit(field),
+                unit,
                 values,
                 rows: table.rows,
             };
@@ -122,25 +241,23 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                 bins: opts.bins,
                 dist: dist.clone(),
             }));
-            charts.push(Box::new(Cdf { dist }));
+            charts.push(Box::new(Cdf {
+                thresholds: thresholds(&table, field),
+                dist,
+            }));
         }
 
         let pairs: Vec<(String, String)> = if opts.scatter.is_empty() {
-            match inputs.first() {
-                Some(x) => KEY_OUTPUTS
-                    .iter()
-                    .filter(|y| table.f64(y).is_some_and(|v| !finite(&v).is_empty()))
-                    .map(|y| (y.to_string(), x.clone()))
-                    .collect(),
-                None => {
-                    skipped.push("scatter: the campaign has no dispersed input column".into());
-                    Vec::new()
-                }
+            if inputs.is_empty() {
+                skipped.push("scatter: the campaign has no varying input column".into());
             }
+            varying_outputs
+                .iter()
+                .filter_map(|y| strongest_input(&table, &inputs, y).map(|(x, _)| (y.clone(), x)))
+                .collect()
         } else {
             opts.scatter.clone()
         };
-        let sail = table.bool("line_sail");
         for (y, x) in pairs {
             let xs = table.f64(&x).expect("checked numeric");
             let ys = table.f64(&y).expect("checked numeric");
@@ -150,7 +267,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                 .enumerate()
                 .filter_map(|(i, (a, b))| match (a, b) {
                     (Some(a), Some(b)) if a.is_finite() && b.is_finite() => {
-                        Some((*a, *b, sail.as_ref().and_then(|s| s[i])))
+                        Some((*a, *b, outcome[i].clone()))
                     }
                     _ => None,
                 })
@@ -159,13 +276,28 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                 skipped.push(format!("scatter_{y}_vs_{x}: no row with both values"));
                 continue;
             }
+            let (a, b): (Vec<f64>, Vec<f64>) = points.iter().map(|p| (p.0, p.1)).unzip();
             charts.push(Box::new(Scatter {
                 x_unit: table.unit(&x),
                 y_unit: table.unit(&y),
+                rho: super::stats::spearman(&a, &b),
                 x,
                 y,
                 points,
             }));
+        }
+
+        if !inputs.is_empty() && !varying_outputs.is_empty() {
+            charts.push(Box::new(super::analysis::ScatterMatrix::new(
+                &table,
+                &inputs,
+                &varying_outputs,
+                &outcome,
+            )));
+        }
+        match super::analysis::StatusSequences::new(&table) {
+            Some(c) => charts.push(Box::new(c)),
+            None => skipped.push("status_sequences: no status_sequence column".into()),
         }
 
         let sail_inputs = if opts.sail_inputs.is_empty() {
@@ -173,6 +305,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
         } else {
             opts.sail_inputs.clone()
         };
+        let sail = table.bool("line_sail");
         match &sail {
             Some(s) if s.iter().any(Option::is_some) => {
                 for x in sail_inputs {
@@ -194,8 +327,15 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                         None => skipped.push(format!("line_sail_vs_{x}: no run with both values")),
                     }
                 }
+                match super::analysis::OutcomeMap::line_sail(&table, &inputs) {
+                    Some(m) => charts.push(Box::new(m)),
+                    None => {
+                        skipped.push("outcome_map_line_sail: fewer than two varying inputs".into())
+                    }
+                }
             }
-            _ => skipped.push("line_sail_vs_*: no non-null line_sail column".into()),
+            _ => skipped
+                .push("line_sail_vs_*, outcome_map_line_sail: no non-null line_sail column".into()),
         }
     }
 
@@ -289,19 +429,19 @@ impl Histogram {
         let (edges, w, counts) = geometry::histogram(&d.values, bins)
             .ok_or_else(|| PlotError::Draw("histogram of no values".into()))?;
         let top = *counts.iter().max().unwrap_or(&1) as f64;
-        let xr = (edges[0], edges[edges.len() - 1] + w);
-        let xr = geometry::padded(xr.0, xr.1, 0.02);
+        let xd = (edges[0], edges[edges.len() - 1] + w);
+        let xr = geometry::padded(xd.0, xd.1, 0.02);
         let title = format!(
             "{}: histogram ({})",
             capital(&pretty(&d.field)),
             d.subtitle()
         );
-        let mut ctx = style::build(area, f, &title, xr, (0.0, top * 1.1))?;
-        style::mesh(
-            &mut ctx,
+        let mut ctx = style::panel(
+            area,
             f,
-            &axis(&pretty(&d.field), &d.unit),
-            "runs per bin",
+            &title,
+            Axis::new(axis(&pretty(&d.field), &d.unit), xr, xd).column(&d.field),
+            Axis::new("runs per bin", (0.0, top * 1.1), (0.0, top)),
         )?;
         let c = style::SERIES[0];
         ctx.draw_series(
@@ -323,6 +463,8 @@ impl_chart!(Histogram);
 
 struct Cdf {
     dist: Distribution,
+    /// Where an event is declared on this output, with its name.
+    thresholds: Vec<(f64, String)>,
 }
 
 /// Empirical quantile: the smallest value whose ECDF reaches `p`.
@@ -331,6 +473,21 @@ fn quantile(sorted: &[(f64, f64)], p: f64) -> Option<f64> {
         .iter()
         .find(|(_, f)| *f >= p - 1e-12)
         .map(|(x, _)| *x)
+}
+
+/// A right-continuous step function through the ECDF points `e`, shifted by `shift` and
+/// clipped to [0, 1], from `x0` to `x1`.
+fn steps(e: &[(f64, f64)], shift: f64, x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    let clip = |v: f64| v.clamp(0.0, 1.0);
+    let mut pts = vec![(x0, clip(shift))];
+    let mut prev = clip(shift);
+    for &(x, fx) in e {
+        pts.push((x, prev));
+        prev = clip(fx + shift);
+        pts.push((x, prev));
+    }
+    pts.push((x1, prev));
+    pts
 }
 
 impl Cdf {
@@ -342,62 +499,110 @@ impl Cdf {
         let f = Fonts::of(area);
         let d = &self.dist;
         let e = geometry::ecdf(&d.values);
-        let (lo, hi) = geometry::min_max(&d.values).unwrap_or((0.0, 1.0));
-        let xr = geometry::padded(lo, hi, 0.03);
+        let xd = geometry::min_max(&d.values).unwrap_or((0.0, 1.0));
+        let xr = geometry::padded(xd.0, xd.1, 0.03);
+        let eps = super::stats::dkw_half_width(d.values.len(), 0.05);
         let title = format!(
             "{}: empirical CDF ({})",
             capital(&pretty(&d.field)),
             d.subtitle()
         );
-        let mut ctx = style::build(area, f, &title, xr, (0.0, 1.02))?;
-        style::mesh(
-            &mut ctx,
+        let mut ctx = style::panel(
+            area,
             f,
-            &axis(&pretty(&d.field), &d.unit),
-            "fraction of runs at or below [-]",
+            &title,
+            Axis::new(axis(&pretty(&d.field), &d.unit), xr, xd).column(&d.field),
+            Axis::probability("fraction of runs at or below [-]", (0.0, 1.0), (0.0, 1.0)),
         )?;
-        // A right-continuous step function: flat, then a jump at each sorted value.
-        let mut pts = vec![(xr.0, 0.0)];
-        let mut prev = 0.0;
-        for &(x, fx) in &e {
-            pts.push((x, prev));
-            pts.push((x, fx));
-            prev = fx;
-        }
-        pts.push((xr.1, prev));
-        let c = style::SERIES[0];
-        ctx.draw_series(LineSeries::new(pts, c.stroke_width(2)))
+        // The DKW band: the true CDF lies inside it everywhere with 95 % confidence.
+        let band = RGBColor(31, 119, 180).mix(0.18);
+        let lower = steps(&e, -eps, xr.0, xr.1);
+        let upper = steps(&e, eps, xr.0, xr.1);
+        let polygon: Vec<(f64, f64)> = upper.iter().chain(lower.iter().rev()).copied().collect();
+        ctx.draw_series(std::iter::once(Polygon::new(polygon, band.filled())))
             .map_err(draw_err)?
-            .label("empirical CDF")
-            .legend(style::line_glyph(c, 2));
+            .label(format!("95 % DKW band (+-{})", num(eps)))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], band.filled()));
+        let c = style::SERIES[0];
+        ctx.draw_series(LineSeries::new(
+            steps(&e, 0.0, xr.0, xr.1),
+            c.stroke_width(2),
+        ))
+        .map_err(draw_err)?
+        .label("empirical CDF")
+        .legend(style::line_glyph(c, 2));
         let m = style::SERIES[3];
-        let qs: Vec<(f64, f64, f64)> = [0.05, 0.5, 0.95]
+        let qs: Vec<(f64, f64)> = [0.05, 0.5, 0.95]
             .iter()
-            .filter_map(|&p| quantile(&e, p).map(|x| (p, x, p)))
+            .filter_map(|&p| quantile(&e, p).map(|x| (x, p)))
             .collect();
         let label = format!(
             "5 / 50 / 95 % quantiles: {}",
-            qs.iter().map(|q| num(q.1)).collect::<Vec<_>>().join(" / ")
+            qs.iter().map(|q| num(q.0)).collect::<Vec<_>>().join(" / ")
         );
-        ctx.draw_series(
-            qs.iter()
-                .map(|&(_, x, p)| Circle::new((x, p), 6, m.filled())),
-        )
-        .map_err(draw_err)?
-        .label(label)
-        .legend(style::dot_glyph(m));
+        ctx.draw_series(qs.iter().map(|&q| Circle::new(q, 6, m.filled())))
+            .map_err(draw_err)?
+            .label(label)
+            .legend(style::dot_glyph(m));
+        let t_c = RGBColor(200, 0, 0);
+        for (v, name) in &self.thresholds {
+            if (xr.0..=xr.1).contains(v) {
+                let below = e.iter().filter(|p| p.0 < *v).count();
+                ctx.draw_series(DashedLineSeries::new(
+                    [(*v, 0.0), (*v, 1.0)],
+                    8,
+                    5,
+                    t_c.stroke_width(2),
+                ))
+                .map_err(draw_err)?
+                .label(format!("{name} ({below} runs below)"))
+                .legend(style::line_glyph(t_c, 2));
+            } else {
+                // Outside the data: named, not drawn (it would squash the data to a sliver).
+                let side = if *v > xr.1 { "above" } else { "below" };
+                ctx.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(draw_err)?
+                    .label(format!(
+                        "{name}: every run {} it",
+                        if side == "above" { "below" } else { "above" }
+                    ))
+                    .legend(style::line_glyph(t_c, 2));
+            }
+        }
         style::legend(&mut ctx, f, SeriesLabelPosition::LowerRight)
     }
 }
 impl_chart!(Cdf);
+
+/// The colour of an outcome (see [`outcome_of`]): the same in every chart.
+pub fn outcome_colour(outcome: &str) -> RGBColor {
+    match outcome {
+        "ok, no line sail" | "ok" => style::SERIES[0],
+        "ok, line sail" => style::SERIES[3],
+        "no_exit" => style::SERIES[1],
+        "diverged" => style::SERIES[4],
+        "failed" => style::SERIES[7],
+        _ => style::SERIES[5],
+    }
+}
+
+/// The distinct outcomes present, in a fixed order (ok first).
+pub fn outcome_order<'a>(outcomes: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut v: Vec<String> = outcomes.map(str::to_string).collect();
+    v.sort_by_key(|o| (!o.starts_with("ok"), o.clone()));
+    v.dedup();
+    v
+}
 
 struct Scatter {
     x: String,
     y: String,
     x_unit: String,
     y_unit: String,
-    /// (x, y, line sail if known)
-    points: Vec<(f64, f64, Option<bool>)>,
+    /// Spearman's rank correlation of the points.
+    rho: Option<f64>,
+    /// (x, y, outcome)
+    points: Vec<(f64, f64, String)>,
 }
 
 impl Scatter {
@@ -409,47 +614,51 @@ impl Scatter {
         let f = Fonts::of(area);
         let xs: Vec<f64> = self.points.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = self.points.iter().map(|p| p.1).collect();
-        let (x0, x1) = geometry::min_max(&xs).unwrap_or((0.0, 1.0));
-        let (y0, y1) = geometry::min_max(&ys).unwrap_or((0.0, 1.0));
+        let xd = geometry::min_max(&xs).unwrap_or((0.0, 1.0));
+        let yd = geometry::min_max(&ys).unwrap_or((0.0, 1.0));
+        let rho = self
+            .rho
+            .map(|r| format!(", rank correlation {:.2}", r))
+            .unwrap_or_default();
         let title = format!(
-            "{} against {} ({} runs)",
+            "{} against {} ({} runs{rho})",
             capital(&pretty(&self.y)),
             pretty(&self.x),
             self.points.len()
         );
-        let mut ctx = style::build(area, f, &title, geometry::padded(x0, x1, 0.04), {
-            // Headroom above the points for the legend.
-            let (a, b) = geometry::padded(y0, y1, 0.06);
-            (a, b + 0.15 * (b - a))
-        })?;
-        style::mesh(
-            &mut ctx,
+        // Headroom above the points for the legend.
+        let (a, b) = geometry::padded(yd.0, yd.1, 0.06);
+        let mut ctx = style::panel(
+            area,
             f,
-            &axis(&pretty(&self.x), &self.x_unit),
-            &axis(&pretty(&self.y), &self.y_unit),
+            &title,
+            Axis::new(
+                axis(&pretty(&self.x), &self.x_unit),
+                geometry::padded(xd.0, xd.1, 0.04),
+                xd,
+            )
+            .column(&self.x),
+            Axis::new(
+                axis(&pretty(&self.y), &self.y_unit),
+                (a, b + 0.15 * (b - a)),
+                yd,
+            )
+            .column(&self.y),
         )?;
-        // Coloured by line sail where the campaign knows it: the usual first question.
-        let groups: [(Option<bool>, &str, RGBColor); 3] = [
-            (Some(false), "no line sail", style::SERIES[0]),
-            (Some(true), "line sail", style::SERIES[3]),
-            (None, "line sail unknown", style::SERIES[7]),
-        ];
-        let present: Vec<_> = groups
-            .iter()
-            .filter(|g| self.points.iter().any(|p| p.2 == g.0))
-            .collect();
-        for (key, label, c) in &present {
-            let c = *c;
+        let present = outcome_order(self.points.iter().map(|p| p.2.as_str()));
+        for o in &present {
+            let c = outcome_colour(o);
+            let n = self.points.iter().filter(|p| p.2 == *o).count();
             let s = ctx
                 .draw_series(
                     self.points
                         .iter()
-                        .filter(|p| p.2 == *key)
+                        .filter(|p| p.2 == *o)
                         .map(|p| Circle::new((p.0, p.1), 4, c.mix(0.8).filled())),
                 )
                 .map_err(draw_err)?;
             if present.len() > 1 {
-                s.label(*label).legend(style::dot_glyph(c));
+                s.label(format!("{o} ({n})")).legend(style::dot_glyph(c));
             }
         }
         if present.len() > 1 {
@@ -466,6 +675,16 @@ struct SailProbability {
     bins: Vec<SailBin>,
 }
 
+/// The top of a probability axis for intervals reaching `upper`: [0, 1] when they come near
+/// 1, else cut to the intervals (rounded up to a tenth) so small probabilities stay readable.
+pub fn probability_top(upper: f64) -> f64 {
+    if upper > 0.6 {
+        1.0
+    } else {
+        ((upper * 1.15 * 10.0).ceil() / 10.0).clamp(0.1, 1.0)
+    }
+}
+
 impl SailProbability {
     fn file_name(&self) -> String {
         format!("line_sail_vs_{}", slug(&self.x))
@@ -480,22 +699,39 @@ impl SailProbability {
             "Line-sail probability against {} ({runs} runs)",
             pretty(&self.x)
         );
-        let mut ctx = style::build(
-            area,
-            f,
-            &title,
-            geometry::padded(lo, hi, 0.03),
-            // Above 1: room for the legend and the run counts over the intervals.
-            (-0.02, 1.32),
-        )?;
-        style::mesh(
-            &mut ctx,
-            f,
-            &axis(&pretty(&self.x), &self.unit),
-            "line-sail probability [-]",
-        )?;
         let c = style::SERIES[0];
         let e = style::SERIES[3];
+        // Title, then the legend on a row of its own, the chart, and the run counts on a
+        // strip under it: nothing is written inside the plotting area.
+        let area = area.titled(&title, (FAMILY, f.title)).map_err(draw_err)?;
+        let (_, h) = area.dim_in_pixel();
+        let (legend_row, rest) = area.split_vertically(f.legend * 3);
+        style::draw_legend(
+            &legend_row,
+            f,
+            &[
+                ("fraction of runs with line sail".into(), Glyph::Dot(c)),
+                ("95 % Wilson interval".into(), Glyph::Line(e, 2)),
+            ],
+            2,
+        )?;
+        let (main, strip) = rest.split_vertically(h - f.legend * 3 - f.note * 2);
+        let top = probability_top(self.bins.iter().map(|b| b.interval.1).fold(0.0, f64::max));
+        let xr = geometry::padded(lo, hi, 0.03);
+        let pd = self.bins.iter().fold((1.0f64, 0.0f64), |(a, b), s| {
+            (a.min(s.interval.0), b.max(s.interval.1))
+        });
+        let mut ctx = style::panel(
+            &main,
+            f,
+            "",
+            Axis::new(axis(&pretty(&self.x), &self.unit), xr, (lo, hi)).column(&self.x),
+            Axis::probability(
+                "line-sail probability [-]",
+                (0.0, top),
+                (0.0, pd.1.max(pd.0)),
+            ),
+        )?;
         let cap = 0.15 * (hi - lo) / self.bins.len().max(1) as f64;
         ctx.draw_series(self.bins.iter().flat_map(|b| {
             let x = 0.5 * (b.lo + b.hi);
@@ -506,26 +742,36 @@ impl SailProbability {
                 PathElement::new(vec![(x - cap, u), (x + cap, u)], e.stroke_width(2)),
             ]
         }))
-        .map_err(draw_err)?
-        .label("95 % Wilson interval")
-        .legend(style::line_glyph(e, 2));
+        .map_err(draw_err)?;
         ctx.draw_series(self.bins.iter().map(|b| {
             let x = 0.5 * (b.lo + b.hi);
             Circle::new((x, b.sails as f64 / b.runs as f64), 6, c.filled())
         }))
-        .map_err(draw_err)?
-        .label("fraction of runs with line sail")
-        .legend(style::dot_glyph(c));
-        ctx.draw_series(self.bins.iter().map(|b| {
-            let x = 0.5 * (b.lo + b.hi);
+        .map_err(draw_err)?;
+        // The counts strip: the same x mapping as the chart (same margins and label area).
+        let (w, sh) = strip.dim_in_pixel();
+        let mut b = ChartBuilder::on(&strip);
+        b.margin_left(f.tick)
+            .margin_right(f.tick)
+            .y_label_area_size((f.tick * 5).min(w / 4));
+        let mut sctx = b
+            .build_cartesian_2d(xr.0..xr.1, 0.0..1.0)
+            .map_err(draw_err)?;
+        let mut t = style::text_style(f.note, RGBColor(60, 60, 60));
+        t.pos = plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        );
+        let _ = sh;
+        sctx.draw_series(self.bins.iter().map(|b| {
             Text::new(
                 format!("n={}", b.runs),
-                (x - cap, b.interval.1 + 0.02),
-                style::text_style(f.note, RGBColor(60, 60, 60)),
+                (0.5 * (b.lo + b.hi), 0.5),
+                t.clone(),
             )
         }))
         .map_err(draw_err)?;
-        style::legend(&mut ctx, f, SeriesLabelPosition::UpperLeft)
+        Ok(())
     }
 }
 impl_chart!(SailProbability);

@@ -30,6 +30,8 @@ pub struct Axis {
     pub column: Option<String>,
     /// Tick labels as drawn (filled in when the panel is built).
     pub ticks: Vec<String>,
+    /// A category axis (one row per category, no numeric ticks): not checked.
+    pub categorical: bool,
 }
 
 impl Axis {
@@ -42,6 +44,7 @@ impl Axis {
             probability: false,
             column: None,
             ticks: Vec::new(),
+            categorical: false,
         }
     }
 
@@ -59,10 +62,13 @@ impl Axis {
         self
     }
 
-    /// The axis has no data range to check (categories, a colour bar).
-    pub fn unchecked(mut self) -> Axis {
-        self.data = None;
-        self
+    /// A category axis with `n` rows (0..n): neither ticks nor fill are checked.
+    pub fn categories(label: impl Into<String>, n: usize) -> Axis {
+        Axis {
+            data: None,
+            categorical: true,
+            ..Axis::new(label, (0.0, n as f64), (0.0, n as f64))
+        }
     }
 }
 
@@ -130,6 +136,9 @@ pub fn problems(p: &Panel, fixed: &[String]) -> Vec<String> {
     let mut out = Vec::new();
     for (name, a) in [("x", &p.x), ("y", &p.y)] {
         let at = format!("{} axis '{}' of '{}'", name, a.label, p.caption);
+        if a.categorical {
+            continue;
+        }
         let mut distinct = a.ticks.clone();
         distinct.sort();
         distinct.dedup();

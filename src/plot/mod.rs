@@ -11,6 +11,7 @@
 //! Every input is checked (columns, instants, options) before the first file is written; each
 //! file is rendered under a temporary name and renamed into place. See docs/plots.md.
 
+pub mod analysis;
 pub mod campaign;
 pub mod data;
 pub mod frame;

@@ -8,8 +8,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::data::Table;
+use super::frame::Axis;
 use super::geometry;
-use super::style::{self, axis, draw_err, pretty, Fonts};
+use super::style::{self, axis, draw_err, pretty, Fonts, FAMILY};
 use super::trace_data::TraceData;
 use super::{impl_chart, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
@@ -194,47 +195,80 @@ impl SweepChart {
             .iter()
             .map(|r| (r.value, self.curve(&r.trace)))
             .collect();
-        let mut xs: Vec<f64> = curves
-            .iter()
-            .flat_map(|c| c.1.iter().map(|p| p.0))
-            .collect();
-        let mut ys: Vec<f64> = curves
-            .iter()
-            .flat_map(|c| c.1.iter().map(|p| p.1))
-            .collect();
+        // A run that never left the bay (no phase 2) sits on the floor until the time limit:
+        // the axes are those of the runs that left, and the others are cut to them (counted
+        // in the title).
+        let left: Vec<bool> = s.runs.iter().map(|r| !r.trace.phase2.is_empty()).collect();
+        let scale_all = !left.iter().any(|&l| l);
+        let stayed = left.iter().filter(|&&l| !l).count();
+        let mut xs: Vec<f64> = Vec::new();
+        let mut ys: Vec<f64> = Vec::new();
+        for (c, &l) in curves.iter().zip(&left) {
+            if l || scale_all {
+                xs.extend(c.1.iter().map(|p| p.0));
+                ys.extend(c.1.iter().map(|p| p.1));
+            }
+        }
         if let (Kind::Cg, Some(bay)) = (self.kind, &s.bay) {
             xs.extend(bay.floor_x_m.iter().chain(&bay.ceiling_x_m));
             ys.extend(bay.floor_y_m.iter().chain(&bay.ceiling_y_m));
         }
-        let xr = geometry::min_max(&xs).unwrap_or((0.0, 1.0));
-        let yr = geometry::min_max(&ys).unwrap_or((0.0, 1.0));
-        let xr = geometry::padded(xr.0, xr.1, 0.03);
-        let yr = geometry::padded(yr.0, yr.1, 0.06);
+        let xd = geometry::min_max(&xs).unwrap_or((0.0, 1.0));
+        let yd = geometry::min_max(&ys).unwrap_or((0.0, 1.0));
+        let xr = geometry::padded(xd.0, xd.1, 0.03);
+        let yr = geometry::padded(yd.0, yd.1, 0.06);
+        let yr = if self.kind == Kind::Cg {
+            // Room for the legend above the bay.
+            (yr.0, yr.1 + 0.35 * (yr.1 - yr.0))
+        } else {
+            yr
+        };
+        let curves: Vec<(f64, Vec<(f64, f64)>)> = curves
+            .into_iter()
+            .map(|(v, pts)| {
+                let inside = pts
+                    .into_iter()
+                    .filter(|p| (xr.0..=xr.1).contains(&p.0) && (yr.0..=yr.1).contains(&p.1))
+                    .collect();
+                (v, inside)
+            })
+            .collect();
         let (lo, hi) = (
             s.runs.first().map_or(0.0, |r| r.value),
             s.runs.last().map_or(1.0, |r| r.value),
         );
         let var = pretty(&s.column);
         let n = s.runs.len();
-        let (title, xd, yd) = match self.kind {
+        let cut = if stayed > 0 && !scale_all {
+            format!(" ({stayed} no_exit cut to the others' axes)")
+        } else {
+            String::new()
+        };
+        let (title, xl, yl) = match self.kind {
             Kind::Pitch => (
-                format!("Pitch against time, {n} runs coloured by {var}"),
+                format!("Pitch against time, {n} runs coloured by {var}{cut}"),
                 axis("time t", "s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::PhasePlane => (
-                format!("Phase planes, {n} runs coloured by {var}"),
+                format!("Phase planes, {n} runs coloured by {var}{cut}"),
                 axis("pitch rate", "deg/s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::Cg => (
-                format!("CG trajectories, {n} runs coloured by {var}"),
+                format!("CG trajectories, {n} runs coloured by {var}{cut}"),
                 axis("bay x (aft)", "m"),
                 axis("bay y (up)", "m"),
             ),
         };
-        let mut ctx = style::build(&main, f, &title, xr, yr)?;
-        style::mesh(&mut ctx, f, &xd, &yd)?;
+        let main = main.titled(&title, (FAMILY, f.title)).map_err(draw_err)?;
+        // The CG paths at equal scale, as in the bay chart.
+        let main = if self.kind == Kind::Cg {
+            style::equal_scale_split(&main, f, xr, yr).0
+        } else {
+            main
+        };
+        let mut ctx = style::panel(&main, f, "", Axis::new(xl, xr, xd), Axis::new(yl, yr, yd))?;
         if let (Kind::Cg, Some(bay)) = (self.kind, &s.bay) {
             let floor = geometry::points(&bay.floor_x_m, &bay.floor_y_m);
             let ceiling = geometry::points(&bay.ceiling_x_m, &bay.ceiling_y_m);
