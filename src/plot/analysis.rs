@@ -177,6 +177,7 @@ impl StatusSequences {
         let y = Axis::categories("", k);
         let mut ctx = style::build(area, f, &title, x.range, y.range)?;
         let (nx, _) = style::label_counts(ctx.plotting_area().dim_in_pixel(), f);
+        let nx = style::enough_labels(x.range, nx);
         ctx.configure_mesh()
             .x_labels(nx)
             .y_labels(0)
@@ -193,6 +194,7 @@ impl StatusSequences {
         x.ticks = frame::tick_labels(x.range, nx);
         frame::record(&Panel {
             caption: title.clone(),
+            pixels: ctx.plotting_area().dim_in_pixel(),
             x,
             y,
         });

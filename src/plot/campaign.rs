@@ -676,12 +676,13 @@ struct SailProbability {
 }
 
 /// The top of a probability axis for intervals reaching `upper`: [0, 1] when they come near
-/// 1, else cut to the intervals (rounded up to a tenth) so small probabilities stay readable.
+/// 1, else cut to the intervals (10 % headroom, rounded up to a twentieth) so small
+/// probabilities stay readable.
 pub fn probability_top(upper: f64) -> f64 {
     if upper > 0.6 {
         1.0
     } else {
-        ((upper * 1.15 * 10.0).ceil() / 10.0).clamp(0.1, 1.0)
+        ((upper * 1.1 * 20.0).ceil() / 20.0).clamp(0.05, 1.0)
     }
 }
 

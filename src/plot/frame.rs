@@ -82,6 +82,8 @@ pub fn tick_labels(range: (f64, f64), n: usize) -> Vec<String> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Panel {
     pub caption: String,
+    /// The plotting area's size in pixels (for equal-scale checks).
+    pub pixels: (u32, u32),
     pub x: Axis,
     pub y: Axis,
 }
@@ -180,6 +182,7 @@ mod tests {
     fn panel(x: Axis, y: Axis) -> Panel {
         let mut p = Panel {
             caption: "t".into(),
+            pixels: (100, 100),
             x,
             y,
         };

@@ -299,6 +299,22 @@ pub fn render(chart: &dyn Chart, out_dir: &Path, opts: &PlotOptions) -> Result<P
     result.map(|()| path)
 }
 
+/// Draw `chart` in memory at the options' size and return the panels it drew (their axes
+/// as computed; see `frame`), for the axis checks.
+pub fn panels_of(chart: &dyn Chart, opts: &PlotOptions) -> Result<Vec<frame::Panel>, PlotError> {
+    style::ensure_fonts();
+    let (w, h) = (opts.width_px, opts.height_px);
+    let rec = frame::Recorder::start();
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(style::draw_err)?;
+        chart.draw_png(&root)?;
+        root.present().map_err(style::draw_err)?;
+    }
+    Ok(rec.take())
+}
+
 /// A file-name-safe version of a column name.
 pub(crate) fn slug(s: &str) -> String {
     s.chars()

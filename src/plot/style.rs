@@ -227,17 +227,32 @@ pub fn label_counts(dim: (u32, u32), f: Fonts) -> (usize, usize) {
     (x, y)
 }
 
+/// The smallest label count from `n` up that gives `range` at least three distinct tick
+/// labels (plotters picks the roundest step within the count, which can leave two).
+pub fn enough_labels(range: (f64, f64), n: usize) -> usize {
+    let distinct = |k: usize| {
+        let mut t = frame::tick_labels(range, k);
+        t.sort();
+        t.dedup();
+        t.len()
+    };
+    (n..=n.max(12)).find(|&k| distinct(k) >= 3).unwrap_or(n)
+}
+
 /// Grid, ticks and axis descriptions.
 pub fn mesh<DB: DrawingBackend>(
     ctx: &mut Ctx<'_, DB>,
     f: Fonts,
     x_desc: &str,
     y_desc: &str,
-) -> Result<(), PlotError> {
-    let (x_labels, y_labels) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
+) -> Result<(usize, usize), PlotError> {
+    let (nx, ny) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
+    let (xr, yr) = (ctx.x_range(), ctx.y_range());
+    let nx = enough_labels((xr.start, xr.end), nx);
+    let ny = enough_labels((yr.start, yr.end), ny);
     ctx.configure_mesh()
-        .x_labels(x_labels)
-        .y_labels(y_labels)
+        .x_labels(nx)
+        .y_labels(ny)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .label_style((FAMILY, f.tick))
@@ -247,7 +262,8 @@ pub fn mesh<DB: DrawingBackend>(
         .x_label_formatter(&|v| num(*v))
         .y_label_formatter(&|v| num(*v))
         .draw()
-        .map_err(draw_err)
+        .map_err(draw_err)?;
+    Ok((nx, ny))
 }
 
 /// A panel with a title (empty: none), the axes `x` and `y` and its grid, recorded for the
@@ -260,12 +276,13 @@ pub fn panel<'a, DB: DrawingBackend>(
     mut y: Axis,
 ) -> Result<Ctx<'a, DB>, PlotError> {
     let mut ctx = build(area, f, title, x.range, y.range)?;
-    mesh(&mut ctx, f, &x.label, &y.label)?;
-    let (nx, ny) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
+    let (nx, ny) = mesh(&mut ctx, f, &x.label, &y.label)?;
+    let pixels = ctx.plotting_area().dim_in_pixel();
     x.ticks = frame::tick_labels(x.range, nx);
     y.ticks = frame::tick_labels(y.range, ny);
     frame::record(&Panel {
         caption: title.to_string(),
+        pixels,
         x,
         y,
     });
