@@ -468,6 +468,8 @@ fn campaign_and_sweep_charts_render() {
     want.push("scatter_max_pitch_deg_vs_wind_gust_max_mps".into());
     want.push("line_sail_vs_extraction_traction_ratio".into());
     want.push("line_sail_vs_wind_gust_max_mps".into());
+    // The synthetic table has no status_sequence column: no status_sequences chart.
+    want.extend(["scatter_matrix", "outcome_map_line_sail"].map(String::from));
     want.extend(["sweep_pitch", "sweep_phase_plane", "sweep_cg"].map(String::from));
     for w in &want {
         assert!(names.contains(w), "missing {w}: {names:?}");

@@ -240,23 +240,23 @@ impl SweepChart {
         let var = pretty(&s.column);
         let n = s.runs.len();
         let cut = if stayed > 0 && !scale_all {
-            format!(" ({stayed} no_exit cut to the others' axes)")
+            format!(", {stayed} no_exit cut")
         } else {
             String::new()
         };
         let (title, xl, yl) = match self.kind {
             Kind::Pitch => (
-                format!("Pitch against time, {n} runs coloured by {var}{cut}"),
+                format!("Pitch against time, {n} runs{cut}"),
                 axis("time t", "s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::PhasePlane => (
-                format!("Phase planes, {n} runs coloured by {var}{cut}"),
+                format!("Phase planes, {n} runs{cut}"),
                 axis("pitch rate", "deg/s"),
                 axis("pitch angle", "deg"),
             ),
             Kind::Cg => (
-                format!("CG trajectories, {n} runs coloured by {var}{cut}"),
+                format!("CG trajectories, {n} runs{cut}"),
                 axis("bay x (aft)", "m"),
                 axis("bay y (up)", "m"),
             ),
