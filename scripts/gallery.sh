@@ -32,4 +32,6 @@ cp "$work"/p/msrun/{line_shapes,line_tension,overload}.png "$out/"
 cp "$work"/p/hc300/{hist_max_pitch_deg,cdf_max_pitch_deg,scatter_max_pitch_deg_vs_extraction_traction_ratio,scatter_matrix,status_sequences}.png "$out/"
 cp "$work"/p/ms/{line_sail_vs_payload_angle_of_attack_deg,outcome_map_line_sail,cdf_line_sail_index}.png "$out/"
 cp "$work"/p/sweep/{sweep_pitch,sweep_phase_plane,sweep_cg}.png "$out/"
+# The README's report screenshot (needs chromium; scripts/report-check.sh installs it).
+bash "$repo/scripts/report-check.sh" "$repo/docs/report.png"
 ls "$out"

@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod merge;
 pub mod plot;
+pub mod report;
 pub mod rerun;
 pub mod run;
 pub mod simulate;
@@ -31,6 +32,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Draw every chart a trace file or a campaign directory supports (PNG or SVG).
     Plot(plot::PlotArgs),
+    /// One self-contained HTML report of a campaign: identity, summary with intervals, every chart.
+    Report(report::ReportArgs),
     /// Run a Monte Carlo campaign (or one shard of it) into a directory of Parquet parts.
     Run(run::RunArgs),
     /// Rerun one case of a campaign from its recorded inputs and check it gives the same row.
@@ -58,6 +61,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Command::Simulate(a) => simulate::simulate(&a),
         Command::Plot(a) => plot::plot(&a),
+        Command::Report(a) => report::report(&a),
         Command::Run(a) => run::run(&a),
         Command::Rerun(a) => rerun::rerun(&a),
         Command::Status(a) => status::status(&a),

@@ -43,10 +43,10 @@ pub struct PlotArgs {
     #[arg(long, value_name = "N", default_value_t = 8)]
     pub sail_bins: usize,
     /// Scatter of an output against an input, by column names; repeatable (default: each key
-    /// output against the first dispersed input).
+    /// output against the varying input most rank-correlated with it).
     #[arg(long, value_name = "OUTPUT:INPUT")]
     pub scatter: Vec<String>,
-    /// Input column to bin for the line-sail probability; repeatable (default: every dispersed
+    /// Input column to bin for the line-sail probability; repeatable (default: every varying
     /// input).
     #[arg(long, value_name = "COLUMN")]
     pub sail_input: Vec<String>,

@@ -177,6 +177,15 @@ fn thresholds(t: &Table, field: &str) -> Vec<(f64, String)> {
     }
 }
 
+/// Every part of a campaign directory, concatenated by column name.
+pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
+    let tables = parquet_files(dir, "")?
+        .iter()
+        .map(|p| Table::read(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Table::concat(tables))
+}
+
 pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     let parts = parquet_files(dir, "")?;
     let traces = parquet_files(&dir.join("traces"), "run-")?;

@@ -16,6 +16,7 @@ pub mod campaign;
 pub mod data;
 pub mod frame;
 pub mod geometry;
+pub mod report;
 pub mod single;
 pub mod stats;
 pub mod style;
