@@ -127,7 +127,7 @@ pub(crate) fn record(p: &Panel) {
 }
 
 /// The smallest share of an axis its data must fill. The charts pad their data by at most
-/// 10 % of the span on each side and add up to 25 % headroom for a legend, which keeps the
+/// 10 % of the span on each side and add at most 35 % headroom for a legend, which keeps the
 /// data above 60 %; a stray run that stretches an axis, or an equal-scale chart whose other
 /// axis was widened, falls below it.
 pub const MIN_FILL: f64 = 0.6;
