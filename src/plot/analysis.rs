@@ -21,13 +21,16 @@ fn column(t: &Table, name: &str) -> Vec<Option<f64>> {
         .collect()
 }
 
+/// One row of the scatter matrix: input values, output values, outcome.
+type MatrixRow = (Vec<Option<f64>>, Vec<Option<f64>>, String);
+
 /// Every varying input against every key output, one small panel each, the points coloured
 /// by the run's outcome (status, and line sail for ok runs).
 pub struct ScatterMatrix {
     inputs: Vec<(String, String)>,
     outputs: Vec<(String, String)>,
     /// Per row: input values, output values, outcome.
-    rows: Vec<(Vec<Option<f64>>, Vec<Option<f64>>, String)>,
+    rows: Vec<MatrixRow>,
 }
 
 impl ScatterMatrix {
@@ -298,7 +301,7 @@ impl OutcomeMap {
             .flatten()
             .map(|&b| f64::from(u8::from(b)))
             .collect();
-        let key = if as_num.iter().any(|&v| v > 0.0) && as_num.iter().any(|&v| v == 0.0) {
+        let key = if as_num.iter().any(|&v| v > 0.0) && as_num.contains(&0.0) {
             "line_sail"
         } else {
             "line_sail_index"

@@ -162,7 +162,8 @@ pub fn problems(p: &Panel, fixed: &[String]) -> Vec<String> {
         if let Some((lo, hi)) = a.data {
             let span = a.range.1 - a.range.0;
             let fill = (hi.min(a.range.1) - lo.max(a.range.0)) / span;
-            if !(fill >= MIN_FILL) {
+            // A NaN fill (an empty axis) fails too.
+            if fill.is_nan() || fill < MIN_FILL {
                 out.push(format!(
                     "{at}: data {:?} fill {:.0} % of the axis {:?}",
                     (lo, hi),

@@ -9,7 +9,7 @@ use std::path::Path;
 use base64::Engine as _;
 use plotters::prelude::*;
 
-use super::campaign::{self, read_campaign};
+use super::campaign::read_campaign;
 use super::data::Table;
 use super::{style, PlotError, PlotOptions};
 use crate::campaign::stats::{wilson, MAIN_METRICS, Z95};
@@ -105,9 +105,9 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
          i.forEach(function(e){if(e.complete&&e.naturalWidth>0)k++});\
          document.body.setAttribute('data-charts-loaded',k+'/'+i.length)});</script>",
     );
-    let _ = write!(
+    let _ = writeln!(
         html,
-        "<p><small>airdrop {} report, {} charts.</small></p></body></html>\n",
+        "<p><small>airdrop {} report, {} charts.</small></p></body></html>",
         env!("CARGO_PKG_VERSION"),
         charts.len()
     );
@@ -242,6 +242,5 @@ fn summary(t: &Table) -> String {
         );
     }
     s.push_str("</table>");
-    let _ = campaign::KEY_OUTPUTS;
     s
 }
