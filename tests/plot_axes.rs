@@ -205,6 +205,31 @@ fn probability_charts_axis_within_zero_one_and_counts_apart_from_the_caps() {
     let y = &panels[0].y;
     assert!(y.probability);
     assert_eq!(y.range, (0.0, 1.0));
+    // Every "n=" label lies below the plotting area, where no interval cap can be.
+    let text = svg("ms", "line_sail_vs_payload_angle_of_attack_deg");
+    let bottom = panels[0].origin.1 + panels[0].pixels.1 as i32;
+    let mut labels = 0;
+    for element in text.split("<text").skip(1) {
+        let (tag, body) = element.split_once('>').unwrap();
+        if !body.trim_start().starts_with("n=") {
+            continue;
+        }
+        let y: f64 = tag
+            .split(" y=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            y > f64::from(bottom),
+            "n= label at y = {y} inside the plot (bottom {bottom})"
+        );
+        labels += 1;
+    }
+    assert_eq!(labels, 8, "one run count per bin");
     // No line sail in the default campaign: the axis is cut to the intervals, still from 0.
     let y = &chart("hc300", "line_sail_vs_extraction_traction_ratio")[0].y;
     assert!(y.range.0 == 0.0 && y.range.1 <= 0.2, "{:?}", y.range);

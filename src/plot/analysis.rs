@@ -198,6 +198,7 @@ impl StatusSequences {
         frame::record(&Panel {
             caption: title.clone(),
             pixels: ctx.plotting_area().dim_in_pixel(),
+            origin: ctx.plotting_area().get_base_pixel(),
             x,
             y,
         });

@@ -84,6 +84,8 @@ pub struct Panel {
     pub caption: String,
     /// The plotting area's size in pixels (for equal-scale checks).
     pub pixels: (u32, u32),
+    /// The plotting area's top-left corner in the image, in pixels.
+    pub origin: (i32, i32),
     pub x: Axis,
     pub y: Axis,
 }
@@ -184,6 +186,7 @@ mod tests {
         let mut p = Panel {
             caption: "t".into(),
             pixels: (100, 100),
+            origin: (0, 0),
             x,
             y,
         };

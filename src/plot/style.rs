@@ -283,6 +283,7 @@ pub fn panel<'a, DB: DrawingBackend>(
     frame::record(&Panel {
         caption: title.to_string(),
         pixels,
+        origin: ctx.plotting_area().get_base_pixel(),
         x,
         y,
     });
