@@ -3,6 +3,7 @@
 
 use crate::model::extraction::{self, ExtractionTraceRow, ExtractionWorkspace};
 use crate::model::line::{self, LineTraceRow, LineWorkspace};
+use crate::model::wind::WindField;
 use crate::model::Model;
 use crate::summary::Summary;
 
@@ -50,6 +51,8 @@ impl<R> Trace<R> {
 pub struct Workspace {
     pub extraction: ExtractionWorkspace,
     pub line: LineWorkspace,
+    /// The run's wind field (its knot table reused across runs).
+    pub wind: WindField,
 }
 
 /// Traces of both phases (single runs only).
@@ -95,11 +98,15 @@ fn run_phases(
     line_trace: Option<&mut Trace<LineTraceRow>>,
 ) -> (Summary, Option<Phase1End>) {
     let mut summary = Summary::default();
-    let wind = model.env.wind_field(seed);
+    // Both phases read the random wind: knots up to the end of the longest possible run.
+    let horizon_s =
+        model.extraction.as_ref().map_or(0.0, |e| e.time_limit_s) + model.line.time_limit_s;
+    model.env.reset_wind_field(&mut ws.wind, seed, horizon_s);
+    let wind = &ws.wind;
     let mut handover = None;
     let mut end = None;
     if let Some(ex) = &model.extraction {
-        let out = extraction::simulate(ex, &model.env, &wind, &mut ws.extraction, ex_trace);
+        let out = extraction::simulate(ex, &model.env, wind, &mut ws.extraction, ex_trace);
         out.fill_summary(&mut summary);
         end = Some(Phase1End {
             t_s: out.end_time_s,
@@ -115,7 +122,7 @@ fn run_phases(
     let out = line::simulate(
         &model.line,
         &model.env,
-        &wind,
+        wind,
         handover.as_ref(),
         &mut ws.line,
         line_trace,

@@ -52,7 +52,7 @@ fn set_of(m: &ExtractionModel, kinds: &[Kind], shape: Shape, fr: Friction) -> Ac
 /// Compare Kane and Newton-Euler at (q, u). Returns the largest error relative to its bound.
 fn compare(m: &ExtractionModel, set: &ActiveSet, q: [f64; 3], u: [f64; 3], t: f64) -> f64 {
     let wind = WindField::calm();
-    let d = Dyn { m, wind: &wind };
+    let d = Dyn::new(m, &wind);
     let kin = d.active_kin(set, &q, &u);
     let qg = d.applied(t, &q);
     let inertia = m.inertia();
@@ -306,7 +306,7 @@ fn kane_matches_newton_euler_for_two_supports_across_a_concave_vertex() {
             set.friction[1] = modes[1];
             // A velocity in the null space of both normals.
             let wind = WindField::calm();
-            let d = Dyn { m: &m, wind: &wind };
+            let d = Dyn::new(&m, &wind);
             let q = [cg.x, cg.y, th];
             let kin = d.active_kin(&set, &q, &[0.0; 3]);
             let nvec: Vector3<f64> = kin[0].j.cross(&kin[1].j);

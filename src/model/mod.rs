@@ -101,6 +101,20 @@ impl EnvModel {
             run_seed,
         )
     }
+
+    /// [`EnvModel::wind_field`] made in place in `w` (its knot buffer reused), with knots
+    /// tabulated up to `horizon_s` after the start of extraction.
+    pub fn reset_wind_field(&self, w: &mut wind::WindField, run_seed: u64, horizon_s: f64) {
+        w.reset(
+            self.gust_max_mps,
+            self.gust_direction_deg,
+            self.gust_band_top_m,
+            self.random_wind_max_mps,
+            self.random_knot_spacing_s,
+            run_seed,
+            horizon_s,
+        );
+    }
 }
 
 /// Everything a run needs, validated.

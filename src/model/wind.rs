@@ -8,7 +8,11 @@
 
 use crate::rng;
 
-#[derive(Clone, Debug, PartialEq)]
+/// Most knots a run keeps in its table (32 KiB); knots past it are computed when asked for,
+/// with the same function, so the table changes only the cost, never a value.
+pub const MAX_TABLE_KNOTS: usize = 4096;
+
+#[derive(Debug, PartialEq)]
 pub struct WindField {
     /// Gust plateau speed, m/s.
     pub gust_max_mps: f64,
@@ -22,9 +26,41 @@ pub struct WindField {
     pub knot_spacing_s: f64,
     /// Seed of the random wind's knots.
     seed: u64,
+    /// The run's knots 0, 1, ... (x-components, m/s), computed once when the field is made:
+    /// every evaluation of the random wind would otherwise hash and take the cosine of two
+    /// knots. Empty when there is no random wind.
+    knots: Vec<f64>,
+}
+
+// By hand: the derived `clone_from` would allocate a new knot table instead of refilling the
+// workspace's.
+impl Clone for WindField {
+    fn clone(&self) -> Self {
+        let mut w = WindField::calm();
+        w.clone_from(self);
+        w
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.gust_max_mps = source.gust_max_mps;
+        self.gust_dir_cos = source.gust_dir_cos;
+        self.band_top_m = source.band_top_m;
+        self.random_max_mps = source.random_max_mps;
+        self.knot_spacing_s = source.knot_spacing_s;
+        self.seed = source.seed;
+        self.knots.clone_from(&source.knots);
+    }
+}
+
+impl Default for WindField {
+    fn default() -> Self {
+        WindField::calm()
+    }
 }
 
 impl WindField {
+    /// The field of one run, with a knot table covering `[0, horizon_s]` (the first
+    /// [`MAX_TABLE_KNOTS`] knots at most).
     pub fn new(
         gust_max_mps: f64,
         gust_direction_deg: f64,
@@ -33,19 +69,70 @@ impl WindField {
         knot_spacing_s: f64,
         run_seed: u64,
     ) -> Self {
-        WindField {
+        let mut w = WindField {
+            gust_max_mps: 0.0,
+            gust_dir_cos: 1.0,
+            band_top_m: 1.0,
+            random_max_mps: 0.0,
+            knot_spacing_s: 1.0,
+            seed: 0,
+            knots: Vec::new(),
+        };
+        w.reset(
             gust_max_mps,
-            gust_dir_cos: gust_direction_deg.to_radians().cos(),
+            gust_direction_deg,
             band_top_m,
             random_max_mps,
             knot_spacing_s,
-            seed: rng::derive_seed(run_seed, rng::stream::WIND),
+            run_seed,
+            DEFAULT_HORIZON_S,
+        );
+        w
+    }
+
+    /// Re-make the field in place for another run (the knot table's buffer is reused, so a
+    /// workspace's field allocates only when a run needs more knots than any before it).
+    #[allow(clippy::too_many_arguments)]
+    pub fn reset(
+        &mut self,
+        gust_max_mps: f64,
+        gust_direction_deg: f64,
+        band_top_m: f64,
+        random_max_mps: f64,
+        knot_spacing_s: f64,
+        run_seed: u64,
+        horizon_s: f64,
+    ) {
+        self.gust_max_mps = gust_max_mps;
+        self.gust_dir_cos = gust_direction_deg.to_radians().cos();
+        self.band_top_m = band_top_m;
+        self.random_max_mps = random_max_mps;
+        self.knot_spacing_s = knot_spacing_s;
+        self.seed = rng::derive_seed(run_seed, rng::stream::WIND);
+        self.knots.clear();
+        if random_max_mps != 0.0 {
+            // Knot k + 1 is read for t up to the horizon: floor(horizon / spacing) + 2 knots.
+            let wanted = (horizon_s.max(0.0) / knot_spacing_s).floor() + 2.0;
+            let count = if wanted < MAX_TABLE_KNOTS as f64 {
+                wanted as usize
+            } else {
+                MAX_TABLE_KNOTS
+            };
+            for k in 0..count as u64 {
+                let v = self.knot_computed(k);
+                self.knots.push(v);
+            }
         }
     }
 
     /// No wind at all.
     pub fn calm() -> Self {
         WindField::new(0.0, 0.0, 1.0, 0.0, 1.0, 0)
+    }
+
+    /// Whether the field is zero everywhere (no gust, no random wind).
+    pub fn is_calm(&self) -> bool {
+        self.gust_max_mps == 0.0 && self.random_max_mps == 0.0
     }
 
     /// Gust speed (magnitude) at height `h_m` above ground: the NASA 1-cosine shape, continuous.
@@ -66,11 +153,20 @@ impl WindField {
     }
 
     /// x-component (ground frame, forward positive) of the random wind's knot `k`.
-    fn knot(&self, k: u64) -> f64 {
+    fn knot_computed(&self, k: u64) -> f64 {
         let mut s = rng::derive_seed(self.seed, k);
         let amplitude = self.random_max_mps * rng::unit_f64(rng::splitmix64(&mut s));
         let from = std::f64::consts::TAU * rng::unit_f64(rng::splitmix64(&mut s));
         -amplitude * from.cos()
+    }
+
+    /// Knot `k`, from the table when it holds it.
+    #[inline]
+    fn knot(&self, k: u64) -> f64 {
+        match self.knots.get(k as usize) {
+            Some(&v) => v,
+            None => self.knot_computed(k),
+        }
     }
 
     /// x-component of the random wind at time `t_s` since the start of extraction: knots at
@@ -88,6 +184,11 @@ impl WindField {
         a + (b - a) * w
     }
 
+    /// The gust's x-component at height `h_m` (`-gust_speed(h_m) cos(direction)`).
+    pub fn gust_x(&self, h_m: f64) -> f64 {
+        -self.gust_speed(h_m) * self.gust_dir_cos
+    }
+
     /// Wind velocity x-component (ground frame, forward positive) at time `t_s` since the start
     /// of extraction and height `h_m` above ground. The vertical component is zero.
     pub fn velocity_x(&self, t_s: f64, h_m: f64) -> f64 {
@@ -96,11 +197,15 @@ impl WindField {
 
     /// [`WindField::velocity_x`] with the random part (`random_x(t_s)`, a function of time
     /// only) given: the chain's nodes share one instant, so phase 2 evaluates the random wind
-    /// (two hashed knots, two cosines) once per derivative, not once per node.
+    /// once per derivative, not once per node.
     pub fn velocity_x_given_random(&self, h_m: f64, random_x: f64) -> f64 {
-        -self.gust_speed(h_m) * self.gust_dir_cos + random_x
+        self.gust_x(h_m) + random_x
     }
 }
+
+/// Knot horizon of [`WindField::new`]: enough for any run of the shipped scenarios' time
+/// limits; later knots are computed when asked for.
+const DEFAULT_HORIZON_S: f64 = 60.0;
 
 #[cfg(test)]
 mod tests {
@@ -145,6 +250,25 @@ mod tests {
             differs |= v != c.random_x(t);
         }
         assert!(differs);
+    }
+
+    #[test]
+    fn knot_table_changes_no_value() {
+        // A table of 3 knots (horizon 1 s), the default one and one refilled in place from a
+        // calm field: the same bits at every time, inside and past the short table.
+        let long = WindField::new(0.0, 0.0, 600.0, 0.7, 0.5, 11);
+        let mut short = WindField::calm();
+        short.reset(0.0, 0.0, 600.0, 0.7, 0.5, 11, 1.0);
+        assert_eq!(short.knots.len(), 4);
+        assert!(long.knots.len() > 100);
+        for i in 0..5000 {
+            let t = i as f64 * 0.013;
+            assert_eq!(long.random_x(t).to_bits(), short.random_x(t).to_bits());
+            assert_eq!(long.knot(i).to_bits(), long.knot_computed(i).to_bits());
+        }
+        let mut copy = WindField::calm();
+        copy.clone_from(&long);
+        assert_eq!(copy, long);
     }
 
     #[test]

@@ -74,12 +74,24 @@ pub struct EventEval {
 pub struct Dyn<'a> {
     pub m: &'a ExtractionModel,
     pub wind: &'a WindField,
+    /// The gust's x-component at the drop altitude, where phase 1 evaluates the wind: a
+    /// constant of the run, computed once.
+    gust_x_mps: f64,
 }
 
-impl Dyn<'_> {
+impl<'a> Dyn<'a> {
+    pub fn new(m: &'a ExtractionModel, wind: &'a WindField) -> Self {
+        Dyn {
+            m,
+            wind,
+            gust_x_mps: wind.gust_x(m.drop_altitude_m),
+        }
+    }
+
     /// Traction force magnitude at time t: 1/2 rho V_air^2 (CA)_e with V_air = V - w_x.
     pub fn traction_n(&self, t: f64) -> f64 {
-        let v_air = self.m.airspeed_mps - self.wind.velocity_x(t, self.m.drop_altitude_m);
+        let w_x = self.gust_x_mps + self.wind.random_x(t);
+        let v_air = self.m.airspeed_mps - w_x;
         0.5 * self.m.density_kgm3 * v_air * v_air * self.m.chute_drag_area_m2
     }
 

@@ -503,7 +503,7 @@ pub fn simulate(
     ws: &mut ExtractionWorkspace,
     mut trace: Option<&mut Trace<ExtractionTraceRow>>,
 ) -> ExtractionOutcome {
-    let d = Dyn { m: model, wind };
+    let d = Dyn::new(model, wind);
     let nslots = clear_slot(model.candidates.len()) + 1;
     for b in [&mut ws.ev_start, &mut ws.ev_end] {
         b.clear();

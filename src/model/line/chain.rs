@@ -59,8 +59,10 @@ pub struct ChainParams {
     pub pilot_drag_area: f64,
     pub pilot_fill_time: f64,
     pub half_rho: f64,
-    /// Wind field (None when calm: the relative air velocity is then -v everywhere).
-    pub wind: Option<WindField>,
+    /// Wind field, read only when `windy` (when calm the relative air velocity is -v
+    /// everywhere). Copied in with `clone_from`, which reuses its knot buffer.
+    pub wind: WindField,
+    pub windy: bool,
     /// Wind time offset: phase-2 t = 0 is `wind_t0` after the start of extraction.
     pub wind_t0: f64,
     /// Nodes held fixed (test hook for anchored configurations; empty in real runs).
@@ -462,7 +464,8 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     fx[pilot] = 0.0;
     fy[pilot] = 0.0;
     let wind_x = &mut s.wind_x[..n];
-    if let Some(w) = &p.wind {
+    if p.windy {
+        let w = &p.wind;
         let random = w.random_x(p.wind_t0 + t);
         // The payload and the deployed nodes, then the bag and the pilot: stowed nodes ride in
         // the bag and feel no air (their slots are never read), and the gust's cosine per node

@@ -181,11 +181,10 @@ impl LineWorkspace {
         self.p.bridle_b = m.bridle_b(init.bridle_l0_m);
         self.p.pilot_drag_area = init.pilot_drag_area_m2;
         self.p.wind_t0 = init.wind_t0_s;
-        self.p.wind = if wind.gust_max_mps == 0.0 && wind.random_max_mps == 0.0 {
-            None
-        } else {
-            Some(wind.clone())
-        };
+        self.p.windy = !wind.is_calm();
+        if self.p.windy {
+            self.p.wind.clone_from(wind);
+        }
         let y = &mut self.rk.y;
         let mut put = |i: usize, (r, v): ([f64; 2], [f64; 2])| {
             y[i] = r[0];
