@@ -136,19 +136,31 @@ impl WindField {
     }
 
     /// Gust speed (magnitude) at height `h_m` above ground: the NASA 1-cosine shape, continuous.
+    #[inline(always)]
     pub fn gust_speed(&self, h_m: f64) -> f64 {
-        let big_h = self.band_top_m;
-        let q = big_h / 4.0;
-        let v = self.gust_max_mps;
-        // No gust: skip the cosine (every phase-1 stage evaluates the pull's airspeed).
-        if v == 0.0 || h_m <= q || h_m > big_h {
+        self.gust_max_mps * self.gust_shape(h_m)
+    }
+
+    /// The gust's shape at `h_m`: 0 up to H/4, 1/2 (1 - cos(pi (h - H/4) / (H/4))) up to H/2,
+    /// 1 on the plateau up to 3H/4, 1/2 (1 + cos(pi (h - 3H/4) / (H/4))) up to H, 0 above.
+    /// Written as one branch-free expression of the distance to the band's centre 5H/8 (the
+    /// two ramps are mirror images), so the chain's per-node loop vectorizes.
+    #[inline(always)]
+    fn gust_shape(&self, h_m: f64) -> f64 {
+        let q = 0.25 * self.band_top_m;
+        let d = (h_m - 2.5 * q).abs();
+        // x = 0 at the plateau's edge, 1 at the band's edge.
+        let x = (d - 0.5 * q) * (1.0 / q);
+        let xc = x.clamp(0.0, 1.0);
+        // 1/2 (1 + cos(pi x)) = 1/2 - 1/2 sin(pi (x - 1/2)).
+        let z = xc.mul_add(std::f64::consts::PI, -std::f64::consts::FRAC_PI_2);
+        let ramp = 0.5 - 0.5 * sin_half_pi(z);
+        if x <= 0.0 {
+            1.0
+        } else if x >= 1.0 {
             0.0
-        } else if h_m <= 2.0 * q {
-            0.5 * v * (1.0 - (std::f64::consts::PI * (h_m - q) / q).cos())
-        } else if h_m <= 3.0 * q {
-            v
         } else {
-            0.5 * v * (1.0 + (std::f64::consts::PI * (h_m - 3.0 * q) / q).cos())
+            ramp
         }
     }
 
@@ -172,6 +184,7 @@ impl WindField {
     /// x-component of the random wind at time `t_s` since the start of extraction: knots at
     /// k * spacing, joined by a cubic with zero end slopes (C1, never beyond the knot values,
     /// so the bound holds everywhere and RK4's stages see a smooth field).
+    #[inline(always)]
     pub fn random_x(&self, t_s: f64) -> f64 {
         if self.random_max_mps == 0.0 {
             return 0.0;
@@ -184,9 +197,23 @@ impl WindField {
         a + (b - a) * w
     }
 
-    /// The gust's x-component at height `h_m` (`-gust_speed(h_m) cos(direction)`).
+    /// The gust's x-component at height `h_m`: `-gust_speed(h_m) cos(direction)`.
+    #[inline(always)]
     pub fn gust_x(&self, h_m: f64) -> f64 {
-        -self.gust_speed(h_m) * self.gust_dir_cos
+        (-self.gust_max_mps * self.gust_dir_cos) * self.gust_shape(h_m)
+    }
+
+    /// `out[i] = velocity_x_given_random(h_m[i], random_x)` for every i (zipped: the loop
+    /// vectorizes); without a gust every entry is the random wind.
+    #[inline(always)]
+    pub fn fill_velocity_x(&self, h_m: &[f64], random_x: f64, out: &mut [f64]) {
+        if self.gust_max_mps == 0.0 {
+            out.fill(random_x);
+            return;
+        }
+        for (o, &h) in out.iter_mut().zip(h_m) {
+            *o = self.velocity_x_given_random(h, random_x);
+        }
     }
 
     /// Wind velocity x-component (ground frame, forward positive) at time `t_s` since the start
@@ -198,9 +225,45 @@ impl WindField {
     /// [`WindField::velocity_x`] with the random part (`random_x(t_s)`, a function of time
     /// only) given: the chain's nodes share one instant, so phase 2 evaluates the random wind
     /// once per derivative, not once per node.
+    #[inline(always)]
     pub fn velocity_x_given_random(&self, h_m: f64, random_x: f64) -> f64 {
         self.gust_x(h_m) + random_x
     }
+}
+
+/// sin z for |z| <= pi/2: its Taylor series to z^19 (the first omitted term is below
+/// (pi/2)^21 / 21! = 2.6e-16, about the sum's rounding), evaluated by Horner's rule.
+/// Hand-written rather than libm's `sin`: the chain evaluates the gust at every node and RK4
+/// stage, and libm's call (argument reduction, branches) would not vectorize and was most of
+/// a windy run's cost. Fused multiply-adds: one rounding each, the same whether the AVX2 + FMA
+/// copy of the line step does them in hardware or the generic copy calls libm's `fma`
+/// (correctly rounded), so the two agree bit for bit.
+#[inline(always)]
+fn sin_half_pi(z: f64) -> f64 {
+    // 1 / (2k + 1)! for k = 1..=9.
+    const C: [f64; 9] = [
+        1.0 / 6.0,
+        1.0 / 120.0,
+        1.0 / 5040.0,
+        1.0 / 362_880.0,
+        1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
+        1.0 / 121_645_100_408_832_000.0,
+    ];
+    // z (1 - z^2/3! + z^4/5! - ...) = z + z^3 (-1/3! + z^2 (1/5! + z^2 (-1/7! + ...))).
+    let z2 = z * z;
+    let mut p = -C[8];
+    p = z2.mul_add(p, C[7]);
+    p = z2.mul_add(p, -C[6]);
+    p = z2.mul_add(p, C[5]);
+    p = z2.mul_add(p, -C[4]);
+    p = z2.mul_add(p, C[3]);
+    p = z2.mul_add(p, -C[2]);
+    p = z2.mul_add(p, C[1]);
+    p = z2.mul_add(p, -C[0]);
+    (z * z2).mul_add(p, z)
 }
 
 /// Knot horizon of [`WindField::new`]: enough for any run of the shipped scenarios' time
@@ -225,6 +288,43 @@ mod tests {
         for h in [150.0, 300.0, 450.0, 600.0] {
             let d = (w.gust_speed(h + 1e-9) - w.gust_speed(h - 1e-9)).abs();
             assert!(d < 1e-6, "jump {d} at {h}");
+        }
+    }
+
+    #[test]
+    fn sine_series_matches_libm_to_an_ulp_or_two() {
+        // The series' truncation (1.2e-18) is below the rounding of its 11 terms; each term
+        // adds at most half an ulp of the partial sum, so a few ulps of 1 bound the difference.
+        let mut worst = 0.0f64;
+        for i in 0..=100_000 {
+            let z = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * i as f64 / 1e5;
+            worst = worst.max((sin_half_pi(z) - z.sin()).abs());
+        }
+        assert!(worst <= 4.0 * f64::EPSILON, "worst {worst:e}");
+    }
+
+    #[test]
+    fn gust_shape_matches_the_cosine_formula() {
+        // The branch-free shape against the piecewise 1-cosine written out with libm's cos.
+        for big_h in [600.0, 1200.0, 3333.0] {
+            let w = WindField::new(7.5, 0.0, big_h, 0.0, 1.0, 1);
+            let q = big_h / 4.0;
+            let pi = std::f64::consts::PI;
+            for i in 0..=20_000 {
+                let h = -10.0 + (big_h + 20.0) * i as f64 / 2e4;
+                let exact = if h <= q || h > big_h {
+                    0.0
+                } else if h <= 2.0 * q {
+                    0.5 * 7.5 * (1.0 - (pi * (h - q) / q).cos())
+                } else if h <= 3.0 * q {
+                    7.5
+                } else {
+                    0.5 * 7.5 * (1.0 + (pi * (h - 3.0 * q) / q).cos())
+                };
+                let d = (w.gust_speed(h) - exact).abs();
+                // A few ulps of the plateau speed (the shape's argument is formed differently).
+                assert!(d <= 8.0 * f64::EPSILON * 7.5, "H {big_h} h {h}: {d:e}");
+            }
         }
     }
 

@@ -18,6 +18,9 @@ use super::aero::{
 };
 use super::params::{DragCoefficients, LineModel, PayloadAero};
 
+/// The wind is filled in groups of this many nodes (AVX2's doubles per register).
+const WIND_GROUP: usize = 4;
+
 /// Parameters of the chain in its current discrete state (what is deployed, air, masses).
 #[derive(Clone, Debug, Default)]
 pub struct ChainParams {
@@ -79,6 +82,11 @@ pub struct Scratch {
     /// Tension of segment k (index 0 unused).
     pub tension: Vec<f64>,
     pub wind_x: Vec<f64>,
+    /// The random wind at the time whose bits are `random_wind_t_bits` (None: nothing cached):
+    /// RK4's second and third stages share their time, and a step's last stage is the next
+    /// step's first.
+    pub random_wind_t_bits: Option<u64>,
+    pub random_wind_x: f64,
     pub bridle_tension: f64,
     /// Pull-out resistance acting between the last deployed node and the bag (0 while closing).
     pub pullout_force: f64,
@@ -148,11 +156,14 @@ impl ChainParams {
             &mut scratch.seg_gx,
             &mut scratch.seg_gy,
             &mut scratch.tension,
-            &mut scratch.wind_x,
         ] {
             b.clear();
             b.resize(n + 3, 0.0);
         }
+        // Padded for the wind's groups of four (see `derivative_body`).
+        scratch.wind_x.clear();
+        scratch.wind_x.resize(n + 2 + WIND_GROUP, 0.0);
+        scratch.random_wind_t_bits = None;
     }
 
     /// Refresh the air-dependent factors (density and kinematic viscosity at the payload's
@@ -463,18 +474,27 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     fy[bag] = 0.0;
     fx[pilot] = 0.0;
     fy[pilot] = 0.0;
-    let wind_x = &mut s.wind_x[..n];
     if p.windy {
         let w = &p.wind;
-        let random = w.random_x(p.wind_t0 + t);
-        // The payload and the deployed nodes, then the bag and the pilot: stowed nodes ride in
-        // the bag and feel no air (their slots are never read), and the gust's cosine per node
-        // is most of a windy run.
-        for i in 0..=nd {
-            wind_x[i] = w.velocity_x_given_random(py[i], random);
+        let t_wind = p.wind_t0 + t;
+        if s.random_wind_t_bits != Some(t_wind.to_bits()) {
+            s.random_wind_t_bits = Some(t_wind.to_bits());
+            s.random_wind_x = w.random_x(t_wind);
         }
-        for i in [bag, pilot] {
-            wind_x[i] = w.velocity_x_given_random(py[i], random);
+        let random = s.random_wind_x;
+        // The payload and the deployed nodes, then the bag and the pilot (adjacent), in whole
+        // groups of four so that the vector code covers every node: the groups run past the
+        // last deployed node into stowed slots (never read: stowed nodes ride in the bag and
+        // feel no air) and past the pilot into `wind_x`'s padding, reading heights beyond the
+        // last node from the next block of `y` (finite, and the results are never read).
+        let heights = &y[n..];
+        let wind_x = &mut s.wind_x[..];
+        assert!(wind_x.len() >= bag + WIND_GROUP && heights.len() >= bag + WIND_GROUP);
+        let deployed = (nd + 1).div_ceil(WIND_GROUP) * WIND_GROUP;
+        w.fill_velocity_x(&heights[..deployed], random, &mut wind_x[..deployed]);
+        if deployed < n {
+            let ends = bag..bag + WIND_GROUP;
+            w.fill_velocity_x(&heights[ends.clone()], random, &mut wind_x[ends]);
         }
     }
     let wind_x = &s.wind_x[..n];
