@@ -292,6 +292,11 @@ pub struct Deployment {
     pub after_stretch_s: f64,
     /// Bow ratio above which a run has line sail.
     pub line_sail_threshold: f64,
+    /// Phase-2 nodes held fixed in the ground frame where the run starts them, at rest
+    /// (0 payload, 1..=N line then canopy, N + 1 bag, N + 2 pilot); empty in airdrops. For
+    /// anchored set-ups such as a line hanging from a fixed point.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pinned_nodes: Vec<u32>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]

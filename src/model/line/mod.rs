@@ -197,6 +197,12 @@ impl LineWorkspace {
             put(i, init.bag); // stowed nodes ride in the bag
         }
         put(pilot, init.pilot);
+        // Pinned nodes stay where they start, at rest in the ground frame.
+        for &i in &m.pinned_nodes {
+            y[2 * n + i] = 0.0;
+            y[3 * n + i] = 0.0;
+            self.p.pins.push(i);
+        }
         self.air_height_m = init.payload.0[1];
         self.p.set_air(&atmosphere::air(self.air_height_m));
 

@@ -116,6 +116,8 @@ pub struct LineModel {
     pub pilot_fill_time_s: f64,
     pub after_stretch_s: f64,
     pub line_sail_threshold: f64,
+    /// Nodes held fixed where the run starts them (`deployment.pinned_nodes`), ascending.
+    pub pinned_nodes: Vec<usize>,
     /// The step in use (reduced to the limit when `solver.reduce_line_dt`).
     pub dt_s: f64,
     /// The step the scenario asked for.
@@ -125,6 +127,32 @@ pub struct LineModel {
     /// Stability limit of the full chain with the emptiest bag (bridle at its nominal length
     /// after extraction; re-checked with the real length when the run starts).
     pub stability: StabilityLimit,
+}
+
+/// `deployment.pinned_nodes` checked against a chain of `n_seg` segments (nodes 0..=N + 2):
+/// each a node of the chain, none twice.
+fn pinned_nodes(nodes: &[u32], n_seg: usize) -> Result<Vec<usize>, InputError> {
+    let mut out: Vec<usize> = Vec::with_capacity(nodes.len());
+    for (k, &i) in nodes.iter().enumerate() {
+        let path = format!("deployment.pinned_nodes.{k}");
+        let i = i as usize;
+        if i > n_seg + 2 {
+            return Err(InputError::new(
+                path,
+                i,
+                format!(
+                    "must be a node of the chain: 0 (payload) to {} (pilot) with {n_seg} segments",
+                    n_seg + 2
+                ),
+            ));
+        }
+        if out.contains(&i) {
+            return Err(InputError::new(path, i, "is pinned twice"));
+        }
+        out.push(i);
+    }
+    out.sort_unstable();
+    Ok(out)
 }
 
 impl LineModel {
@@ -333,6 +361,8 @@ impl LineModel {
         let threshold =
             check::non_negative("deployment.line_sail_threshold", d.line_sail_threshold)?;
 
+        let pinned_nodes = pinned_nodes(&d.pinned_nodes, ns_line + ns_canopy)?;
+
         let start = match d.mode {
             DeploymentMode::Free => {
                 let why = "for a free deployment";
@@ -420,6 +450,7 @@ impl LineModel {
             pilot_fill_time_s: fill,
             after_stretch_s: after_stretch,
             line_sail_threshold: threshold,
+            pinned_nodes,
             dt_s: requested_dt,
             requested_dt_s: requested_dt,
             reduce_dt: so.reduce_line_dt,
