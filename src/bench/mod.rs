@@ -7,8 +7,12 @@
 //! reference computation timed in the same process, so that the committed baseline can be
 //! compared across a noisy or different machine: a regression is a ratio that grew.
 
+pub mod dispersion;
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+
+pub use dispersion::DispersionCost;
 
 use crate::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics};
 use crate::model::line::chain::{self, Kernel};
@@ -28,7 +32,7 @@ pub struct Effort {
 }
 
 impl Effort {
-    fn repeats(self, quick: usize, full: usize) -> usize {
+    pub(crate) fn repeats(self, quick: usize, full: usize) -> usize {
         if self.quick {
             quick
         } else {
@@ -90,7 +94,7 @@ pub fn thread_cpu_time() -> Duration {
 }
 
 /// Minimum thread-CPU time of `f` over `repeats` calls.
-fn min_time<F: FnMut()>(repeats: usize, mut f: F) -> Duration {
+pub(crate) fn min_time<F: FnMut()>(repeats: usize, mut f: F) -> Duration {
     let mut best = Duration::MAX;
     for _ in 0..repeats.max(1) {
         let t0 = thread_cpu_time();
@@ -498,6 +502,8 @@ pub struct BenchReport {
     pub kernel: Kernel,
     pub line_ns_generic_50: f64,
     pub scenarios: Vec<ScenarioCost>,
+    /// A fixed subset of the default campaign's draws, winds included (None: not measured).
+    pub dispersion: Option<DispersionCost>,
     /// The heavy-cargo campaign on 1 thread and on all (ABBA quartets).
     pub parallel: ParallelReport,
     /// Per-row cost of writing Parquet parts over the per-run cost of a campaign run (one
@@ -530,6 +536,9 @@ impl BenchReport {
         for s in &self.scenarios {
             v.push((format!("run_{}", s.name), s.run_s / r));
         }
+        if let Some(d) = &self.dispersion {
+            v.push((format!("run_{}", dispersion::NAME), d.run_s / r));
+        }
         v.push((
             "campaign_run_1thread".to_string(),
             self.parallel.best_one_cpu_s() / self.parallel.campaign_runs as f64 / r,
@@ -546,6 +555,15 @@ impl BenchReport {
             if let Some(f) = s.phase1_over_phase2() {
                 p1.insert(s.name.to_string(), json!(f));
             }
+        }
+        let mut split = Map::new();
+        if let Some(d) = &self.dispersion {
+            rps.insert(dispersion::NAME.to_string(), json!(d.runs_per_s()));
+            for (k, v) in d.split() {
+                split.insert(k.to_string(), json!(v));
+            }
+            split.insert("draws".to_string(), json!(d.draws));
+            split.insert("windy_draws".to_string(), json!(d.windy_draws));
         }
         let mut line = Map::new();
         for (n, v) in &self.line_ns {
@@ -565,6 +583,7 @@ impl BenchReport {
             "ns_per_node_step_generic": self.line_ns_generic_50,
             "ns_per_node_step_by_segments": Value::Object(line),
             "runs_per_s_per_core": Value::Object(rps),
+            "heavy_cargo_dispersion_split_s": Value::Object(split),
             "phase1_over_phase2": Value::Object(p1),
             "writer_over_run": self.writer_over_run,
             "overhead_over_run": self.overhead_over_run,
@@ -612,6 +631,21 @@ impl BenchReport {
             }
             o.push('\n');
         }
+        if let Some(d) = &self.dispersion {
+            o.push_str(&format!(
+                "{} ({} of its draws, {} windy): {:.1} runs/s per core ({:.2} ms per run); split:",
+                dispersion::NAME,
+                d.draws,
+                d.windy_draws,
+                d.runs_per_s(),
+                d.run_s * 1e3
+            ));
+            for (k, v) in d.split() {
+                o.push_str(&format!(" {} {:.3} ms,", k.replace('_', " "), v * 1e3));
+            }
+            o.pop();
+            o.push('\n');
+        }
         o.push_str(&self.parallel.to_text());
         o.push_str(&format!(
             "Parquet writing per row: {:.2} % of a run; everything but the physics (sampling, \
@@ -654,7 +688,9 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     }
     let run_cpu_s = parallel.best_one_cpu_s() / parallel.campaign_runs as f64;
     let overhead_over_run = (writer / fixed_runs as f64) / run_cpu_s;
-    let writer_over_run = parquet_s_per_row(&fixed.0, e)? / run_cpu_s;
+    let writer_s_per_row = parquet_s_per_row(&fixed.0, e)?;
+    let writer_over_run = writer_s_per_row / run_cpu_s;
+    let dispersion = Some(dispersion::dispersion_cost(e, writer_s_per_row));
     Ok(BenchReport {
         cpu: cpu_model(),
         threads,
@@ -664,6 +700,7 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
         kernel,
         line_ns_generic_50,
         scenarios,
+        dispersion,
         parallel,
         writer_over_run,
         overhead_over_run,
@@ -742,6 +779,7 @@ mod tests {
                 run_s,
                 phase1_s: Some(run_s / 4.0),
             }],
+            dispersion: None,
             parallel: ParallelReport {
                 threads: 2,
                 campaign_runs: 10,
