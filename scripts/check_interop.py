@@ -38,7 +38,7 @@ def expected_type(name, dispersed):
         return ints[name]
     if name in strings:
         return "VARCHAR"
-    if name == "line_sail":
+    if name == "line_sail" or name.startswith("event_"):
         return "BOOLEAN"
     if name in ("status_change_times_s", "pitch_history_deg"):
         return "DOUBLE[]"

@@ -20,6 +20,20 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
+    /// Every status, in declaration order (event expressions name them; see
+    /// `campaign::events`). A new variant goes here too: `all_statuses_are_listed` checks it.
+    pub const ALL: &'static [RunStatus] = &[
+        RunStatus::Ok,
+        RunStatus::NoExit,
+        RunStatus::Diverged,
+        RunStatus::Failed,
+    ];
+
+    /// The status named `name` (as written in the `status` column).
+    pub fn from_name(name: &str) -> Option<RunStatus> {
+        RunStatus::ALL.iter().copied().find(|s| s.as_str() == name)
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             RunStatus::Ok => "ok",
@@ -248,4 +262,26 @@ pub fn run_recorded(
     }
     rec.has_trace = rec.trace_every_steps.is_some();
     summary
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RunStatus;
+
+    #[test]
+    fn all_statuses_are_listed() {
+        // An exhaustive match: a new variant fails to compile here until it is placed in ALL.
+        let position = |s: RunStatus| match s {
+            RunStatus::Ok => 0,
+            RunStatus::NoExit => 1,
+            RunStatus::Diverged => 2,
+            RunStatus::Failed => 3,
+        };
+        for (i, s) in RunStatus::ALL.iter().enumerate() {
+            assert_eq!(position(*s), i);
+            assert_eq!(RunStatus::from_name(s.as_str()), Some(*s));
+        }
+        assert_eq!(RunStatus::ALL.len(), 4);
+        assert_eq!(RunStatus::from_name("OK"), None);
+    }
 }

@@ -5,6 +5,7 @@
 
 pub mod collect;
 pub mod dist;
+pub mod events;
 pub mod output;
 pub mod runner;
 pub mod sampling;

@@ -17,6 +17,7 @@ use arrow_array::{
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
+use crate::campaign::events::Event;
 use crate::campaign::spec::{CampaignSpec, Dim, SCHEMA_VERSION};
 use crate::output::table::{write_parquet, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
@@ -164,9 +165,16 @@ pub struct Row {
 }
 
 /// The columns of a part: run_id, seed, status, error, the dispersed inputs, then (runs only)
-/// every other summary field in `SUMMARY_FIELDS` order, and `pitch_history_deg` when
-/// `pitch_history` (the campaign keeps it).
-pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind, pitch_history: bool) -> Vec<Column> {
+/// every other summary field in `SUMMARY_FIELDS` order, one boolean `event_<name>` per event
+/// (evaluated on the row's summary), and `pitch_history_deg` when `pitch_history` (the
+/// campaign keeps it).
+pub fn columns(
+    dims: &[Dim],
+    events: &[Event],
+    rows: &[Row],
+    kind: Kind,
+    pitch_history: bool,
+) -> Vec<Column> {
     let mut cols = vec![
         Column::new(
             "run_id",
@@ -246,6 +254,10 @@ pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind, pitch_history: bool) -> V
         };
         cols.push(Column::new(spec_f.name, spec_f.unit, data));
     }
+    for e in events {
+        let data = values.iter().map(|v| e.eval_values(v)).collect();
+        cols.push(Column::new(&e.column, "-", ColumnData::Bool(data)));
+    }
     if pitch_history {
         cols.push(Column::new(
             crate::surrogate::data::PITCH_COLUMN,
@@ -257,8 +269,14 @@ pub fn columns(dims: &[Dim], rows: &[Row], kind: Kind, pitch_history: bool) -> V
 }
 
 /// One row as (column name, cell), exactly as `columns` would write it (rerun compares these).
-pub fn row_cells(dims: &[Dim], row: &Row, kind: Kind, pitch_history: bool) -> Vec<(String, Cell)> {
-    columns(dims, std::slice::from_ref(row), kind, pitch_history)
+pub fn row_cells(
+    dims: &[Dim],
+    events: &[Event],
+    row: &Row,
+    kind: Kind,
+    pitch_history: bool,
+) -> Vec<(String, Cell)> {
+    columns(dims, events, std::slice::from_ref(row), kind, pitch_history)
         .into_iter()
         .map(|c| {
             let cell = match c.data {
@@ -324,7 +342,7 @@ pub fn write_part(
     };
     let path = dir.join(name.file_name());
     let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
-    let cols = columns(&spec.dims, rows, kind, pitch);
+    let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
     write_parquet(&path, &cols, &file_metadata(spec, kind, shard))?;
     sync_dir(dir);
     Ok(path)
@@ -511,6 +529,9 @@ pub struct Manifest {
     pub status_counts: std::collections::BTreeMap<String, u64>,
     pub line_sail: crate::campaign::stats::Proportion,
     pub danger_strike: crate::campaign::stats::Proportion,
+    /// Every event's counts, by column (`event_<name>`).
+    #[serde(default)]
+    pub events: std::collections::BTreeMap<String, crate::campaign::stats::Proportion>,
     pub dispersed: Vec<String>,
 }
 
@@ -556,8 +577,16 @@ pub fn accumulate_stats(
         .into_iter()
         .chain(crate::campaign::stats::MAIN_METRICS.iter().copied())
         .collect();
+    let event_columns: Vec<String> = schema
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .filter(|n| n.starts_with(crate::campaign::events::COLUMN_PREFIX))
+        .collect();
     let mut idx: Vec<usize> = want
         .iter()
+        .copied()
+        .chain(event_columns.iter().map(String::as_str))
         .filter_map(|n| schema.index_of(n).ok())
         .collect();
     idx.sort();
@@ -586,6 +615,17 @@ pub fn accumulate_stats(
             if let Some(a) = c.as_any().downcast_ref::<BooleanArray>() {
                 for i in 0..a.len() {
                     stats.line_sail.add((!a.is_null(i)).then(|| a.value(i)));
+                }
+            }
+        }
+        for name in &event_columns {
+            let p = stats.event_mut(name);
+            if let Some(a) = col(name)
+                .as_ref()
+                .and_then(|c| c.as_any().downcast_ref::<BooleanArray>())
+            {
+                for i in 0..a.len() {
+                    p.add((!a.is_null(i)).then(|| a.value(i)));
                 }
             }
         }

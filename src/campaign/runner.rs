@@ -573,6 +573,7 @@ fn manifest(
         status_counts: stats.status_counts.clone(),
         line_sail: stats.line_sail,
         danger_strike: stats.danger_strike,
+        events: stats.events.iter().cloned().collect(),
         dispersed: spec.dims.iter().map(|d| d.path.clone()).collect(),
     }
 }

@@ -9,6 +9,7 @@ use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
 use crate::campaign::dist::{Distribution, ProbeKind};
+use crate::campaign::events::{self, Event};
 use crate::campaign::sampling::{Sampler, SamplerKind, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
 use crate::error::InputError;
 use crate::model::Model;
@@ -76,6 +77,8 @@ pub struct CampaignSpec {
     /// The `[surrogate]` table (defaults when absent); its `pitch_history_points` makes the
     /// campaign keep the column `pitch_history_deg`.
     pub surrogate: SurrogateSpec,
+    /// `[events]`, sorted by name (the column order).
+    pub events: Vec<Event>,
     /// The campaign file exactly as given.
     pub text: String,
     /// Where it came from (file path or "built-in ...").
@@ -94,6 +97,8 @@ struct RawSpec {
     dispersion: Option<toml::Table>,
     #[serde(default)]
     scenario: Option<toml::Value>,
+    #[serde(default)]
+    events: Option<toml::Table>,
     /// Read by [`SurrogateSpec::from_campaign_toml`] (its own refusals name `surrogate.KEY`).
     #[serde(default, rename = "surrogate")]
     _surrogate: Option<toml::Value>,
@@ -205,6 +210,7 @@ impl CampaignSpec {
             (false, None) => None,
         };
         let surrogate = SurrogateSpec::from_campaign_toml(text, origin)?;
+        let events = events::parse_table(raw.events.as_ref())?;
 
         probe(&base, &dims)?;
 
@@ -222,6 +228,7 @@ impl CampaignSpec {
                 trace_every_steps,
             },
             surrogate,
+            events,
             text: text.to_string(),
             origin: origin.to_string(),
             hash: String::new(),
@@ -251,6 +258,10 @@ impl CampaignSpec {
         // it is unchanged). The other [surrogate] keys only steer training.
         if let Some(p) = self.surrogate.pitch_history_points {
             s.push_str(&format!("pitch_history_points = {p}\n"));
+        }
+        // Events are columns of the rows (none: the hash of a campaign without them is unchanged).
+        for e in &self.events {
+            s.push_str(&format!("event {} = {}\n", e.name, e.text));
         }
         s.push_str("[base scenario]\n");
         s.push_str(&self.base.to_toml_string());

@@ -21,8 +21,64 @@ pub fn wilson(x: u64, n: u64, z: f64) -> Option<(f64, f64)> {
     let denom = 1.0 + z2 / n_f;
     let centre = (p + z2 / (2.0 * n_f)) / denom;
     let half = z / denom * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt();
-    Some(((centre - half).max(0.0), (centre + half).min(1.0)))
+    // At x = 0 (x = n) the low (high) end is 0 (1) exactly; the formula leaves rounding there.
+    let lo = if x == 0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if x == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    Some((lo, hi))
 }
+
+/// Exact (Clopper-Pearson) two-sided interval for `x` successes in `n` trials at confidence
+/// `conf`: the alpha/2 quantile of Beta(x, n - x + 1) and the 1 - alpha/2 quantile of
+/// Beta(x + 1, n - x), with 0 at x = 0 and 1 at x = n. `None` for n = 0.
+pub fn clopper_pearson(x: u64, n: u64, conf: f64) -> Option<(f64, f64)> {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    if n == 0 || x > n {
+        return None;
+    }
+    let alpha = 1.0 - conf;
+    let (xf, nf) = (x as f64, n as f64);
+    let lo = if x == 0 {
+        0.0
+    } else {
+        Beta::new(xf, nf - xf + 1.0)
+            .expect("positive shapes")
+            .inverse_cdf(alpha / 2.0)
+    };
+    let hi = if x == n {
+        1.0
+    } else {
+        Beta::new(xf + 1.0, nf - xf)
+            .expect("positive shapes")
+            .inverse_cdf(1.0 - alpha / 2.0)
+    };
+    Some((lo, hi))
+}
+
+/// One-sided upper confidence bound at `conf` for an event seen in none of `n` runs (the
+/// exact Clopper-Pearson bound): 1 - (1 - conf)^(1/n). About 3/n at 95 % (the rule of three).
+pub fn zero_event_upper_bound(n: u64, conf: f64) -> Option<f64> {
+    (n > 0).then(|| -((1.0 - conf).ln() / n as f64).exp_m1())
+}
+
+/// Runs without a single event that demonstrate a probability below `p` at confidence `conf`:
+/// the smallest n with (1 - p)^n <= 1 - conf, n = ceil(ln(1 - conf) / ln(1 - p)).
+pub fn zero_failure_runs(p: f64, conf: f64) -> u64 {
+    ((1.0 - conf).ln() / (-p).ln_1p()).ceil() as u64
+}
+
+/// Confidence of the intervals the summaries print.
+pub const CONFIDENCE: f64 = 0.95;
+
+/// Probabilities whose zero-failure demonstration the summary prints for events never seen.
+pub const DEMONSTRATE_P: &[f64] = &[1e-2, 1e-3, 1e-4];
 
 /// Relative accuracy of the sketch's quantiles.
 pub const SKETCH_ALPHA: f64 = 1.0e-3;
@@ -136,18 +192,78 @@ impl Proportion {
         }
     }
 
+    /// The estimate hits / known (None when no run defines it).
+    pub fn estimate(&self) -> Option<f64> {
+        (self.known > 0).then(|| self.hits as f64 / self.known as f64)
+    }
+
     pub fn render(&self) -> String {
-        match wilson(self.hits, self.known, Z95) {
-            None => "n/a (no run defines it)".to_string(),
-            Some((lo, hi)) => format!(
-                "{:.4} ({} of {}), 95% Wilson interval [{:.4}, {:.4}]",
-                self.hits as f64 / self.known as f64,
-                self.hits,
-                self.known,
-                lo,
-                hi
-            ),
+        let (Some((wl, wh)), Some((cl, ch))) = (
+            wilson(self.hits, self.known, Z95),
+            clopper_pearson(self.hits, self.known, CONFIDENCE),
+        ) else {
+            return "n/a (no run defines it)".to_string();
+        };
+        let mut s = format!(
+            "{:.4} ({} of {}); 95% Wilson [{:.4}, {:.4}], Clopper-Pearson [{:.4}, {:.4}]",
+            self.hits as f64 / self.known as f64,
+            self.hits,
+            self.known,
+            wl,
+            wh,
+            cl,
+            ch
+        );
+        if self.hits == 0 {
+            let ub = zero_event_upper_bound(self.known, CONFIDENCE).expect("known > 0");
+            s.push_str(&format!(
+                "\n    never seen: one-sided 95% upper bound {}; a zero-failure demonstration at 95% needs {}",
+                sig(ub),
+                DEMONSTRATE_P
+                    .iter()
+                    .map(|p| format!("{} runs for p <= {p:e}", zero_failure_runs(*p, CONFIDENCE)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
         }
+        s
+    }
+
+    /// Machine-readable form: counts, estimate, both intervals, and for an event never seen the
+    /// one-sided upper bound and the zero-failure run counts.
+    pub fn to_json(&self) -> serde_json::Value {
+        let pair = |v: Option<(f64, f64)>| v.map(|(a, b)| serde_json::json!([a, b]));
+        let mut j = serde_json::json!({
+            "hits": self.hits,
+            "known": self.known,
+            "estimate": self.estimate(),
+            "confidence": CONFIDENCE,
+            "wilson": pair(wilson(self.hits, self.known, Z95)),
+            "clopper_pearson": pair(clopper_pearson(self.hits, self.known, CONFIDENCE)),
+        });
+        if self.hits == 0 && self.known > 0 {
+            j["upper_bound_one_sided"] =
+                serde_json::json!(zero_event_upper_bound(self.known, CONFIDENCE));
+            j["zero_failure_runs"] = DEMONSTRATE_P
+                .iter()
+                .map(|p| serde_json::json!({"p": p, "runs": zero_failure_runs(*p, CONFIDENCE)}))
+                .collect();
+        }
+        j
+    }
+}
+
+/// Four significant digits.
+fn sig(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
+        let d = if x == 0.0 {
+            4
+        } else {
+            (3 - x.abs().log10().floor() as i32).max(0) as usize
+        };
+        format!("{x:.d$}")
+    } else {
+        format!("{x:.3e}")
     }
 }
 
@@ -176,6 +292,8 @@ pub struct CampaignStats {
     pub line_sail: Proportion,
     /// danger_clearance_m < 0.
     pub danger_strike: Proportion,
+    /// The campaign's events: (column `event_<name>`, proportion), in column order.
+    pub events: Vec<(String, Proportion)>,
 }
 
 impl Default for CampaignStats {
@@ -186,11 +304,25 @@ impl Default for CampaignStats {
             metrics: MAIN_METRICS.iter().map(|m| (*m, Sketch::new())).collect(),
             line_sail: Proportion::default(),
             danger_strike: Proportion::default(),
+            events: Vec::new(),
         }
     }
 }
 
 impl CampaignStats {
+    /// The proportion of event column `column`, added if new.
+    pub fn event_mut(&mut self, column: &str) -> &mut Proportion {
+        let i = match self.events.iter().position(|(c, _)| c == column) {
+            Some(i) => i,
+            None => {
+                self.events
+                    .push((column.to_string(), Proportion::default()));
+                self.events.len() - 1
+            }
+        };
+        &mut self.events[i].1
+    }
+
     pub fn render(&self, title: &str) -> String {
         let mut s = format!("{title}\nruns: {}\n", self.rows);
         s.push_str("status:");
@@ -209,8 +341,11 @@ impl CampaignStats {
             "danger-point strike probability (danger_clearance_m < 0): {}\n",
             self.danger_strike.render()
         ));
+        for (column, p) in &self.events {
+            s.push_str(&format!("event {column}: {}\n", p.render()));
+        }
         s.push_str(&format!(
-            "percentiles (within {} relative; exact values: query the parts):\n",
+            "percentiles (approximate: within {} relative; exact ones: airdrop status DIR --json):\n",
             SKETCH_ALPHA
         ));
         s.push_str(&format!("  {:<24} {:>7}", "metric", "n"));
@@ -250,6 +385,117 @@ mod tests {
         assert_eq!(lo0, 0.0);
         assert!((hi0 - Z95 * Z95 / (10.0 + Z95 * Z95)).abs() < 1e-12);
         assert!(wilson(0, 0, Z95).is_none());
+    }
+
+    /// Reference values for 95 % intervals: Clopper-Pearson from a 40-digit bisection of the
+    /// regularized incomplete beta function (mpmath 1.3, `scripts/interval_reference.py`;
+    /// scipy 1.17 `beta.ppf` agrees to 1e-16), Wilson from scipy's
+    /// `binomtest(k, n).proportion_ci(0.95, "wilson")`.
+    /// (k, n, Wilson low, Wilson high, Clopper-Pearson low, Clopper-Pearson high)
+    const REFERENCE: &[(u64, u64, f64, f64, f64, f64)] = &[
+        (
+            0,
+            10,
+            0.0,
+            0.277_532_799_862_889_26,
+            0.0,
+            0.308_497_107_818_760_82,
+        ),
+        (
+            1,
+            10,
+            0.017_876_213_095_072_896,
+            0.404_150_026_795_238_5,
+            0.002_528_578_544_461_784_5,
+            0.445_016_117_028_195_42,
+        ),
+        (
+            5,
+            10,
+            0.236_593_090_512_564,
+            0.763_406_909_487_436_1,
+            0.187_086_028_447_398_53,
+            0.812_913_971_552_601_47,
+        ),
+        (
+            0,
+            1000,
+            0.0,
+            0.003_826_758_485_555_123_4,
+            0.0,
+            0.003_682_083_896_865_672_1,
+        ),
+        (
+            3,
+            1000,
+            0.001_020_783_881_138_618_6,
+            0.008_783_014_053_503_173,
+            0.000_619_099_931_649_571_26,
+            0.008_742_023_238_478_303_6,
+        ),
+        (
+            500,
+            1000,
+            0.469_069_600_368_104_2,
+            0.530_930_399_631_895_8,
+            0.468_549_172_971_791_94,
+            0.531_450_827_028_208_06,
+        ),
+    ];
+
+    #[test]
+    fn intervals_match_exact_reference_values() {
+        for &(k, n, wl, wh, cl, ch) in REFERENCE {
+            let (a, b) = wilson(k, n, Z95).unwrap();
+            // Wilson is closed-form: a few ulps of rounding (1e-14 relative is ~50 ulps).
+            assert!(
+                (a - wl).abs() <= 1e-14 * wl.max(1e-300),
+                "Wilson low ({k}, {n}): {a} vs {wl}"
+            );
+            assert!(
+                (b - wh).abs() <= 1e-14 * wh,
+                "Wilson high ({k}, {n}): {b} vs {wh}"
+            );
+            let (a, b) = clopper_pearson(k, n, CONFIDENCE).unwrap();
+            // statrs inverts the incomplete beta iteratively: 1e-9 relative is three orders
+            // finer than the four digits printed and coarse enough for its convergence test.
+            assert!(
+                (a - cl).abs() <= 1e-9 * cl,
+                "CP low ({k}, {n}): {a} vs {cl}"
+            );
+            assert!(
+                (b - ch).abs() <= 1e-9 * ch,
+                "CP high ({k}, {n}): {b} vs {ch}"
+            );
+        }
+        assert_eq!(clopper_pearson(0, 0, CONFIDENCE), None);
+        assert_eq!(clopper_pearson(10, 10, CONFIDENCE).unwrap().1, 1.0);
+    }
+
+    #[test]
+    fn zero_event_bound_and_demonstration_runs() {
+        // 1 - 0.05^(1/n): mpmath at 40 digits gives 0.25886555089305221 (n = 10) and
+        // 0.0029912495450952952 (n = 1000); scipy's beta.ppf(0.95, 1, n) agrees.
+        let b10 = zero_event_upper_bound(10, 0.95).unwrap();
+        assert!((b10 - 0.258_865_550_893_052_21).abs() < 1e-15, "{b10}");
+        let b1000 = zero_event_upper_bound(1000, 0.95).unwrap();
+        assert!(
+            (b1000 - 0.002_991_249_545_095_295_2).abs() < 1e-17,
+            "{b1000}"
+        );
+        assert_eq!(zero_event_upper_bound(0, 0.95), None);
+        // n = ln(0.05) / ln(1 - p): 298.07 -> 299 at p = 1e-2, 2994.2 -> 2995 at 1e-3,
+        // 29955.8 -> 29956 at 1e-4 (ln 0.05 = -2.9957323); 0.99 at p = 1e-3: 4603.
+        assert_eq!(zero_failure_runs(1e-2, 0.95), 299);
+        assert_eq!(zero_failure_runs(1e-3, 0.95), 2995);
+        assert_eq!(zero_failure_runs(1e-4, 0.95), 29956);
+        assert_eq!(zero_failure_runs(1e-3, 0.99), 4603);
+        // The two are inverse: n zero-failure runs bound p at the n's upper bound.
+        for p in [1e-2, 1e-3, 1e-4] {
+            let n = zero_failure_runs(p, 0.95);
+            assert!(zero_event_upper_bound(n, 0.95).unwrap() <= p);
+            assert!(zero_event_upper_bound(n - 1, 0.95).unwrap() > p);
+        }
     }
 
     #[test]

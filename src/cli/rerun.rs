@@ -139,7 +139,11 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         summary: summary.clone(),
         pitch_history_deg,
     };
-    let fresh = output::row_cells(&dims, &row, Kind::Runs, pitch_points.is_some());
+    let events = match md.get(SPEC_METADATA_KEY) {
+        Some(text) => crate::campaign::events::from_campaign_toml(text, SPEC_METADATA_KEY)?,
+        None => Vec::new(),
+    };
+    let fresh = output::row_cells(&dims, &events, &row, Kind::Runs, pitch_points.is_some());
     let mut diffs = Vec::new();
     for (name, c) in &fresh {
         match cell(name) {
