@@ -190,6 +190,7 @@ fn shipped_campaigns_are_valid() {
         ("heavy-cargo-dispersion.toml", 6),
         ("missile-line-sail-dispersion.toml", 3),
         ("traction-sweep.toml", 1),
+        ("heavy-cargo-high-traction.toml", 6),
     ] {
         let s = CampaignSpec::from_file(&campaigns_dir().join(file))
             .unwrap_or_else(|e| panic!("{file}: {e}"));

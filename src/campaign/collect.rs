@@ -15,7 +15,7 @@ use parquet::arrow::ArrowWriter;
 use sha2::{Digest, Sha256};
 
 use crate::campaign::output::{self, read_metadata, Cell, Kind};
-use crate::campaign::stats::CampaignStats;
+use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::output::table::{tmp_path, writer_properties};
 
 /// Why a set of files cannot be read as one campaign.
@@ -95,8 +95,13 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
             files[0].display()
         )));
     }
+    // A grown campaign's later parts record the larger run count: the campaign has the largest.
+    let mut runs = runs;
     for f in &files[1..] {
         let md = read_metadata(f).map_err(|e| io_err(f, e))?;
+        if let Some(r) = md.get("airdrop.runs").and_then(|r| r.parse::<u64>().ok()) {
+            runs = runs.max(r);
+        }
         let h = get(&md, "airdrop.spec_hash", f)?;
         if h != spec_hash {
             return Err(CollectError::Refused(format!(
@@ -151,6 +156,14 @@ pub struct FailedRun {
 
 /// Read every part of `parts`: completeness, failed runs, statistics and the content hash.
 pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), CollectError> {
+    completeness_exact(parts).map(|(c, s, _)| (c, s))
+}
+
+/// [`completeness`], also keeping every value of the double summary fields (exact percentiles).
+pub fn completeness_exact(
+    parts: &Parts,
+) -> Result<(Completeness, CampaignStats, ExactValues), CollectError> {
+    let mut exact = ExactValues::new();
     let mut count = vec![0u32; parts.runs as usize];
     let mut unexpected = Vec::new();
     let mut rows = 0u64;
@@ -169,7 +182,17 @@ pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), Coll
             )));
         };
         let error_col = col("error");
+        let slots: Vec<(usize, usize)> = names
+            .iter()
+            .enumerate()
+            .filter_map(|(i, n)| exact.slot(n).map(|s| (i, s)))
+            .collect();
         for row in cells {
+            for &(i, slot) in &slots {
+                if let Some(x) = row[i].f64() {
+                    exact.add(slot, x);
+                }
+            }
             rows += 1;
             let id = match &row[id_col] {
                 Cell::U64(v) => *v,
@@ -236,7 +259,7 @@ pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), Coll
         failed,
         content_sha256: crate::campaign::spec::hex(&h.finalize()),
     };
-    Ok((c, stats))
+    Ok((c, stats, exact))
 }
 
 /// Write every row of `parts` into one Parquet file at `out`, sorted by run_id, with the first

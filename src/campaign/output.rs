@@ -318,6 +318,10 @@ pub fn file_metadata(spec: &CampaignSpec, kind: Kind, shard: Shard) -> Vec<(Stri
         ),
         ("airdrop.sampler".into(), spec.sampler.as_str().into()),
         ("airdrop.runs".into(), spec.runs.to_string()),
+        (
+            "airdrop.overrides".into(),
+            serde_json::to_string(&spec.overrides).expect("plain data serializes"),
+        ),
         ("airdrop.seed".into(), spec.seed.to_string()),
         ("airdrop.shard".into(), shard.to_string()),
         ("airdrop.engine_version".into(), ENGINE_VERSION.into()),

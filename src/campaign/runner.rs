@@ -431,6 +431,20 @@ fn scan(
     let mut mine = Vec::new();
     for (path, pn) in &listing.parts {
         if pn.hash8 != spec.hash8() {
+            // The same campaign at another run count: say why it cannot grow.
+            let recorded = read_metadata(path).ok().and_then(|md| {
+                let runs: u64 = md.get("airdrop.runs")?.parse().ok()?;
+                (md.get("airdrop.spec_hash")? == &spec.hash_with_runs(runs)).then_some(runs)
+            });
+            if let (Some(runs), Some(why)) = (recorded, spec.why_not_grow()) {
+                return Err(refuse(
+                    dir,
+                    format!(
+                        "holds this campaign with {runs} runs, not {}: {why}",
+                        spec.runs
+                    ),
+                ));
+            }
             return Err(refuse(
                 dir,
                 format!(
@@ -490,11 +504,16 @@ fn scan(
             .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
         for id in &ids {
             if *id >= spec.runs {
-                return Err(CampaignError::Io(format!(
-                    "{} holds run_id {id}, outside 0..{}",
-                    path.display(),
-                    spec.runs
-                )));
+                return Err(refuse(
+                    dir,
+                    format!(
+                        "holds run_id {id} ({}), beyond this campaign's {} runs: a campaign grows \
+                         but does not shrink (give --runs {} or more, or choose another --out)",
+                        path.display(),
+                        spec.runs,
+                        id + 1
+                    ),
+                ));
             }
             if shard.contains(*id) && !done.insert(*id) {
                 return Err(CampaignError::Io(format!(

@@ -60,6 +60,22 @@ pub struct OutputOptions {
     pub trace_every_steps: Option<usize>,
 }
 
+/// What the command line changes in a campaign (`airdrop run SPEC --runs N --set PATH=VALUE`):
+/// recorded in the file metadata (`airdrop.overrides`) beside the spec text.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Overrides {
+    /// Replaces `campaign.runs` (`--runs N`, or `--set campaign.runs=N`).
+    pub runs: Option<u64>,
+    /// `PATH=VALUE` assignments on the base scenario, in order (every run gets them).
+    pub set: Vec<String>,
+}
+
+impl Overrides {
+    pub fn is_empty(&self) -> bool {
+        self.runs.is_none() && self.set.is_empty()
+    }
+}
+
 /// A validated campaign.
 #[derive(Clone, Debug)]
 pub struct CampaignSpec {
@@ -83,6 +99,8 @@ pub struct CampaignSpec {
     pub text: String,
     /// Where it came from (file path or "built-in ...").
     pub origin: String,
+    /// The command line's changes (already applied to `runs` and `base`).
+    pub overrides: Overrides,
     /// SHA-256 (hex) of everything that determines the rows; see [`CampaignSpec::canonical`].
     pub hash: String,
 }
@@ -128,6 +146,11 @@ impl CampaignSpec {
     /// Read and validate a campaign file; a relative `campaign.scenario` is resolved against the
     /// file's directory.
     pub fn from_file(path: &Path) -> Result<CampaignSpec, InputError> {
+        CampaignSpec::from_file_with(path, &Overrides::default())
+    }
+
+    /// [`CampaignSpec::from_file`] with the command line's changes.
+    pub fn from_file_with(path: &Path, ov: &Overrides) -> Result<CampaignSpec, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             InputError::new(
                 path.display().to_string(),
@@ -136,12 +159,17 @@ impl CampaignSpec {
             )
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        CampaignSpec::parse(&text, &path.display().to_string(), Some(dir))
+        CampaignSpec::parse_with(&text, &path.display().to_string(), Some(dir), ov)
     }
 
     /// The built-in default campaign (heavy-cargo dispersion).
     pub fn builtin() -> Result<CampaignSpec, InputError> {
-        CampaignSpec::parse(BUILTIN_CAMPAIGN_TOML, BUILTIN_ORIGIN, None)
+        CampaignSpec::builtin_with(&Overrides::default())
+    }
+
+    /// [`CampaignSpec::builtin`] with the command line's changes.
+    pub fn builtin_with(ov: &Overrides) -> Result<CampaignSpec, InputError> {
+        CampaignSpec::parse_with(BUILTIN_CAMPAIGN_TOML, BUILTIN_ORIGIN, None, ov)
     }
 
     /// Parse and validate. `base_dir` resolves `campaign.scenario`; `None` resolves it among the
@@ -151,7 +179,48 @@ impl CampaignSpec {
         origin: &str,
         base_dir: Option<&Path>,
     ) -> Result<CampaignSpec, InputError> {
-        let raw: RawSpec = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+        CampaignSpec::parse_with(text, origin, base_dir, &Overrides::default())
+    }
+
+    /// [`CampaignSpec::parse`], then the command line's changes: `--set` assignments on the
+    /// base scenario (a dispersed path is refused: the sampler would overwrite it;
+    /// `campaign.runs` is `--runs`), and the run count.
+    pub fn parse_with(
+        text: &str,
+        origin: &str,
+        base_dir: Option<&Path>,
+        ov: &Overrides,
+    ) -> Result<CampaignSpec, InputError> {
+        let mut raw: RawSpec = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+        let mut ov = ov.clone();
+        let mut scenario_sets = Vec::new();
+        for a in &ov.set {
+            let (path, value) = paths::split_assignment(a)?;
+            if path == "campaign.runs" {
+                let n: u64 = value.parse().map_err(|_| {
+                    InputError::new("--set campaign.runs", value, "must be a whole number")
+                })?;
+                if ov.runs.is_some_and(|r| r != n) {
+                    return Err(InputError::new(
+                        "--set campaign.runs",
+                        n,
+                        "contradicts --runs; give one of them",
+                    ));
+                }
+                ov.runs = Some(n);
+            } else if path.starts_with("campaign.") {
+                return Err(InputError::new(
+                    format!("--set {path}"),
+                    value,
+                    "of the [campaign] table only campaign.runs can be set from the command line",
+                ));
+            } else {
+                scenario_sets.push((path.to_string(), value.to_string()));
+            }
+        }
+        if let Some(r) = ov.runs {
+            raw.campaign.runs = Some(r);
+        }
         let c = &raw.campaign;
         if c.name.is_empty()
             || !c
@@ -173,8 +242,21 @@ impl CampaignSpec {
                 "applies to sampler = \"sobol\" only",
             ));
         }
-        let base = resolve_base(&raw, origin, base_dir)?;
+        let mut base = resolve_base(&raw, origin, base_dir)?;
+        for (path, value) in &scenario_sets {
+            base = paths::set_from_str(&base, path, value)?;
+        }
         let dims = parse_dims(raw.dispersion.as_ref(), &base, c.sampler)?;
+        if let Some((path, value)) = scenario_sets
+            .iter()
+            .find(|(p, _)| dims.iter().any(|d| &d.path == p))
+        {
+            return Err(InputError::new(
+                format!("--set {path}"),
+                value,
+                "is dispersed by this campaign (its sampler sets it in every run): --set changes the base scenario's undispersed values",
+            ));
+        }
         let runs = check_runs(c, &dims)?;
 
         let out = raw.output.as_ref();
@@ -231,23 +313,28 @@ impl CampaignSpec {
             events,
             text: text.to_string(),
             origin: origin.to_string(),
+            overrides: ov,
             hash: String::new(),
         };
         spec.hash = hex(&Sha256::digest(spec.canonical().as_bytes()));
         Ok(spec)
     }
 
-    /// The text hashed into `spec_hash`: the sampler, runs, seed, scrambling, the resolved base
-    /// scenario and each dispersion (f64 in shortest round-trip form). Comments, the name and the
-    /// output options do not change results, so they are left out: resuming after editing them is
-    /// allowed.
+    /// The text hashed into `spec_hash`: the sampler, the run count where the design depends on
+    /// it (LHS, grid), seed, scrambling, the resolved base scenario (with `--set` applied), each
+    /// dispersion (f64 in shortest round-trip form) and the events. Comments, the name and the
+    /// output options do not change results, so they are left out: resuming after editing them
+    /// is allowed. A random or Sobol design's first N points do not depend on the total, so its
+    /// run count is left out too: such a campaign grows with `--resume --runs M`.
     pub fn canonical(&self) -> String {
         let mut s = format!(
-            "airdrop-campaign schema {SCHEMA_VERSION}\nsampler = {}\nruns = {}\nseed = {}\n",
+            "airdrop-campaign schema {SCHEMA_VERSION}\nsampler = {}\n",
             self.sampler.as_str(),
-            self.runs,
-            self.seed
         );
+        if !self.can_grow() {
+            s.push_str(&format!("runs = {}\n", self.runs));
+        }
+        s.push_str(&format!("seed = {}\n", self.seed));
         if self.sampler == SamplerKind::Sobol {
             s.push_str(&format!("scramble = {}\n", self.scramble));
         }
@@ -266,6 +353,33 @@ impl CampaignSpec {
         s.push_str("[base scenario]\n");
         s.push_str(&self.base.to_toml_string());
         s
+    }
+
+    /// Whether the design's first N points are independent of the total (random, Sobol), so a
+    /// complete campaign can be extended.
+    pub fn can_grow(&self) -> bool {
+        matches!(self.sampler, SamplerKind::Random | SamplerKind::Sobol)
+    }
+
+    /// Why this campaign cannot grow (None when it can).
+    pub fn why_not_grow(&self) -> Option<&'static str> {
+        match self.sampler {
+            SamplerKind::Random | SamplerKind::Sobol => None,
+            SamplerKind::Lhs => Some(
+                "a Latin hypercube's strata are 1/runs wide, so every draw depends on the run count: \
+                 an LHS campaign cannot grow (run the larger one in another directory, or use sampler = \"random\" or \"sobol\")",
+            ),
+            SamplerKind::Grid => Some(
+                "a grid's run count is the product of its axis lengths: it cannot grow (change the axes and run it in another directory)",
+            ),
+        }
+    }
+
+    /// The spec hash this campaign would have with `runs` runs.
+    pub fn hash_with_runs(&self, runs: u64) -> String {
+        let mut other = self.clone();
+        other.runs = runs;
+        hex(&Sha256::digest(other.canonical().as_bytes()))
     }
 
     /// The first 8 hex digits of the hash (in file names).

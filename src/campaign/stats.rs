@@ -367,7 +367,97 @@ impl CampaignStats {
     }
 }
 
+/// The q-quantile of sorted values as the order statistic of 0-based rank floor(q (n - 1)) (the
+/// sketch's definition, numpy's and polars' `lower` interpolation), exact.
+pub fn exact_quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = (q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64).floor() as usize;
+    Some(sorted[rank])
+}
+
+/// Every finite value of each double summary field, for exact percentiles (memory: one double
+/// per row and field; `airdrop status` reads every cell anyway).
+#[derive(Clone, Debug, Default)]
+pub struct ExactValues {
+    /// (field, values) in `SUMMARY_FIELDS` order.
+    pub fields: Vec<(&'static str, Vec<f64>)>,
+}
+
+impl ExactValues {
+    pub fn new() -> ExactValues {
+        ExactValues {
+            fields: crate::summary::SUMMARY_FIELDS
+                .iter()
+                .filter(|f| f.kind == crate::summary::FieldKind::F64)
+                .map(|f| (f.name, Vec::new()))
+                .collect(),
+        }
+    }
+
+    /// The slot of a column, if it is a double summary field.
+    pub fn slot(&self, column: &str) -> Option<usize> {
+        self.fields.iter().position(|(n, _)| *n == column)
+    }
+
+    pub fn add(&mut self, slot: usize, x: f64) {
+        if x.is_finite() {
+            self.fields[slot].1.push(x);
+        }
+    }
+
+    /// `{"definition", "q", "fields": {name: {"n", "min", "max", "mean", "values"}}}` with the
+    /// values at `PERCENTILES` (null where no run defines the field).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut fields = serde_json::Map::new();
+        for (name, v) in &self.fields {
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let mean =
+                (!sorted.is_empty()).then(|| sorted.iter().sum::<f64>() / sorted.len() as f64);
+            fields.insert(
+                name.to_string(),
+                serde_json::json!({
+                    "n": sorted.len(),
+                    "min": sorted.first(),
+                    "max": sorted.last(),
+                    "mean": mean,
+                    "values": PERCENTILES.iter().map(|q| exact_quantile(&sorted, *q)).collect::<Vec<_>>(),
+                }),
+            );
+        }
+        serde_json::json!({
+            "definition": "exact: the order statistic of 0-based rank floor(q (n - 1)) over the runs that define the field",
+            "q": PERCENTILES,
+            "fields": fields,
+        })
+    }
+}
+
+impl CampaignStats {
+    /// The summary as one JSON object: rows, counts by status, the built-in proportions and
+    /// every event with both intervals, and the exact percentiles of `exact`.
+    pub fn to_json(&self, exact: &ExactValues) -> serde_json::Value {
+        let events: serde_json::Map<String, serde_json::Value> = self
+            .events
+            .iter()
+            .map(|(c, p)| (c.clone(), p.to_json()))
+            .collect();
+        serde_json::json!({
+            "rows": self.rows,
+            "status_counts": self.status_counts,
+            "line_sail": self.line_sail.to_json(),
+            "danger_strike": self.danger_strike.to_json(),
+            "events": events,
+            "percentiles": exact.to_json(),
+        })
+    }
+}
+
 #[cfg(test)]
+// Reference values keep the 17 digits mpmath printed.
+#[allow(clippy::excessive_precision)]
 mod tests {
     use super::*;
 
@@ -473,9 +563,19 @@ mod tests {
     }
 
     #[test]
+    fn exact_quantile_is_the_lower_order_statistic() {
+        let v: Vec<f64> = (1..=11).map(f64::from).collect();
+        assert_eq!(exact_quantile(&v, 0.5), Some(6.0));
+        assert_eq!(exact_quantile(&v, 0.95), Some(10.0)); // floor(9.5) = 9
+        assert_eq!(exact_quantile(&v, 0.0), Some(1.0));
+        assert_eq!(exact_quantile(&v, 1.0), Some(11.0));
+        assert_eq!(exact_quantile(&[], 0.5), None);
+    }
+
+    #[test]
     fn zero_event_bound_and_demonstration_runs() {
-        // 1 - 0.05^(1/n): mpmath at 40 digits gives 0.25886555089305221 (n = 10) and
-        // 0.0029912495450952952 (n = 1000); scipy's beta.ppf(0.95, 1, n) agrees.
+        // 1 - 0.05^(1/n): mpmath at 40 digits gives 0.25886555089305228 (n = 10) and
+        // 0.0029912495450952962 (n = 1000); scipy's beta.ppf(0.95, 1, n) agrees.
         let b10 = zero_event_upper_bound(10, 0.95).unwrap();
         assert!((b10 - 0.258_865_550_893_052_21).abs() < 1e-15, "{b10}");
         let b1000 = zero_event_upper_bound(1000, 0.95).unwrap();

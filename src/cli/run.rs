@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::Args;
 
 use super::CliError;
+use crate::campaign::spec::Overrides;
 use crate::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
 use crate::error::InputError;
 
@@ -40,12 +41,24 @@ pub struct RunArgs {
     /// No progress bar and no summary (errors still go to stderr).
     #[arg(long)]
     pub quiet: bool,
+    /// Number of runs (replaces campaign.runs). A random or Sobol campaign grows with
+    /// `--resume --runs M`: its first runs stay as they are.
+    #[arg(long, value_name = "N")]
+    pub runs: Option<u64>,
+    /// Set a base-scenario value for every run by dotted path, e.g. --set bay.friction=0.12
+    /// (repeatable; `campaign.runs=N` is --runs N). Recorded in the file metadata.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
 }
 
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
+    let ov = Overrides {
+        runs: a.runs,
+        set: a.set.clone(),
+    };
     let spec = match &a.campaign {
-        Some(p) => CampaignSpec::from_file(p)?,
-        None => CampaignSpec::builtin()?,
+        Some(p) => CampaignSpec::from_file_with(p, &ov)?,
+        None => CampaignSpec::builtin_with(&ov)?,
     };
     let shard = shard_of(a.shard.as_deref(), a.shard_count, |k| std::env::var(k).ok())?;
     if a.threads == Some(0) {

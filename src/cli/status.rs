@@ -8,13 +8,15 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use crate::campaign::collect::{completeness, find_parts, CollectError};
+use crate::campaign::collect::{completeness_exact, find_parts, CollectError};
 
 #[derive(Args, Debug)]
 pub struct StatusArgs {
     /// Campaign output directory, or a merged .parquet file.
     pub dir: PathBuf,
-    /// Print one JSON object (completeness, missing, failed, content hash).
+    /// Print one JSON object: completeness, missing, failed, content hash, and under "summary"
+    /// the whole end summary (counts by status, every event's probability with both intervals,
+    /// exact percentiles of every numeric output).
     #[arg(long)]
     pub json: bool,
 }
@@ -42,12 +44,11 @@ fn list(ids: &[u64]) -> String {
 
 pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     let parts = find_parts(&a.dir).map_err(collect_error)?;
-    let (c, stats) = completeness(&parts).map_err(collect_error)?;
+    let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string(&c).map_err(|e| CliError::Io(e.to_string()))?
-        );
+        let mut j = serde_json::to_value(&c).map_err(|e| CliError::Io(e.to_string()))?;
+        j["summary"] = stats.to_json(&exact);
+        println!("{j}");
     } else {
         let title = format!(
             "campaign {} (spec {}) in {}: {} part file(s), {} row(s) for {} runs\n\
