@@ -15,7 +15,9 @@ use parquet::arrow::ArrowWriter;
 use sha2::{Digest, Sha256};
 
 use crate::campaign::output::{self, read_metadata, Cell, Kind};
+use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
+use crate::campaign::stop::{self, DirReader, StopState};
 use crate::output::table::{tmp_path, writer_properties};
 
 /// Why a set of files cannot be read as one campaign.
@@ -142,6 +144,10 @@ pub struct Completeness {
     pub unexpected_run_ids: Vec<u64>,
     /// Runs whose status is not `ok`: (run_id, status, error).
     pub failed: Vec<FailedRun>,
+    /// With `[stop]`: the rule's state. Once it has a stop point n, the result is run_ids
+    /// 0..n (`runs` is n) and rows past it are counted in `outside_result_rows`, not above.
+    pub stop: Option<StopState>,
+    pub outside_result_rows: u64,
     /// SHA-256 over every cell of the table sorted by run_id (columns by name), bit-exact:
     /// two results with the same hash hold the same rows.
     pub content_sha256: String,
@@ -163,8 +169,12 @@ pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), Coll
 pub fn completeness_exact(
     parts: &Parts,
 ) -> Result<(Completeness, CampaignStats, ExactValues), CollectError> {
+    let stop = stop_state(parts)?;
+    let limit = stop.as_ref().and_then(|s| s.stop_at);
+    let runs = limit.unwrap_or(parts.runs);
+    let mut outside = 0u64;
     let mut exact = ExactValues::new();
-    let mut count = vec![0u32; parts.runs as usize];
+    let mut count = vec![0u32; runs as usize];
     let mut unexpected = Vec::new();
     let mut rows = 0u64;
     let mut failed = Vec::new();
@@ -172,7 +182,7 @@ pub fn completeness_exact(
     // (run_id, cells) of every row, for the content hash.
     let mut table: Vec<(u64, Vec<(String, Cell)>)> = Vec::new();
     for f in &parts.files {
-        output::accumulate_stats(f, &mut stats).map_err(|e| io_err(f, e))?;
+        output::accumulate_stats_below(f, &mut stats, limit).map_err(|e| io_err(f, e))?;
         let (names, cells) = output::read_cells(f).map_err(|e| io_err(f, e))?;
         let col = |n: &str| names.iter().position(|x| x == n);
         let (Some(id_col), Some(status_col)) = (col("run_id"), col("status")) else {
@@ -188,6 +198,12 @@ pub fn completeness_exact(
             .filter_map(|(i, n)| exact.slot(n).map(|s| (i, s)))
             .collect();
         for row in cells {
+            if let (Some(n), Cell::I64(id)) = (limit, &row[id_col]) {
+                if *id as u64 >= n {
+                    outside += 1;
+                    continue;
+                }
+            }
             for &(i, slot) in &slots {
                 if let Some(x) = row[i].f64() {
                     exact.add(slot, x);
@@ -204,7 +220,7 @@ pub fn completeness_exact(
                     )))
                 }
             };
-            if id < parts.runs {
+            if id < runs {
                 count[id as usize] += 1;
             } else {
                 unexpected.push(id);
@@ -242,15 +258,13 @@ pub fn completeness_exact(
     }
     failed.sort_by_key(|f| f.run_id);
     unexpected.sort_unstable();
-    let missing: Vec<u64> = (0..parts.runs)
-        .filter(|&i| count[i as usize] == 0)
-        .collect();
-    let duplicate: Vec<u64> = (0..parts.runs).filter(|&i| count[i as usize] > 1).collect();
+    let missing: Vec<u64> = (0..runs).filter(|&i| count[i as usize] == 0).collect();
+    let duplicate: Vec<u64> = (0..runs).filter(|&i| count[i as usize] > 1).collect();
     let c = Completeness {
         campaign_name: parts.campaign_name.clone(),
         spec_hash: parts.spec_hash.clone(),
         parts: parts.files.len(),
-        runs: parts.runs,
+        runs,
         rows,
         complete: missing.is_empty() && duplicate.is_empty() && unexpected.is_empty(),
         missing_run_ids: missing,
@@ -258,8 +272,31 @@ pub fn completeness_exact(
         unexpected_run_ids: unexpected,
         failed,
         content_sha256: crate::campaign::spec::hex(&h.finalize()),
+        stop,
+        outside_result_rows: outside,
     };
     Ok((c, stats, exact))
+}
+
+/// The `[stop]` rule of the campaign (from the recorded spec and overrides) on these parts.
+pub fn stop_state(parts: &Parts) -> Result<Option<StopState>, CollectError> {
+    let Some(text) = parts.metadata.get("airdrop.campaign_spec") else {
+        return Ok(None);
+    };
+    let runs_override = parts
+        .metadata
+        .get("airdrop.overrides")
+        .and_then(|o| serde_json::from_str::<Overrides>(o).ok())
+        .and_then(|o| o.runs);
+    let rule = stop::from_campaign_toml(text, "airdrop.campaign_spec", runs_override)
+        .map_err(|e| CollectError::Refused(format!("the recorded campaign spec: {e}")))?;
+    let Some(rule) = rule else {
+        return Ok(None);
+    };
+    let data = DirReader::default()
+        .read(&rule, &parts.files)
+        .map_err(|e| CollectError::Io(e.to_string()))?;
+    Ok(Some(stop::state(&rule, &data)))
 }
 
 /// Write every row of `parts` into one Parquet file at `out`, sorted by run_id, with the first
@@ -303,7 +340,13 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
             "run_id is not an integer column".into(),
         ));
     };
-    let mut order: Vec<u32> = (0..all.num_rows() as u32).collect();
+    // A stopped campaign's result is run_ids 0..n.
+    let limit = stop_state(parts)?
+        .and_then(|s| s.stop_at)
+        .unwrap_or(u64::MAX);
+    let mut order: Vec<u32> = (0..all.num_rows() as u32)
+        .filter(|&i| ids[i as usize] < limit)
+        .collect();
     order.sort_by_key(|&i| ids[i as usize]);
     // Duplicates: keep one copy, refuse if the copies differ.
     let mut keep: Vec<u32> = Vec::with_capacity(order.len());

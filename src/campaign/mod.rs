@@ -11,6 +11,7 @@ pub mod runner;
 pub mod sampling;
 pub mod spec;
 pub mod stats;
+pub mod stop;
 
 pub use output::{Kind, Row, Shard};
 pub use runner::{run_campaign, CampaignError, Engine, Options, Physics, Report};

@@ -537,6 +537,9 @@ pub struct Manifest {
     #[serde(default)]
     pub events: std::collections::BTreeMap<String, crate::campaign::stats::Proportion>,
     pub dispersed: Vec<String>,
+    /// With `[stop]`: the rule's state on the directory when the manifest was written.
+    #[serde(default, skip_deserializing)]
+    pub stop: Option<crate::campaign::stop::StopState>,
 }
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -574,10 +577,20 @@ pub fn accumulate_stats(
     path: &Path,
     stats: &mut crate::campaign::stats::CampaignStats,
 ) -> io::Result<u64> {
+    accumulate_stats_below(path, stats, None)
+}
+
+/// [`accumulate_stats`] over the rows whose run_id is below `limit` (a stopped campaign's
+/// result), or every row.
+pub fn accumulate_stats_below(
+    path: &Path,
+    stats: &mut crate::campaign::stats::CampaignStats,
+    limit: Option<u64>,
+) -> io::Result<u64> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
     let schema = b.schema().clone();
-    let want: Vec<&str> = ["status", "line_sail", "danger_clearance_m"]
+    let want: Vec<&str> = ["run_id", "status", "line_sail", "danger_clearance_m"]
         .into_iter()
         .chain(crate::campaign::stats::MAIN_METRICS.iter().copied())
         .collect();
@@ -599,7 +612,19 @@ pub fn accumulate_stats(
     let reader = b.with_projection(mask).build().map_err(io::Error::other)?;
     let mut n = 0;
     for batch in reader {
-        let batch = batch.map_err(io::Error::other)?;
+        let mut batch = batch.map_err(io::Error::other)?;
+        if let Some(limit) = limit {
+            let ids = batch
+                .column_by_name("run_id")
+                .and_then(|c| c.as_any().downcast_ref::<Int64Array>().cloned())
+                .ok_or_else(|| io::Error::other("no Int64 run_id column"))?;
+            let keep: arrow_array::BooleanArray = ids
+                .iter()
+                .map(|id| Some(id.is_some_and(|v| (v as u64) < limit)))
+                .collect();
+            batch = arrow_select::filter::filter_record_batch(&batch, &keep)
+                .map_err(io::Error::other)?;
+        }
         n += batch.num_rows() as u64;
         stats.rows += batch.num_rows() as u64;
         let col = |name: &str| batch.column_by_name(name).cloned();

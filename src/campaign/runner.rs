@@ -25,6 +25,7 @@ use crate::campaign::output::{
 };
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
+use crate::campaign::stop::{self, DirReader, StopRule, StopState};
 use crate::error::InputError;
 use crate::model::Model;
 use crate::run::{self, RunRecorder, RunStatus, RunTrace, Workspace};
@@ -321,6 +322,8 @@ pub struct Report {
     pub manifest: Manifest,
     pub elapsed: Duration,
     pub warnings: Vec<String>,
+    /// With `[stop]`: where the rule stands on the directory's complete prefix.
+    pub stop: Option<StopState>,
 }
 
 impl Report {
@@ -366,8 +369,65 @@ impl Report {
                 self.stats.rows, refused
             );
         }
-        self.stats.render(&title)
+        let mut out = self.stats.render(&title);
+        if let Some(st) = &self.stop {
+            out.push_str(&render_stop(st));
+        }
+        out
     }
+}
+
+/// The stop rule's lines of a summary: the rule, the stop point and the achieved intervals.
+pub fn render_stop(st: &StopState) -> String {
+    let mut s = format!("adaptive stopping: {}\n", st.rule);
+    match st.stop_at {
+        Some(n) if st.targets_met => s.push_str(&format!(
+            "stopped at {n} runs: every target holds (the result is run_ids 0..{n}; later rows are outside it)\n"
+        )),
+        Some(n) => s.push_str(&format!(
+            "stopped at max_runs = {n} without meeting every target\n"
+        )),
+        None => s.push_str(&format!(
+            "not stopped yet: complete prefix {} runs, last checkpoint {}\n",
+            st.complete_prefix, st.evaluated_at
+        )),
+    }
+    for a in &st.achieved {
+        let iv = a
+            .interval
+            .map_or("n/a".to_string(), |(x, y)| format!("[{x:.6}, {y:.6}]"));
+        s.push_str(&format!(
+            "  {}: estimate {}, 95% interval {iv}, half-width {}, relative {} ({})\n",
+            a.target,
+            a.estimate.map_or("n/a".into(), |e| format!("{e:.6}")),
+            a.half_width.map_or("n/a".into(), |h| format!("{h:.6}")),
+            a.relative_half_width
+                .map_or("n/a".into(), |r| format!("{r:.4}")),
+            if a.holds { "holds" } else { "not yet" }
+        ));
+    }
+    s
+}
+
+/// The stop rule on the directory's complete prefix (every shard's result parts of this spec).
+pub fn dir_stop_state(
+    dir: &Path,
+    spec: &CampaignSpec,
+    rule: &StopRule,
+    reader: &mut DirReader,
+) -> Result<StopState, CampaignError> {
+    let listing =
+        list_dir(dir).map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+    let files: Vec<PathBuf> = listing
+        .parts
+        .into_iter()
+        .filter(|(_, pn)| pn.kind == Kind::Runs && pn.hash8 == spec.hash8())
+        .map(|(p, _)| p)
+        .collect();
+    let data = reader
+        .read(rule, &files)
+        .map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+    Ok(stop::state(rule, &data))
 }
 
 /// One bit per run_id of the shard.
@@ -565,6 +625,7 @@ fn manifest(
     done: &DoneSet,
     parts: &[(PathBuf, u64)],
     stats: &CampaignStats,
+    stop: Option<&StopState>,
 ) -> Manifest {
     let shard_runs = shard.len(spec.runs);
     Manifest {
@@ -581,7 +642,7 @@ fn manifest(
         shard: shard.to_string(),
         shard_runs,
         rows: done.count,
-        complete: done.count == shard_runs,
+        complete: done.count == shard_runs || stop.is_some_and(|s| s.stop_at.is_some()),
         parts: parts
             .iter()
             .map(|(p, n)| ManifestPart {
@@ -594,6 +655,7 @@ fn manifest(
         danger_strike: stats.danger_strike,
         events: stats.events.iter().cloned().collect(),
         dispersed: spec.dims.iter().map(|d| d.path.clone()).collect(),
+        stop: stop.cloned(),
     }
 }
 
@@ -684,7 +746,16 @@ pub fn run_campaign(
     let shard_total = shard.len(spec.runs);
     let already_done = done.count;
     let mut was_complete = false;
-    if already_done > 0 && !opts.resume {
+    // A dry run samples every input: the rule reads outputs.
+    let rule = spec.stop.as_ref().filter(|_| kind == Kind::Runs);
+    let mut reader = DirReader::default();
+    let stopped_before = match rule {
+        Some(r) if already_done > 0 => dir_stop_state(dir, spec, r, &mut reader)?.stop_at.is_some(),
+        _ => false,
+    };
+    if stopped_before {
+        was_complete = true;
+    } else if already_done > 0 && !opts.resume {
         if already_done == shard_total {
             was_complete = true;
         } else {
@@ -704,15 +775,46 @@ pub fn run_campaign(
     if !was_complete && already_done < shard_total {
         write_manifest(
             &mpath,
-            &manifest(spec, kind, shard, &done, &[], &CampaignStats::default()),
+            &manifest(
+                spec,
+                kind,
+                shard,
+                &done,
+                &[],
+                &CampaignStats::default(),
+                None,
+            ),
         )
         .map_err(io_err(format!("cannot write {}", mpath.display())))?;
-        ran = execute(spec, opts, engine, kind, &done)?;
+        ran = match rule {
+            None => execute(spec, opts, engine, kind, &done, 0..shard_total)?,
+            Some(r) => execute_blocks(spec, r, opts, engine, &mut reader, &mut warnings)?,
+        };
     }
 
     let (done, mine) = scan(dir, spec, kind, shard, &mut warnings)?;
-    let stats = shard_stats(&mine, kind)?;
-    let m = manifest(spec, kind, shard, &done, &mine, &stats);
+    let stop_state = match rule {
+        Some(r) => Some(dir_stop_state(dir, spec, r, &mut reader)?),
+        None => None,
+    };
+    // A stopped campaign's summary is its result, run_ids 0..n of every shard; otherwise this
+    // shard's rows.
+    let stats = match stop_state.as_ref().and_then(|s| s.stop_at) {
+        Some(n) => {
+            let mut st = CampaignStats::default();
+            let listing = list_dir(dir)
+                .map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+            for (p, pn) in &listing.parts {
+                if pn.kind == Kind::Runs && pn.hash8 == spec.hash8() {
+                    output::accumulate_stats_below(p, &mut st, Some(n))
+                        .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+                }
+            }
+            st
+        }
+        None => shard_stats(&mine, kind)?,
+    };
+    let m = manifest(spec, kind, shard, &done, &mine, &stats, stop_state.as_ref());
     if !was_complete {
         write_manifest(&mpath, &m).map_err(io_err(format!("cannot write {}", mpath.display())))?;
     }
@@ -728,6 +830,7 @@ pub fn run_campaign(
         manifest: m,
         elapsed: start.elapsed(),
         warnings,
+        stop: stop_state,
     })
 }
 
@@ -762,12 +865,47 @@ fn describe_io(e: &std::io::Error, dir: &Path) -> String {
 }
 
 /// Evaluate the missing runs of the shard and stream their rows into parts.
+/// Work through the shard's run_ids in blocks of `check_every`, evaluating the stop rule on the
+/// directory's complete prefix before each block; stop when it has a stop point (or at
+/// max_runs). Each block's rows are written before the next check, so the prefix grows.
+fn execute_blocks(
+    spec: &CampaignSpec,
+    rule: &StopRule,
+    opts: &Options,
+    engine: &dyn Engine,
+    reader: &mut DirReader,
+    warnings: &mut Vec<String>,
+) -> Result<u64, CampaignError> {
+    let shard = opts.shard;
+    // The shard's index j of the first run_id >= id.
+    let j_at = |id: u64| (id + shard.n - 1).saturating_sub(shard.k - 1) / shard.n;
+    let mut ran = 0;
+    let mut start = 0;
+    while start < spec.runs {
+        if dir_stop_state(&opts.out_dir, spec, rule, reader)?
+            .stop_at
+            .is_some()
+        {
+            break;
+        }
+        let end = (start + rule.check_every).min(spec.runs);
+        let (done, _) = scan(&opts.out_dir, spec, Kind::Runs, shard, warnings)?;
+        let range = j_at(start)..j_at(end).min(shard.len(spec.runs));
+        ran += execute(spec, opts, engine, Kind::Runs, &done, range)?;
+        start = end;
+    }
+    Ok(ran)
+}
+
+/// Evaluate the missing runs of the shard whose index j (run_id = shard.run_id(j)) lies in
+/// `range`, and stream their rows into parts (the last one written when the range is done).
 fn execute(
     spec: &CampaignSpec,
     opts: &Options,
     engine: &dyn Engine,
     kind: Kind,
     done: &DoneSet,
+    range: std::ops::Range<u64>,
 ) -> Result<u64, CampaignError> {
     let shard = opts.shard;
     let shard_total = shard.len(spec.runs);
@@ -883,7 +1021,8 @@ fn execute(
             // every campaign (up to 1.25 s in 2,000 runs) while the other finished its leaf.
             // (A usize range: rayon does not index ranges of u64, and `with_max_len` needs an
             // indexed iterator.)
-            (0..usize::try_from(shard_total).expect("a shard's run count fits in usize"))
+            let to_usize = |x: u64| usize::try_from(x).expect("a shard's run count fits in usize");
+            (to_usize(range.start)..to_usize(range.end))
                 .into_par_iter()
                 .with_max_len(1)
                 .map(|j| j as u64)

@@ -11,6 +11,7 @@ use sha2::{Digest, Sha256};
 use crate::campaign::dist::{Distribution, ProbeKind};
 use crate::campaign::events::{self, Event};
 use crate::campaign::sampling::{Sampler, SamplerKind, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
+use crate::campaign::stop::StopRule;
 use crate::error::InputError;
 use crate::model::Model;
 use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
@@ -95,6 +96,8 @@ pub struct CampaignSpec {
     pub surrogate: SurrogateSpec,
     /// `[events]`, sorted by name (the column order).
     pub events: Vec<Event>,
+    /// `[stop]`: adaptive stopping (then `runs` is its `max_runs`).
+    pub stop: Option<StopRule>,
     /// The campaign file exactly as given.
     pub text: String,
     /// Where it came from (file path or "built-in ...").
@@ -117,6 +120,8 @@ struct RawSpec {
     scenario: Option<toml::Value>,
     #[serde(default)]
     events: Option<toml::Table>,
+    #[serde(default)]
+    stop: Option<toml::Value>,
     /// Read by [`SurrogateSpec::from_campaign_toml`] (its own refusals name `surrogate.KEY`).
     #[serde(default, rename = "surrogate")]
     _surrogate: Option<toml::Value>,
@@ -218,6 +223,35 @@ impl CampaignSpec {
                 scenario_sets.push((path.to_string(), value.to_string()));
             }
         }
+        let events = events::parse_table(raw.events.as_ref())?;
+        let stop = match &raw.stop {
+            None => None,
+            Some(v) => {
+                if let Some(r) = raw.campaign.runs {
+                    return Err(InputError::new(
+                        "campaign.runs",
+                        r,
+                        "with [stop] the run count is stop.max_runs (--runs N replaces it)",
+                    ));
+                }
+                if !matches!(
+                    raw.campaign.sampler,
+                    SamplerKind::Random | SamplerKind::Sobol
+                ) {
+                    return Err(InputError::new(
+                        "stop",
+                        "",
+                        format!(
+                            "adaptive stopping needs a design whose first runs do not depend on the total: sampler = \"random\" or \"sobol\", not \"{}\"",
+                            raw.campaign.sampler.as_str()
+                        ),
+                    ));
+                }
+                let rule = StopRule::parse(v, &events, ov.runs)?;
+                raw.campaign.runs = Some(rule.max_runs);
+                Some(rule)
+            }
+        };
         if let Some(r) = ov.runs {
             raw.campaign.runs = Some(r);
         }
@@ -292,7 +326,6 @@ impl CampaignSpec {
             (false, None) => None,
         };
         let surrogate = SurrogateSpec::from_campaign_toml(text, origin)?;
-        let events = events::parse_table(raw.events.as_ref())?;
 
         probe(&base, &dims)?;
 
@@ -311,6 +344,7 @@ impl CampaignSpec {
             },
             surrogate,
             events,
+            stop,
             text: text.to_string(),
             origin: origin.to_string(),
             overrides: ov,

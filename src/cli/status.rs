@@ -48,6 +48,8 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     if a.json {
         let mut j = serde_json::to_value(&c).map_err(|e| CliError::Io(e.to_string()))?;
         j["summary"] = stats.to_json(&exact);
+        j["summary"]["stop"] =
+            serde_json::to_value(&c.stop).map_err(|e| CliError::Io(e.to_string()))?;
         println!("{j}");
     } else {
         let title = format!(
@@ -81,6 +83,15 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
             c.content_sha256
         );
         print!("{}", stats.render(&title));
+        if let Some(st) = &c.stop {
+            print!("{}", crate::campaign::runner::render_stop(st));
+            if c.outside_result_rows > 0 {
+                println!(
+                    "{} row(s) past the stop point are in the parts, outside the result",
+                    c.outside_result_rows
+                );
+            }
+        }
     }
     if c.complete {
         Ok(())
