@@ -13,6 +13,7 @@
 
 pub mod analysis;
 pub mod campaign;
+pub mod convergence;
 pub mod data;
 pub mod frame;
 pub mod geometry;
@@ -195,7 +196,11 @@ pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
             ],
             "applies to a trace file, not to a campaign directory",
         )?;
-        campaign::plan(input, opts)
+        let mut plan = campaign::plan(input, opts)?;
+        let convergence = convergence::plan(input)?;
+        plan.charts.extend(convergence.charts);
+        plan.skipped.extend(convergence.skipped);
+        Ok(plan)
     } else if input.is_file() {
         let d = PlotOptions::default();
         refuse_options(
