@@ -3,9 +3,10 @@
 
 Runs a small campaign with the engine, then checks that
   SELECT count(*), avg(line_sail::INT) FROM 'DIR/*.parquet'
-in DuckDB and the same in polars agree with the engine's own summary (its manifest), and that
+in DuckDB and the same in polars agree with the engine's own summary (its manifest), that
 the column types are the natural ones: integers, doubles, booleans, strings, lists of doubles
-(no strings for numbers). Exit code 0 when everything agrees, 1 otherwise.
+(no strings for numbers), that DuckDB evaluates every [events] expression to the engine's
+event column, and that the exact percentiles of `airdrop status --json` equal polars'. Exit code 0 when everything agrees, 1 otherwise.
 
 Usage: scripts/check_interop.py [--bin PATH] [--campaign FILE] [--out DIR]
 """
@@ -18,6 +19,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tomllib
 
 import duckdb
 import polars as pl
@@ -129,7 +131,49 @@ def main():
     if kv.get("airdrop.spec_hash") != m["spec_hash"] or kv.get("airdrop.schema_version") != "1":
         fail(f"file metadata of {first}: {sorted(kv)}")
 
+    # Events: DuckDB evaluates each expression of the recorded spec (the expression language is
+    # SQL's, three-valued logic included) to the engine's event_<name> column, row by row.
+    events = tomllib.loads(kv["airdrop.campaign_spec"]).get("events", {})
+    if not events:
+        fail("the interop campaign declares no [events]")
+    for name, expr in events.items():
+        bad = con.execute(
+            f"SELECT count(*) FROM '{pattern}' WHERE (event_{name}) IS DISTINCT FROM ({expr})"
+        ).fetchone()[0]
+        if bad:
+            fail(f"event {name} = {expr!r}: {bad} rows differ from DuckDB's evaluation")
+        hits, known = con.execute(
+            f"SELECT count(*) FILTER (WHERE event_{name}), count(event_{name}) FROM '{pattern}'"
+        ).fetchone()
+        e = m["events"][f"event_{name}"]
+        if (hits, known) != (e["hits"], e["known"]):
+            fail(f"event {name}: DuckDB {hits}/{known} vs manifest {e}")
+
+    # `airdrop status --json`: exact percentiles equal polars' quantile with 'lower'
+    # interpolation (the order statistic of rank floor(q (n - 1))), bit for bit.
+    r = subprocess.run([args.bin, "status", args.out, "--json"], capture_output=True, text=True)
+    if r.returncode != 0:
+        fail(f"status --json exited {r.returncode}: {r.stderr}")
+    summary = json.loads(r.stdout)["summary"]
+    pct = summary["percentiles"]
+    checked = 0
+    for field, p in pct["fields"].items():
+        col = df.select(pl.col(field).filter(pl.col(field).is_not_null() & pl.col(field).is_finite()))
+        if p["n"] != col.height:
+            fail(f"percentiles of {field}: n {p['n']} vs polars {col.height}")
+        for q, v in zip(pct["q"], p["values"]):
+            want = col.select(pl.col(field).quantile(q, interpolation="lower")).item()
+            if v != want:
+                fail(f"{field} q{q}: engine {v} vs polars {want}")
+            checked += 1
+    if checked == 0:
+        fail("no percentile checked")
+    for name in events:
+        if summary["events"][f"event_{name}"]["hits"] != m["events"][f"event_{name}"]["hits"]:
+            fail(f"status --json and the manifest disagree on event {name}")
+
 
 if __name__ == "__main__":
     main()
-    print("interop check ok: DuckDB and polars agree with the engine's summary; column types are natural")
+    print("interop check ok: DuckDB and polars agree with the engine's summary, events and exact "
+          "percentiles; column types are natural")
