@@ -156,7 +156,9 @@ fn shards_share_a_directory_but_not_a_shard() {
 #[test]
 fn another_campaign_or_foreign_files_are_refused() {
     let a = spec(&heavy_spec_text("faults-other", 10, "lhs", 4));
-    let b = spec(&heavy_spec_text("faults-other", 11, "lhs", 4));
+    let b = spec(&heavy_spec_text("faults-other", 10, "lhs", 4).replace("seed = 77", "seed = 78"));
+    // The same LHS campaign with another run count: refused, saying why it cannot grow.
+    let c = spec(&heavy_spec_text("faults-other", 11, "lhs", 4));
     let dir = fresh_dir("faults-other");
     run_campaign(&a, &Options::new(&dir), &Physics).unwrap();
     for resume in [false, true] {
@@ -165,6 +167,9 @@ fn another_campaign_or_foreign_files_are_refused() {
         let e = run_campaign(&b, &o, &Physics).unwrap_err();
         assert!(e.to_string().contains("different campaign"), "{e}");
         assert!(e.to_string().contains(&dir.display().to_string()), "{e}");
+        let e = run_campaign(&c, &o, &Physics).unwrap_err();
+        assert!(matches!(e, CampaignError::Refused(_)));
+        assert!(e.to_string().contains("cannot grow"), "{e}");
     }
     let dir2 = fresh_dir("faults-foreign");
     std::fs::write(dir2.join("mine.parquet"), b"not ours").unwrap();
