@@ -315,7 +315,7 @@ fn judge(w: &Width, est: Option<f64>, iv: Option<(f64, f64)>, target: String) ->
     }
 }
 
-/// The columns of the rule for run_ids 0..len (None: the run is not in the directory yet).
+/// The columns of the rule for run_ids 0..len (None: not defined in that run).
 #[derive(Clone, Debug, Default)]
 pub struct PrefixData {
     /// Per run_id: present?
@@ -428,20 +428,28 @@ struct CachedPart {
 }
 
 impl DirReader {
-    /// The data of run_ids 0..rule.max_runs from every result part of `hash8` in `dir` (any
-    /// shard), or from `files`.
+    /// The data of the run_ids below rule.max_runs held by `files` (result parts of any shard),
+    /// indexed by run_id up to the highest present.
     pub fn read(&mut self, rule: &StopRule, files: &[PathBuf]) -> std::io::Result<PrefixData> {
-        let n = rule.max_runs as usize;
+        for f in files {
+            if !self.cache.contains_key(f) {
+                let part = read_part(rule, f)?;
+                self.cache.insert(f.clone(), part);
+            }
+        }
+        // Sized by the run_ids present, not by max_runs (which may be in the billions).
+        let highest = files
+            .iter()
+            .flat_map(|f| self.cache[f].ids.iter())
+            .filter(|id| **id < rule.max_runs)
+            .max();
+        let n = highest.map_or(0, |h| *h as usize + 1);
         let mut d = PrefixData {
             present: vec![false; n],
             events: vec![vec![None; n]; rule.events.len()],
             quantiles: vec![vec![None; n]; rule.quantiles.len()],
         };
         for f in files {
-            if !self.cache.contains_key(f) {
-                let part = read_part(rule, f)?;
-                self.cache.insert(f.clone(), part);
-            }
             let p = &self.cache[f];
             for (i, id) in p.ids.iter().enumerate() {
                 let id = *id as usize;
