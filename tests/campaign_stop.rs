@@ -152,6 +152,27 @@ fn stop_point_and_rows_are_the_same_with_threads_and_shards() {
     let j3: serde_json::Value = serde_json::from_slice(&o3.stdout).unwrap();
     assert_eq!(j1["content_sha256"], j3["content_sha256"]);
     assert_eq!(j1["summary"], j3["summary"]);
+    // The shards ran past the stop point; merge writes the result only, and its content is the
+    // single process's.
+    assert!(j3["outside_result_rows"].as_u64().unwrap() > 0);
+    let merged = sh.join("merged.parquet.out");
+    let o = Command::new(BIN)
+        .args([
+            "merge",
+            sh.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::new(BIN)
+        .args(["status", merged.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    let jm: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(jm["rows"], n);
+    assert_eq!(jm["content_sha256"], j1["content_sha256"]);
 }
 
 #[test]
