@@ -31,6 +31,8 @@ pub fn dispersed_inputs(t: &Table) -> Vec<String> {
     t.numeric_names()
         .into_iter()
         .filter(|n| !BOOKKEEPING.contains(n) && !SUMMARY_FIELDS.iter().any(|f| f.name == *n))
+        // Event columns are outputs (booleans of the summary fields), not inputs.
+        .filter(|n| !n.starts_with(crate::campaign::events::COLUMN_PREFIX))
         .map(str::to_string)
         .collect()
 }

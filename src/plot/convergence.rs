@@ -13,6 +13,7 @@ use crate::campaign::events::COLUMN_PREFIX;
 use crate::campaign::output::{read_cells, Cell};
 use crate::campaign::stats::{exact_quantile, wilson, Z95};
 use crate::campaign::stop::quantile_interval;
+use crate::plot::frame::Axis;
 use crate::plot::style::{self, axis, draw_err, pretty, Fonts};
 use crate::plot::{impl_chart, slug, Chart, Plan, PlotError};
 
@@ -87,30 +88,44 @@ impl Convergence {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let f = Fonts::of(area);
         let pts = &self.curve.points;
-        let x_hi = pts.last().map_or(1.0, |p| p.0);
+        let (first, last) = match (pts.first(), pts.last()) {
+            (Some(a), Some(b)) => (*a, *b),
+            _ => return Ok(()),
+        };
         let (mut lo, mut hi) = pts
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
                 (a.min(p.2), b.max(p.3))
             });
         if self.probability {
-            lo = 0.0;
             // The first runs' intervals are wide: keep the final interval readable (a few of
             // its widths above it), and let the early band run off the top.
-            if let Some(last) = pts.last() {
-                hi = hi.min(last.3 + 4.0 * (last.3 - last.2)).max(last.3 * 1.5);
-            }
+            hi = hi
+                .min(last.3 + 4.0 * (last.3 - last.2))
+                .max(last.3 * 1.5)
+                .min(1.0);
+            lo = lo.max(0.0);
         }
         if hi - lo <= 0.0 {
-            hi = lo + 1.0;
+            let d = if lo == 0.0 { 1e-3 } else { 1e-3 * lo.abs() };
+            (lo, hi) = (lo - d, hi + d);
         }
         let pad = 0.08 * (hi - lo);
-        let y = (
-            lo - if self.probability { 0.0 } else { pad },
-            hi + 2.5 * pad,
-        );
-        let mut ctx = style::build(area, f, &self.title, (0.0, x_hi * 1.02), y)?;
-        style::mesh(&mut ctx, f, "runs (prefix of run_ids 0..n)", &self.y_label)?;
+        let mut y_range = (lo - pad, hi + 2.5 * pad);
+        if self.probability {
+            y_range = (y_range.0.max(0.0), y_range.1.min(1.0));
+        }
+        let x_span = (last.0 - first.0).max(1.0);
+        let x_range = (first.0 - 0.02 * x_span, last.0 + 0.02 * x_span);
+        let x = Axis::new("runs (prefix of run_ids 0..n)", x_range, (first.0, last.0));
+        let y = if self.probability {
+            Axis::probability(self.y_label.clone(), y_range, (lo, hi))
+        } else {
+            Axis::new(self.y_label.clone(), y_range, (lo, hi))
+        };
+        let y = (y_range, y);
+        let mut ctx = style::panel(area, f, &self.title, x, y.1)?;
+        let (y, x_hi) = (y.0, last.0);
         let band = style::SERIES[0];
         let poly: Vec<(f64, f64)> = pts
             .iter()
@@ -130,10 +145,10 @@ impl Convergence {
         .map_err(draw_err)?
         .label("estimate")
         .legend(style::line_glyph(band, 3));
-        if let Some(last) = pts.last() {
+        {
             let c = RGBColor(90, 90, 90);
             ctx.draw_series(DashedLineSeries::new(
-                vec![(0.0, last.1), (x_hi, last.1)],
+                vec![(first.0, last.1), (x_hi, last.1)],
                 8,
                 6,
                 c.stroke_width(1),
@@ -152,7 +167,13 @@ impl Convergence {
             .label(format!("stop point ({n} runs)"))
             .legend(style::line_glyph(c, 2));
         }
-        style::legend(&mut ctx, f, SeriesLabelPosition::UpperRight)
+        // Away from the curve: below it when the estimate sits high.
+        let pos = if self.probability && last.1 > 0.5 {
+            SeriesLabelPosition::LowerRight
+        } else {
+            SeriesLabelPosition::UpperRight
+        };
+        style::legend(&mut ctx, f, pos)
     }
 }
 impl_chart!(Convergence);
