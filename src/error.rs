@@ -50,15 +50,25 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// A number as a refusal shows it: shortest round-trip form, with an exponent when it is very
+/// large or very small (`1e-300`, not three hundred zeros).
+pub fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() >= 1e15 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 /// Checks used by model builders; each returns an [`InputError`] naming `path`.
 pub mod check {
-    use super::InputError;
+    use super::{show, InputError};
 
     pub fn finite(path: &str, v: f64) -> Result<f64, InputError> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(InputError::new(path, v, "must be a finite number"))
+            Err(InputError::new(path, show(v), "must be a finite number"))
         }
     }
     pub fn positive(path: &str, v: f64) -> Result<f64, InputError> {
@@ -66,7 +76,7 @@ pub mod check {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(InputError::new(path, v, "must be > 0"))
+            Err(InputError::new(path, show(v), "must be > 0"))
         }
     }
     pub fn non_negative(path: &str, v: f64) -> Result<f64, InputError> {
@@ -74,7 +84,7 @@ pub mod check {
         if v >= 0.0 {
             Ok(v)
         } else {
-            Err(InputError::new(path, v, "must be >= 0"))
+            Err(InputError::new(path, show(v), "must be >= 0"))
         }
     }
     /// Closed interval [lo, hi].
@@ -85,7 +95,7 @@ pub mod check {
         } else {
             Err(InputError::new(
                 path,
-                v,
+                show(v),
                 format!("must lie in [{lo}, {hi}]"),
             ))
         }
@@ -98,7 +108,7 @@ pub mod check {
         } else {
             Err(InputError::new(
                 path,
-                v,
+                show(v),
                 format!("must lie in ({lo}, {hi})"),
             ))
         }

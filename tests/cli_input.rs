@@ -118,9 +118,12 @@ fn non_physical_values() {
         ("payload.mass_kg=-5", &["payload.mass_kg", "-5", "> 0"]),
         (
             "payload.cg_factor=1.5",
-            &["payload.cg_factor", "1.5", "(0, 1)"],
+            &["payload.cg_factor", "1.5", "[0.05, 0.95]"],
         ),
-        ("payload.cg_factor=0", &["payload.cg_factor", "(0, 1)"]),
+        (
+            "payload.cg_factor=0",
+            &["payload.cg_factor", "[0.05, 0.95]"],
+        ),
         ("bay.friction=-0.1", &["bay.friction", "-0.1", ">= 0"]),
         ("solver.dt_s=0", &["solver.dt_s", "> 0"]),
         ("solver.dt_s=-0.001", &["solver.dt_s", "> 0"]),

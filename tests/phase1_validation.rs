@@ -71,13 +71,128 @@ fn length_height_and_inertia_must_be_positive() {
 }
 
 #[test]
-fn cg_factor_must_lie_strictly_between_zero_and_one() {
-    for v in [0.0, 1.0, 1.2, -0.1] {
+fn cg_factor_must_lie_inside_the_payload_away_from_its_faces() {
+    // 1e-9 and 0.999999999 gave ok rows with 197 deg and 1e7 deg of pitch.
+    for v in [0.0, 1.0, 1.2, -0.1, 1e-9, 0.999999999, 0.049] {
         assert_rule(
             &refused_edit("payload.cg_factor", v),
             "payload.cg_factor",
-            "(0, 1)",
+            "[0.05, 0.95]",
         );
+    }
+    for v in [0.05, 0.467, 0.95] {
+        let s = scenario(&[("payload.cg_factor", v)]);
+        let env = EnvModel::build(&s).unwrap();
+        ExtractionModel::build(&s, &env).expect("inside the bound");
+    }
+}
+
+#[test]
+fn a_payload_thinner_than_a_plank_is_refused() {
+    // length 0.01 m gave an ok row with 257 deg of pitch and danger points outside the box.
+    assert_rule(
+        &refused_edit("payload.length_m", 0.01),
+        "payload.length_m",
+        "length / height",
+    );
+    let e = refuse(&scenario(&[
+        ("payload.length_m", 30.0),
+        ("payload.height_m", 2.2),
+    ]));
+    assert_rule(&e, "payload.length_m", "[0.1, 10]");
+}
+
+#[test]
+fn a_bay_kilometres_long_or_a_floor_steeper_than_a_wall_is_refused() {
+    // floor_y_m.2 = -6.4e299 gave an ok row.
+    assert_rule(
+        &refused_edit("bay.floor_y_m.2", -6.4e299),
+        "bay.floor_y_m.2",
+        "[-1000, 1000]",
+    );
+    assert_rule(
+        &refused_edit("bay.floor_y_m.2", -9.0),
+        "bay.floor_y_m.2",
+        "slope",
+    );
+    assert_rule(
+        &refused_edit("bay.ceiling_x_m.1", 2000.0),
+        "bay.ceiling_x_m.1",
+        "[-1000, 1000]",
+    );
+}
+
+#[test]
+fn danger_points_duplicate_names_are_refused() {
+    let mut s = Scenario::heavy_cargo();
+    s.payload.danger_points[1].name = "A".into();
+    let e = refuse(&s);
+    assert_rule(&e, "payload.danger_points.1.name", "unique");
+}
+
+#[test]
+fn danger_points_unbounded_count_is_refused() {
+    let mut s = Scenario::heavy_cargo();
+    let p = s.payload.danger_points[0].clone();
+    s.payload.danger_points = (0..1000)
+        .map(|i| airdrop_mc::scenario::DangerPoint {
+            name: format!("P{i}"),
+            ..p.clone()
+        })
+        .collect();
+    assert_rule(&refuse(&s), "payload.danger_points", "at most 64");
+    s.payload.danger_points.truncate(64);
+    let env = EnvModel::build(&s).unwrap();
+    ExtractionModel::build(&s, &env).expect("64 points are allowed");
+}
+
+#[test]
+fn danger_points_outside_the_box_are_refused() {
+    assert_rule(
+        &refused_edit("payload.danger_points.0.x_m", 5.5),
+        "payload.danger_points.0.x_m",
+        "inside the payload box",
+    );
+    assert_rule(
+        &refused_edit("payload.danger_points.2.y_m", -0.1),
+        "payload.danger_points.2.y_m",
+        "inside the payload box",
+    );
+}
+
+#[test]
+fn phase1_step_above_its_stability_bound_is_refused() {
+    // dt = 5 s gave an ok row with 241 deg of pitch, dt = 30 s 9171 deg.
+    for dt in [5.0, 30.0, 1.0] {
+        assert_rule(
+            &refused_edit("solver.dt_s", dt),
+            "solver.dt_s",
+            "stability limit",
+        );
+    }
+    // The step study's largest step passes at its largest traction ratio with the
+    // dispersion's strongest wind.
+    let s = scenario(&[
+        ("solver.dt_s", 0.2),
+        ("extraction.traction_ratio", 4.0),
+        ("wind.gust_max_mps", 15.0),
+        ("wind.random_max_mps", 1.0),
+    ]);
+    let env = EnvModel::build(&s).unwrap();
+    ExtractionModel::build(&s, &env).expect("0.2 s is inside the bound");
+}
+
+#[test]
+fn runs_that_never_end_are_refused_by_the_step_count_bound() {
+    for (path, v) in [
+        ("solver.dt_s", 1e-300),
+        ("solver.dt_s", 1e-9),
+        ("solver.after_clear_s", 1e300),
+        ("solver.time_limit_s", 1e300),
+    ] {
+        let e = refused_edit(path, v);
+        assert!(e.rule.contains("at most 10000000 steps"), "{e}");
+        assert!(e.path == path || e.path == "solver.dt_s", "{e}");
     }
 }
 

@@ -7,6 +7,7 @@ pub mod atmosphere;
 pub mod extraction;
 pub mod handover;
 pub mod line;
+pub mod steps;
 pub mod wind;
 
 use crate::error::{check, InputError};
@@ -73,7 +74,11 @@ impl EnvModel {
             Some(h) => check::positive("wind.gust_band_top_m", h)?,
             None => drop_altitude_m.max(f64::MIN_POSITIVE),
         };
-        let random_wind_max_mps = check::non_negative("wind.random_max_mps", w.random_max_mps)?;
+        let gust_max_mps = plausible_wind("wind.gust_max_mps", gust_max_mps)?;
+        let random_wind_max_mps = plausible_wind(
+            "wind.random_max_mps",
+            check::non_negative("wind.random_max_mps", w.random_max_mps)?,
+        )?;
         let random_knot_spacing_s =
             check::positive("wind.random_knot_spacing_s", w.random_knot_spacing_s)?;
         Ok(EnvModel {
@@ -115,6 +120,21 @@ impl EnvModel {
             horizon_s,
         );
     }
+}
+
+/// The strongest wind a scenario may give (gust plateau or random bound): above any recorded
+/// wind (the highest measured gust is 113 m/s; jet-stream cores reach about 100 m/s).
+pub const MAX_WIND_MPS: f64 = 150.0;
+
+fn plausible_wind(path: &str, v: f64) -> Result<f64, InputError> {
+    if v <= MAX_WIND_MPS {
+        return Ok(v);
+    }
+    Err(InputError::new(
+        path,
+        crate::error::show(v),
+        format!("must be <= {MAX_WIND_MPS} m/s (above any wind recorded on Earth)"),
+    ))
 }
 
 /// Everything a run needs, validated.

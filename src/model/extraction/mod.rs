@@ -4,6 +4,7 @@
 //! plastic impacts and a pull towards the extraction chute. The status (active contact set)
 //! changes at events located inside the fixed RK4 step; see `events.rs` and docs/model.md.
 
+pub mod bounds;
 pub mod contact;
 pub mod events;
 pub mod geometry;
@@ -13,7 +14,7 @@ pub mod newton_euler;
 use crate::error::{check, InputError};
 use crate::model::handover::HandOver;
 use crate::model::wind::WindField;
-use crate::model::EnvModel;
+use crate::model::{steps, EnvModel};
 use crate::run::{RunStatus, Trace};
 use crate::scenario::Scenario;
 use crate::summary::Summary;
@@ -21,6 +22,10 @@ use crate::summary::Summary;
 use events::{clear_slot, split, Dyn, EventEval, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
 use geometry::{body_axes, clearance, clearance_with_gradient, perp, rotate_with, Body, Floor, V2};
 use kane::{ActiveSet, Inertia};
+
+/// Beyond a half turn of pitch the payload has turned through the floor or tumbled out of the
+/// model's domain: the run ends `diverged`.
+pub const MAX_PITCH_DEG: f64 = 180.0;
 
 const REQUIRED: &str = "for deployment.mode = after_extraction";
 
@@ -52,6 +57,9 @@ pub struct ExtractionModel {
     pub dt_s: f64,
     pub time_limit_s: f64,
     pub after_clear_s: f64,
+    /// The most grid steps the phase can take (ceil((time limit + after clear) / dt)); the
+    /// loop ends the run `diverged` past [`steps::budget`] of it.
+    pub max_steps: u64,
     /// Initial state (q, u): on the floor at the installation position, at rest.
     pub initial_q: [f64; 3],
     pub initial_u: [f64; 3],
@@ -97,12 +105,8 @@ impl ExtractionModel {
             "payload.height_m",
             check::required("payload.height_m", p.height_m, REQUIRED)?,
         )?;
-        let cg_factor = check::open(
-            "payload.cg_factor",
-            check::required("payload.cg_factor", p.cg_factor, REQUIRED)?,
-            0.0,
-            1.0,
-        )?;
+        let cg_factor =
+            bounds::cg_factor(check::required("payload.cg_factor", p.cg_factor, REQUIRED)?)?;
         let x_install = check::finite(
             "payload.installation_position_m",
             check::required(
@@ -115,12 +119,8 @@ impl ExtractionModel {
             Some(i) => check::positive("payload.pitch_inertia_kgm2", i)?,
             None => mass_kg * (length_m * length_m + height_m * height_m) / 12.0,
         };
-        let mut danger = Vec::with_capacity(p.danger_points.len());
-        for (i, d) in p.danger_points.iter().enumerate() {
-            check::finite(&format!("payload.danger_points.{i}.x_m"), d.x_m)?;
-            check::finite(&format!("payload.danger_points.{i}.y_m"), d.y_m)?;
-            danger.push([d.x_m, d.y_m]);
-        }
+        bounds::aspect(length_m, height_m)?;
+        let danger = bounds::danger_points(&p.danger_points, length_m, height_m)?;
         let bay = s.bay.as_ref().ok_or_else(|| {
             InputError::new("bay", "(missing)", format!("is required {REQUIRED}"))
         })?;
@@ -149,12 +149,40 @@ impl ExtractionModel {
             &bay.ceiling_x_m,
             &bay.ceiling_y_m,
         )?;
+        bounds::bay_polyline(
+            "bay.floor_x_m",
+            "bay.floor_y_m",
+            &bay.floor_x_m,
+            &bay.floor_y_m,
+            true,
+        )?;
+        bounds::bay_polyline(
+            "bay.ceiling_x_m",
+            "bay.ceiling_y_m",
+            &bay.ceiling_x_m,
+            &bay.ceiling_y_m,
+            false,
+        )?;
         let floor = Floor::new(floor_pts);
         let traction_ratio = check::non_negative("extraction.traction_ratio", ex.traction_ratio)?;
         let line_length_m = check::positive("extraction.line_length_m", ex.line_length_m)?;
         let dt_s = check::positive("solver.dt_s", s.solver.dt_s)?;
         let time_limit_s = check::positive("solver.time_limit_s", s.solver.time_limit_s)?;
         let after_clear_s = check::positive("solver.after_clear_s", s.solver.after_clear_s)?;
+        // Phase 1 ends at most after_clear_s after a CLEAR no later than the time limit.
+        let span_s = time_limit_s + after_clear_s;
+        let (culprit, value) = if after_clear_s > time_limit_s {
+            ("solver.after_clear_s", after_clear_s)
+        } else {
+            ("solver.dt_s", dt_s)
+        };
+        let max_steps = steps::check_step_count(
+            culprit,
+            value,
+            span_s,
+            dt_s,
+            "phase 1 (solver.time_limit_s + solver.after_clear_s)",
+        )?;
 
         // The bottom face must lie on one floor segment at the installation position.
         let body = Body::new(
@@ -190,6 +218,21 @@ impl ExtractionModel {
 
         let q_dyn = 0.5 * env.air.density_kgm3 * env.airspeed_mps * env.airspeed_mps;
         let chute_drag_area_m2 = traction_ratio * mass_kg * env.gravity_mps2 / q_dyn;
+        let rate = bounds::rotation_rate_bound(&body, traction_ratio, env);
+        if dt_s * rate > bounds::RK4_LIMIT_PHASE1 {
+            return Err(InputError::new(
+                "solver.dt_s",
+                dt_s,
+                format!(
+                    "exceeds phase 1's RK4 stability limit {:.6e} s: {} over the \
+                     bound {rate:.6e} rad/s on the payload's rotation rate (gravity plus the \
+                     traction ratio's pull with the strongest wind, on the farthest corner; \
+                     docs/model.md)",
+                    bounds::RK4_LIMIT_PHASE1 / rate,
+                    bounds::RK4_LIMIT_PHASE1
+                ),
+            ));
+        }
         let chute_y = match ex.chute_height_m {
             Some(h) => check::finite("extraction.chute_height_m", h)?,
             None => lead.y,
@@ -218,6 +261,7 @@ impl ExtractionModel {
             dt_s,
             time_limit_s,
             after_clear_s,
+            max_steps,
             initial_q: [cg.x, cg.y, theta0],
             initial_u: [0.0; 3],
             contacts_enabled: true,
@@ -569,6 +613,7 @@ pub fn simulate(
     trace_row(model, &d, &set, 0.0, &y, status, false, &mut trace);
     let every = trace.as_ref().map_or(1, |t| t.every_steps.max(1)) as u64;
     let dt = model.dt_s;
+    let budget = steps::budget(model.max_steps);
     let mut t = 0.0f64;
     let mut k: u64 = 0;
     let mut slid_forward = false;
@@ -716,6 +761,30 @@ pub fn simulate(
         k += 1;
         rec.out.steps = k;
         rec.sample(t, &y);
+        if k > budget {
+            return fail(
+                rec,
+                t,
+                &y,
+                format!(
+                    "phase 1 took more than {budget} steps (its bound from the time limit, \
+                     after-clear time and step) without ending, at t = {t} s"
+                ),
+            );
+        }
+        if rec.out.max_pitch_deg > MAX_PITCH_DEG {
+            let pitch = rec.out.max_pitch_deg;
+            return fail(
+                rec,
+                t,
+                &y,
+                format!(
+                    "the payload pitched {pitch:.1} deg by t = {t:.3} s, beyond a half turn: \
+                     it has left phase 1's model (a rigid box on the floor pulled along its \
+                     line), and its results would be nonsense"
+                ),
+            );
+        }
         if k.is_multiple_of(every) {
             trace_row(model, &d, &set, t, &y, status, false, &mut trace);
         }

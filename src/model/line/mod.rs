@@ -17,7 +17,7 @@ pub use params::{LineModel, StabilityLimit};
 use crate::model::atmosphere;
 use crate::model::handover::HandOver;
 use crate::model::wind::WindField;
-use crate::model::EnvModel;
+use crate::model::{steps, EnvModel};
 use crate::run::{RunStatus, Trace};
 use crate::summary::Summary;
 
@@ -46,6 +46,8 @@ pub struct LineWorkspace {
     t_s: f64,
     dt_s: f64,
     steps: u64,
+    /// Past this many steps the run ends `diverged` (see [`crate::model::steps`]).
+    step_budget: u64,
     time_limit_s: f64,
     after_stretch_s: f64,
     threshold: f64,
@@ -209,6 +211,16 @@ impl LineWorkspace {
         self.t_s = 0.0;
         self.dt_s = dt;
         self.steps = 0;
+        // The build bounded the count with its step; a step reduced here is bounded again.
+        let n_steps = steps::check_step_count(
+            "solver.line_dt_s",
+            m.requested_dt_s,
+            m.time_limit_s,
+            dt,
+            "phase 2 (solver.line_time_limit_s, with the step reduced for the bridle at hand-over)",
+        )
+        .map_err(|e| e.to_string())?;
+        self.step_budget = steps::budget(n_steps);
         self.time_limit_s = m.time_limit_s;
         self.after_stretch_s = m.after_stretch_s;
         self.threshold = m.line_sail_threshold;
@@ -290,6 +302,15 @@ impl LineWorkspace {
             if !self.p.stretched {
                 self.measure_bow();
             }
+        }
+        if self.steps > self.step_budget {
+            self.status = Some(RunStatus::Diverged);
+            self.error = Some(format!(
+                "phase 2 took more than {} steps (its bound from the time limit and step) \
+                 without ending, at t = {} s",
+                self.step_budget, self.t_s
+            ));
+            return Progress::Diverged;
         }
         let done = match self.t_stretch_s {
             Some(ts) => self.t_s >= ts + self.after_stretch_s,
@@ -448,6 +469,11 @@ impl LineWorkspace {
         self.p.inv_mass[big_n] = inv;
         self.p.inv_mass[big_n + 1] = inv;
         self.t_stretch_s = Some(self.t_s);
+    }
+    /// Override the step budget set by [`LineWorkspace::begin`] (tests of the in-loop guard,
+    /// which validation keeps out of reach).
+    pub fn set_step_budget(&mut self, steps: u64) {
+        self.step_budget = steps;
     }
     /// Override the bridle's rest length (test configurations).
     pub fn set_bridle_rest_length(&mut self, l0_m: f64, b_ns: f64) {

@@ -4,7 +4,7 @@
 
 use crate::error::{check, InputError};
 use crate::model::extraction::ExtractionModel;
-use crate::model::EnvModel;
+use crate::model::{steps, EnvModel};
 use crate::scenario::{DeploymentMode, LineDragModel, PayloadAeroModel, Scenario};
 
 use super::aero;
@@ -13,6 +13,8 @@ use super::aero;
 /// undamped chain, 2.6 as the safe bound once strain-rate damping (zeta <= 0.5) is present.
 pub const RK4_LIMIT_UNDAMPED: f64 = 2.8;
 pub const RK4_LIMIT_DAMPED: f64 = 2.6;
+/// The most line-plus-canopy segments, checked before any buffer is sized.
+pub const MAX_SEGMENTS: usize = 1000;
 
 /// Drag coefficients of one line material.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -314,6 +316,22 @@ impl LineModel {
             },
         ];
 
+        let n_total = l.segments as u64 + c.segments as u64;
+        if n_total > MAX_SEGMENTS as u64 {
+            let (path, value) = if l.segments >= c.segments {
+                ("line.segments", l.segments)
+            } else {
+                ("canopy.segments", c.segments)
+            };
+            return Err(InputError::new(
+                path,
+                value,
+                format!(
+                    "line.segments + canopy.segments = {n_total}: at most {MAX_SEGMENTS} (each \
+                     segment is a node of every step; the shipped scenarios use 28 and 69)"
+                ),
+            ));
+        }
         let ns_line = l.segments as usize;
         let ns_canopy = c.segments as usize;
         let n = ns_line + ns_canopy;
@@ -472,6 +490,22 @@ impl LineModel {
         };
         model.stability = model.stability_limit(bridle_len);
         model.dt_s = model.admissible_dt(requested_dt, &model.stability)?;
+        let what = if model.dt_s < requested_dt {
+            format!(
+                "phase 2 (solver.line_time_limit_s, with the step reduced to the stability \
+                 limit {:e} s)",
+                model.dt_s
+            )
+        } else {
+            "phase 2 (solver.line_time_limit_s)".to_string()
+        };
+        steps::check_step_count(
+            "solver.line_dt_s",
+            requested_dt,
+            time_limit,
+            model.dt_s,
+            &what,
+        )?;
         Ok(model)
     }
 
