@@ -13,7 +13,9 @@ pub enum RunStatus {
     Ok,
     /// The payload never left the aircraft within the phase-1 time limit.
     NoExit,
-    /// A non-finite state.
+    /// The line never stretched within the phase-2 time limit: no snatch load, no result.
+    NoStretch,
+    /// A non-finite state, a state outside the model's domain, or a step budget exhausted.
     Diverged,
     /// The run's inputs were refused (a campaign draw outside a model rule, say).
     Failed,
@@ -38,6 +40,7 @@ impl RunStatus {
         match self {
             RunStatus::Ok => "ok",
             RunStatus::NoExit => "no_exit",
+            RunStatus::NoStretch => "no_stretch",
             RunStatus::Diverged => "diverged",
             RunStatus::Failed => "failed",
         }

@@ -87,7 +87,7 @@ macro_rules! summary_fields {
 }
 
 summary_fields! {
-    status: Str, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), diverged (non-finite state), failed (the run's inputs were refused; see error).";
+    status: Str, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), no_stretch (the line never stretched within the phase-2 time limit), diverged (non-finite state, a state outside the model's domain, or a step budget exhausted), failed (the run's inputs were refused; see error).";
     error: Str, "-", "Why the run did not finish ok (null when status is ok).";
     status_sequence: Str, "-", "Phase-1 status names in order, joined by '>' (e.g. FLAT_FLOOR>TIP_BREAK>...>CLEAR).";
     status_change_times_s: ListF64, "s", "Time at which each status of status_sequence began, from the start of extraction.";

@@ -137,7 +137,13 @@ pub struct Completeness {
     pub rows: u64,
     /// Every run_id in 0..runs present exactly once, and nothing else.
     pub complete: bool,
+    /// Number of run_ids in 0..runs not found.
+    pub missing_count: u64,
+    /// The first [`MAX_LISTED_MISSING`] of them, ascending.
     pub missing_run_ids: Vec<u64>,
+    /// All of them as inclusive ranges [first, last], ascending (at most one more range than
+    /// rows found, so their size follows what is on disk).
+    pub missing_ranges: Vec<[u64; 2]>,
     /// run_ids present more than once.
     pub duplicate_run_ids: Vec<u64>,
     /// run_ids outside 0..runs.
@@ -153,6 +159,43 @@ pub struct Completeness {
     pub content_sha256: String,
 }
 
+/// The most missing run_ids listed one by one (all of them are in the ranges).
+pub const MAX_LISTED_MISSING: usize = 100_000;
+
+/// The run_ids of 0..runs absent from a sorted, deduplicated list.
+struct MissingRuns {
+    count: u64,
+    listed: Vec<u64>,
+    ranges: Vec<[u64; 2]>,
+}
+
+impl MissingRuns {
+    fn between(present: &[u64], runs: u64) -> MissingRuns {
+        let mut m = MissingRuns {
+            count: 0,
+            listed: Vec::new(),
+            ranges: Vec::new(),
+        };
+        let mut next = 0u64;
+        let gap = |lo: u64, hi_excl: u64, m: &mut MissingRuns| {
+            if lo >= hi_excl {
+                return;
+            }
+            m.count += hi_excl - lo;
+            m.ranges.push([lo, hi_excl - 1]);
+            let room = MAX_LISTED_MISSING - m.listed.len();
+            let take = (hi_excl - lo).min(room as u64);
+            m.listed.extend(lo..lo + take);
+        };
+        for &id in present {
+            gap(next, id, &mut m);
+            next = id + 1;
+        }
+        gap(next, runs, &mut m);
+        m
+    }
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FailedRun {
     pub run_id: u64,
@@ -161,6 +204,7 @@ pub struct FailedRun {
 }
 
 /// Read every part of `parts`: completeness, failed runs, statistics and the content hash.
+/// Memory follows the rows on disk, not the number of runs the metadata claims.
 pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), CollectError> {
     completeness_exact(parts).map(|(c, s, _)| (c, s))
 }
@@ -174,7 +218,9 @@ pub fn completeness_exact(
     let runs = limit.unwrap_or(parts.runs);
     let mut outside = 0u64;
     let mut exact = ExactValues::new();
-    let mut count = vec![0u32; runs as usize];
+    // The run_ids found, one entry per row on disk (never one per run of the spec: its
+    // `airdrop.runs` is a number in a file, and may be 2^32 - 1 or crafted).
+    let mut ids: Vec<u64> = Vec::new();
     let mut unexpected = Vec::new();
     let mut rows = 0u64;
     let mut failed = Vec::new();
@@ -221,7 +267,7 @@ pub fn completeness_exact(
                 }
             };
             if id < runs {
-                count[id as usize] += 1;
+                ids.push(id);
             } else {
                 unexpected.push(id);
             }
@@ -258,16 +304,25 @@ pub fn completeness_exact(
     }
     failed.sort_by_key(|f| f.run_id);
     unexpected.sort_unstable();
-    let missing: Vec<u64> = (0..runs).filter(|&i| count[i as usize] == 0).collect();
-    let duplicate: Vec<u64> = (0..runs).filter(|&i| count[i as usize] > 1).collect();
+    ids.sort_unstable();
+    let mut duplicate: Vec<u64> = Vec::new();
+    for w in ids.windows(2) {
+        if w[0] == w[1] && duplicate.last() != Some(&w[0]) {
+            duplicate.push(w[0]);
+        }
+    }
+    ids.dedup();
+    let missing = MissingRuns::between(&ids, runs);
     let c = Completeness {
         campaign_name: parts.campaign_name.clone(),
         spec_hash: parts.spec_hash.clone(),
         parts: parts.files.len(),
         runs,
         rows,
-        complete: missing.is_empty() && duplicate.is_empty() && unexpected.is_empty(),
-        missing_run_ids: missing,
+        complete: missing.count == 0 && duplicate.is_empty() && unexpected.is_empty(),
+        missing_count: missing.count,
+        missing_run_ids: missing.listed,
+        missing_ranges: missing.ranges,
         duplicate_run_ids: duplicate,
         unexpected_run_ids: unexpected,
         failed,

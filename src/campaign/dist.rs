@@ -6,6 +6,9 @@ use serde::Deserialize;
 
 use crate::error::InputError;
 
+/// A `linspace` axis up to this long has every value probed on the model builder.
+pub const LINSPACE_PROBE_ALL: u64 = 4096;
+
 /// The distribution of one dispersed input (`dist = "..."` in `[dispersion]`).
 #[derive(Deserialize, Clone, Debug, PartialEq)]
 #[serde(tag = "dist", rename_all = "snake_case", deny_unknown_fields)]
@@ -192,6 +195,16 @@ impl Distribution {
                 if *num == 0 {
                     return bad("num must be >= 1");
                 }
+                if *num > crate::campaign::sampling::MAX_DESIGN_RUNS {
+                    return Err(InputError::new(
+                        path,
+                        &shown,
+                        format!(
+                            "num must be <= {} (the most runs of a campaign)",
+                            crate::campaign::sampling::MAX_DESIGN_RUNS
+                        ),
+                    ));
+                }
                 if *num >= 2 && start >= stop {
                     return bad("start must be < stop");
                 }
@@ -229,36 +242,54 @@ impl Distribution {
                 }
             }
             Distribution::Choice { values, .. } => values.iter().map(|v| (*v, Attained)).collect(),
-            Distribution::Linspace { .. } => self
-                .grid_values()
-                .into_iter()
-                .map(|v| (v, Attained))
-                .collect(),
+            // Every value of a short axis; the ends and their neighbours of a long one (the
+            // model's rules are intervals, and probing is one build per value).
+            Distribution::Linspace { num, .. } => {
+                let n = *num;
+                let ids: Vec<u64> = if n <= LINSPACE_PROBE_ALL {
+                    (0..n).collect()
+                } else {
+                    vec![0, 1, n - 2, n - 1]
+                };
+                ids.into_iter()
+                    .map(|i| (self.grid_value(i), Attained))
+                    .collect()
+            }
+        }
+    }
+
+    /// Number of values of a grid dimension (`linspace`, `choice`, `fixed`; 0 otherwise),
+    /// without building the axis.
+    pub fn grid_len(&self) -> u64 {
+        match self {
+            Distribution::Linspace { num, .. } => *num,
+            Distribution::Choice { values, .. } => values.len() as u64,
+            Distribution::Fixed { .. } => 1,
+            _ => 0,
+        }
+    }
+
+    /// The `i`-th value of a grid dimension (`i < grid_len()`), as [`Self::grid_values`] has it.
+    pub fn grid_value(&self, i: u64) -> f64 {
+        match self {
+            Distribution::Linspace { start, stop, num } => {
+                if *num == 1 {
+                    *start
+                } else if i + 1 == *num {
+                    *stop // exactly the given end, not start + (n-1) step
+                } else {
+                    start + i as f64 * ((stop - start) / (*num - 1) as f64)
+                }
+            }
+            Distribution::Choice { values, .. } => values[i as usize],
+            Distribution::Fixed { value } => *value,
+            _ => f64::NAN,
         }
     }
 
     /// The axis values of a grid dimension (`linspace`, `choice`, `fixed`).
     pub fn grid_values(&self) -> Vec<f64> {
-        match self {
-            Distribution::Linspace { start, stop, num } => {
-                if *num == 1 {
-                    return vec![*start];
-                }
-                let step = (stop - start) / (*num - 1) as f64;
-                (0..*num)
-                    .map(|i| {
-                        if i + 1 == *num {
-                            *stop // exactly the given end, not start + (n-1) step
-                        } else {
-                            start + i as f64 * step
-                        }
-                    })
-                    .collect()
-            }
-            Distribution::Choice { values, .. } => values.clone(),
-            Distribution::Fixed { value } => vec![*value],
-            _ => Vec::new(),
-        }
+        (0..self.grid_len()).map(|i| self.grid_value(i)).collect()
     }
 
     /// The value at cumulative probability `u` (the inverse CDF). `u` is clamped into

@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::campaign::dirlock;
 use crate::campaign::output::{
     self, list_dir, manifest_path, read_metadata, read_run_ids, write_manifest, Kind, Manifest,
     ManifestPart, Row, Shard, ENGINE_VERSION, GIT_REVISION,
@@ -707,39 +708,10 @@ pub fn run_campaign(
             dir.display()
         ))
     })?;
-    // One process per shard: an advisory lock, released by the OS even on SIGKILL.
-    let lock_path = dir.join(format!(
-        ".lock-{}-{}-{}",
-        kind.prefix(),
-        spec.hash8(),
-        shard.tag()
-    ));
-    let lock = File::options()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&lock_path)
-        .map_err(|e| {
-            CampaignError::Io(format!(
-                "cannot write in the output directory {}: {e}",
-                dir.display()
-            ))
-        })?;
-    match lock.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(refuse(
-                dir,
-                format!("another airdrop process is running shard {shard} of this campaign here"),
-            ))
-        }
-        Err(std::fs::TryLockError::Error(e)) => {
-            return Err(CampaignError::Io(format!(
-                "cannot lock {}: {e}",
-                lock_path.display()
-            )))
-        }
-    }
+    // One writer per shard, one shard count per directory (see `dirlock`): decided under the
+    // directory's lock; the shard's lock file is made only once this run will write.
+    let dir_guard = dirlock::lock_dir(dir)?;
+    dirlock::check(dir, spec, kind, shard)?;
 
     let mut warnings = Vec::new();
     let (done, _) = scan(dir, spec, kind, shard, &mut warnings)?;
@@ -768,6 +740,14 @@ pub fn run_campaign(
             ));
         }
     }
+
+    // A complete shard is only summarised: nothing to lock, so a read-only directory works.
+    let lock = if was_complete {
+        None
+    } else {
+        Some(dirlock::lock_shard(dir, spec, kind, shard)?)
+    };
+    drop(dir_guard);
 
     let mpath = manifest_path(dir, spec, kind, shard);
     let io_err = |what: String| move |e: std::io::Error| CampaignError::Io(format!("{what}: {e}"));

@@ -61,7 +61,7 @@ pub struct Sampler {
     dists: Vec<Distribution>,
     lhs_keys: Vec<u32>,
     sobol_seeds: Vec<u32>,
-    grid_axes: Vec<Vec<f64>>,
+    grid_lens: Vec<u64>,
     grid_strides: Vec<u64>,
 }
 
@@ -76,14 +76,16 @@ impl Sampler {
     ) -> Sampler {
         let n = dists.len();
         let key = |base: u64, d: usize| rng::derive_seed(seed, base + d as u64) as u32;
-        let grid_axes: Vec<Vec<f64>> = if kind == SamplerKind::Grid {
-            dists.iter().map(|d| d.grid_values()).collect()
+        // Axis lengths only: a value is computed when a run asks for it (an axis may be as
+        // long as the campaign).
+        let grid_lens: Vec<u64> = if kind == SamplerKind::Grid {
+            dists.iter().map(|d| d.grid_len()).collect()
         } else {
             Vec::new()
         };
-        let mut grid_strides = vec![1u64; grid_axes.len()];
-        for d in (0..grid_axes.len().saturating_sub(1)).rev() {
-            grid_strides[d] = grid_strides[d + 1] * grid_axes[d + 1].len() as u64;
+        let mut grid_strides = vec![1u64; grid_lens.len()];
+        for d in (0..grid_lens.len().saturating_sub(1)).rev() {
+            grid_strides[d] = grid_strides[d + 1].saturating_mul(grid_lens[d + 1]);
         }
         Sampler {
             kind,
@@ -93,7 +95,7 @@ impl Sampler {
             lhs_keys: (0..n).map(|d| key(LHS_KEY_STREAM, d)).collect(),
             sobol_seeds: (0..n).map(|d| key(SOBOL_KEY_STREAM, d)).collect(),
             dists,
-            grid_axes,
+            grid_lens,
             grid_strides,
         }
     }
@@ -140,9 +142,9 @@ impl Sampler {
     pub fn inputs(&self, run_id: u64, out: &mut Vec<f64>) {
         out.clear();
         if self.kind == SamplerKind::Grid {
-            for (d, axis) in self.grid_axes.iter().enumerate() {
-                let i = (run_id / self.grid_strides[d]) % axis.len() as u64;
-                out.push(axis[i as usize]);
+            for (d, dist) in self.dists.iter().enumerate() {
+                let i = (run_id / self.grid_strides[d]) % self.grid_lens[d];
+                out.push(dist.grid_value(i));
             }
             return;
         }
@@ -157,7 +159,7 @@ impl Sampler {
     pub fn grid_size(dists: &[Distribution]) -> Option<u64> {
         dists
             .iter()
-            .try_fold(1u64, |acc, d| acc.checked_mul(d.grid_values().len() as u64))
+            .try_fold(1u64, |acc, d| acc.checked_mul(d.grid_len()))
     }
 }
 

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use crate::campaign::collect::{completeness_exact, find_parts, CollectError};
+use crate::campaign::collect::{completeness_exact, find_parts, CollectError, Completeness};
 
 #[derive(Args, Debug)]
 pub struct StatusArgs {
@@ -42,6 +42,22 @@ fn list(ids: &[u64]) -> String {
     s.join(", ")
 }
 
+fn list_missing(c: &Completeness) -> String {
+    if c.missing_count == 0 {
+        return "none".into();
+    }
+    let mut s: Vec<String> = c
+        .missing_run_ids
+        .iter()
+        .take(SHOW)
+        .map(|i| i.to_string())
+        .collect();
+    if c.missing_count > SHOW as u64 {
+        s.push(format!("... ({} in all)", c.missing_count));
+    }
+    s.join(", ")
+}
+
 pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     let parts = find_parts(&a.dir).map_err(collect_error)?;
     let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
@@ -63,7 +79,7 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
             c.rows,
             c.runs,
             if c.complete { "yes" } else { "no" },
-            list(&c.missing_run_ids),
+            list_missing(&c),
             list(&c.duplicate_run_ids),
             list(&c.unexpected_run_ids),
             c.failed.len(),
@@ -98,7 +114,7 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     } else {
         Err(CliError::Io(format!(
             "campaign incomplete: {} missing, {} duplicated, {} unexpected run_ids",
-            c.missing_run_ids.len(),
+            c.missing_count,
             c.duplicate_run_ids.len(),
             c.unexpected_run_ids.len()
         )))

@@ -232,6 +232,9 @@ fn refuse_options(given: &[(&str, bool)], rule: &str) -> Result<(), PlotError> {
     }
 }
 
+/// The most bins of a histogram or of the line-sail probability.
+pub const MAX_BINS: usize = 1000;
+
 fn check_options(opts: &PlotOptions) -> Result<(), PlotError> {
     // Below ~300 px the label areas eat the plot; above 10000 px a PNG is over 300 MB.
     for (name, v) in [("--width", opts.width_px), ("--height", opts.height_px)] {
@@ -239,11 +242,15 @@ fn check_options(opts: &PlotOptions) -> Result<(), PlotError> {
             return Err(InputError::new(name, v, "must be in [300, 10000] pixels").into());
         }
     }
-    if opts.bins == Some(0) {
-        return Err(InputError::new("--bins", 0, "must be >= 1").into());
-    }
-    if opts.sail_bins == 0 {
-        return Err(InputError::new("--sail-bins", 0, "must be >= 1").into());
+    // Each bin is a bar on a chart of at most 10000 px: more are not drawable, and the
+    // counts are allocated per bin.
+    for (name, v) in [
+        ("--bins", opts.bins.unwrap_or(1)),
+        ("--sail-bins", opts.sail_bins),
+    ] {
+        if !(1..=MAX_BINS).contains(&v) {
+            return Err(InputError::new(name, v, format!("must lie in [1, {MAX_BINS}]")).into());
+        }
     }
     for (name, list) in [
         ("--at", &opts.instants_s),

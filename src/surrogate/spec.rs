@@ -7,6 +7,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{check, InputError};
 
 /// The `[surrogate]` table.
+/// The most points of a run's pitch history (the shipped sweep keeps 64).
+pub const MAX_PITCH_HISTORY_POINTS: usize = 10_000;
+
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SurrogateSpec {
@@ -123,11 +126,14 @@ impl SurrogateSpec {
             ));
         }
         if let Some(p) = self.pitch_history_points {
-            if p < 2 {
+            if !(2..=MAX_PITCH_HISTORY_POINTS).contains(&p) {
                 return Err(InputError::new(
                     "surrogate.pitch_history_points",
                     p,
-                    "must be >= 2",
+                    format!(
+                        "must lie in [2, {MAX_PITCH_HISTORY_POINTS}] (a run's history is held in \
+                         memory and written on its row)"
+                    ),
                 ));
             }
         }

@@ -350,6 +350,17 @@ impl LineWorkspace {
         if let Some(tr) = trace {
             trace_rows(p, s, &rk.y, &rk.k1, *t_s, &mut tr.rows);
         }
+        if self.t_stretch_s.is_none() {
+            // Its tension so far is no snatch load: a status of its own keeps it out of the
+            // statistics of results.
+            self.status = Some(RunStatus::NoStretch);
+            self.error = Some(format!(
+                "the line did not stretch within solver.line_time_limit_s = {} s ({} of {} \
+                 line and canopy nodes out of the bag)",
+                self.time_limit_s, self.p.n_dep, self.p.n_seg
+            ));
+            return;
+        }
         self.status = Some(RunStatus::Ok);
     }
 

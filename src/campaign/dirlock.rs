@@ -1,0 +1,170 @@
+//! One writer per shard, one shard count per directory.
+//!
+//! Every `airdrop run` into a directory first takes an exclusive advisory lock on the directory
+//! itself (no file is created for it), and under it decides whether it may write:
+//! - a live process holding this shard's lock (`.lock-<kind>-<hash8>-s<K>of<N>`) refuses it;
+//! - parts, manifests or a live shard lock with another shard count N refuse it (rows of
+//!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0);
+//! - only then, and only if it has runs to write, does it create and lock its shard's lock
+//!   file, and release the directory. A refused run leaves nothing behind.
+//!
+//! The locks are `flock`s: the OS releases them when the process ends, even on SIGKILL, so a
+//! lock file left by a killed run is stale (nobody holds it) and is reused.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use crate::campaign::output::{list_dir, Kind, PartName, Shard};
+use crate::campaign::runner::CampaignError;
+use crate::campaign::spec::CampaignSpec;
+use crate::error::InputError;
+
+/// How to recover a directory that already mixes shard counts (also in docs/campaigns.md).
+pub const MIXED_RECOVERY: &str = "a directory holds one shard count; to recover, move the \
+     files of one count (part-*-s*of<N>-*.parquet, manifest-*-s*of<N>.json) into a directory of \
+     their own and resume each, or `airdrop merge DIR --out FILE` (outside DIR): a run's row \
+     depends only on the seed and its run_id, so overlapping rows are identical and merge keeps \
+     one of each";
+
+/// The directory's lock, held while a writer decides (released on drop).
+pub struct DirGuard {
+    _dir: File,
+}
+
+/// Lock `dir` itself (blocking: the holder only scans, then takes its shard lock).
+pub fn lock_dir(dir: &Path) -> Result<DirGuard, CampaignError> {
+    let f = File::open(dir).map_err(|e| {
+        CampaignError::Io(format!(
+            "cannot open the output directory {}: {e}",
+            dir.display()
+        ))
+    })?;
+    f.lock().map_err(|e| {
+        CampaignError::Io(format!(
+            "cannot lock the output directory {}: {e}",
+            dir.display()
+        ))
+    })?;
+    Ok(DirGuard { _dir: f })
+}
+
+fn lock_name(kind: Kind, spec: &CampaignSpec, shard: Shard) -> String {
+    format!(".lock-{}-{}-{}", kind.prefix(), spec.hash8(), shard.tag())
+}
+
+/// The shard of a lock file name `.lock-<kind>-<hash8>-s<K>of<N>`, with its kind.
+fn parse_lock_name(name: &str) -> Option<(Kind, Shard)> {
+    let rest = name.strip_prefix(".lock-")?;
+    // Reuse the part-name parser: the same fields without the first run_id.
+    let pn = PartName::parse(&format!("{rest}-0.parquet"))?;
+    Some((pn.kind, pn.shard))
+}
+
+/// Is the lock file at `path` held by a live process? (A file that cannot be opened is not.)
+fn held(path: &Path) -> bool {
+    match File::options().write(true).open(path) {
+        Ok(f) => matches!(f.try_lock(), Err(std::fs::TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
+fn refuse(dir: &Path, rule: String) -> CampaignError {
+    CampaignError::Refused(InputError::new(
+        format!("output directory {}", dir.display()),
+        "",
+        rule,
+    ))
+}
+
+/// Under the directory lock: refuse when another process runs this shard, or when the
+/// directory holds (or a live writer is writing) another shard count.
+pub fn check(
+    dir: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+) -> Result<(), CampaignError> {
+    let own = dir.join(lock_name(kind, spec, shard));
+    if held(&own) {
+        return Err(refuse(
+            dir,
+            format!("another airdrop process is running shard {shard} of this campaign here"),
+        ));
+    }
+    let io = |e: std::io::Error| CampaignError::Io(format!("reading {}: {e}", dir.display()));
+    let other_count = |n: u64, what: &Path| {
+        refuse(
+            dir,
+            format!(
+                "holds {} of shard count {n}, and this run is --shard {shard} (count {}): {MIXED_RECOVERY}",
+                what.display(),
+                shard.n
+            ),
+        )
+    };
+    for (path, pn) in list_dir(dir).map_err(io)?.parts {
+        if pn.shard.n != shard.n {
+            return Err(other_count(pn.shard.n, &path));
+        }
+    }
+    let entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    for p in entries {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if let Some(tag) = name
+            .strip_prefix("manifest-")
+            .and_then(|r| r.strip_suffix(".json"))
+        {
+            if let Some(pn) = PartName::parse(&format!("{tag}-0.parquet")) {
+                if pn.shard.n != shard.n {
+                    return Err(other_count(pn.shard.n, &p));
+                }
+            }
+        } else if let Some((_, s)) = parse_lock_name(name) {
+            if s.n != shard.n && held(&p) {
+                return Err(refuse(
+                    dir,
+                    format!(
+                        "another airdrop process is writing shard {s} here, and this run is \
+                         --shard {shard}: a directory holds one shard count"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Create and lock this shard's lock file (called under the directory lock, after [`check`]).
+pub fn lock_shard(
+    dir: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+) -> Result<File, CampaignError> {
+    let path = dir.join(lock_name(kind, spec, shard));
+    let lock = File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| {
+            CampaignError::Io(format!(
+                "cannot write in the output directory {}: {e}",
+                dir.display()
+            ))
+        })?;
+    match lock.try_lock() {
+        Ok(()) => Ok(lock),
+        Err(std::fs::TryLockError::WouldBlock) => Err(refuse(
+            dir,
+            format!("another airdrop process is running shard {shard} of this campaign here"),
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(CampaignError::Io(format!(
+            "cannot lock {}: {e}",
+            path.display()
+        ))),
+    }
+}
