@@ -23,13 +23,23 @@ impl InputError {
         }
     }
 
-    /// A TOML parse or schema error (unknown key, missing key, wrong type). The toml crate's
-    /// message already names the key and shows the offending line.
-    pub fn parse(origin: &str, e: &toml::de::Error) -> Self {
+    /// A TOML parse or schema error (unknown key, missing key, wrong type) in `text`. The
+    /// message names the key and the position (line, column), and quotes nothing of the file:
+    /// a file that is not TOML at all (`/etc/shadow`, say) must not be echoed.
+    pub fn parse(origin: &str, text: &str, e: &toml::de::Error) -> Self {
+        let at = match e.span() {
+            Some(span) => {
+                let before = &text.as_bytes()[..span.start.min(text.len())];
+                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+                let col = before.iter().rev().take_while(|&&b| b != b'\n').count() + 1;
+                format!("line {line}, column {col}: ")
+            }
+            None => String::new(),
+        };
         InputError {
             path: origin.to_string(),
             value: String::new(),
-            rule: e.to_string().trim_end().to_string(),
+            rule: format!("{at}{}", e.message().trim_end()),
         }
     }
 }

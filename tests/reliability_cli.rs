@@ -594,3 +594,78 @@ fn concurrent_writers_of_every_kind_on_one_directory() {
     assert_exit(&o, 0, "runs");
     assert_exit(&airdrop(&["status", "c2"], &d), 0, "complete: yes");
 }
+
+#[test]
+fn smaller_ones_are_refused_with_exit_2() {
+    let d = fresh_dir("rel-small");
+    let heavy = campaigns_dir().join("heavy-cargo.toml");
+    let spec_with = |name: &str, dispersion: &str| {
+        let p = d.join("s.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[campaign]\nname = \"{name}\"\nruns = 4\nseed = 1\nsampler = \"random\"\n\
+                 scenario = \"{}\"\n[dispersion]\n{dispersion}\n",
+                heavy.display()
+            ),
+        )
+        .unwrap();
+        p
+    };
+    // A 5000-character name passed validation, then failed with "File name too long".
+    let p = spec_with(
+        &"a".repeat(5000),
+        "\"bay.friction\" = { dist = \"uniform\", low = 0.05, high = 0.1 }",
+    );
+    let o = airdrop(&["run", p.to_str().unwrap(), "--dry-run"], &d);
+    assert_exit(&o, 2, "campaign.name");
+    // lognormal with mu = -1000 sampled exactly 0.0, outside its support.
+    let p = spec_with(
+        "ln",
+        "\"bay.friction\" = { dist = \"lognormal\", mu = -1000.0, sigma = 1.0 }",
+    );
+    let o = airdrop(&["run", p.to_str().unwrap(), "--dry-run"], &d);
+    assert_exit(&o, 2, "extreme quantiles");
+    // A file that is not TOML: its content is not echoed, only the position.
+    let secret = d.join("shadow");
+    std::fs::write(&secret, "root:$6$secretHASH:19000:0:99999:7:::\n").unwrap();
+    let o = airdrop(&["simulate", secret.to_str().unwrap()], &d);
+    assert_exit(&o, 2, "line 1, column");
+    assert!(!text(&o).contains("secretHASH"), "{}", text(&o));
+    let p = spec_with("sh", "");
+    let c = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace(&heavy.display().to_string(), &secret.display().to_string());
+    std::fs::write(&p, c).unwrap();
+    let o = airdrop(&["run", p.to_str().unwrap(), "--dry-run"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!text(&o).contains("secretHASH"), "{}", text(&o));
+    // bag.gap_m = 100 gave exit 0 and status failed.
+    let o = airdrop(&["simulate", "--set", "bag.gap_m=100"], &d);
+    assert_exit(&o, 2, "bag.gap_m");
+}
+
+#[test]
+fn surrogate_train_on_one_class_is_refused() {
+    let d = fresh_dir("rel-one-class");
+    let p = d.join("k.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "[campaign]\nname = \"k\"\nruns = 12\nseed = 1\nsampler = \"random\"\n\
+             scenario = \"{}\"\n[dispersion]\n\
+             \"extraction.traction_ratio\" = {{ dist = \"uniform\", low = 1.1, high = 1.9 }}\n\
+             [surrogate]\npitch_history_points = 16\n",
+            campaigns_dir().join("heavy-cargo.toml").display()
+        ),
+    )
+    .unwrap();
+    assert_exit(
+        &airdrop(&["run", p.to_str().unwrap(), "--out", "k"], &d),
+        0,
+        "runs",
+    );
+    let o = airdrop(&["surrogate", "train", "k", "--out", "m.json"], &d);
+    assert_exit(&o, 2, "one traction-ratio class");
+    assert!(!d.join("m.json").exists());
+}

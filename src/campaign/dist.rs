@@ -128,6 +128,17 @@ impl Distribution {
                 if *sigma < 0.0 {
                     return bad("sigma must be >= 0");
                 }
+                if let Distribution::Lognormal { .. } = self {
+                    // Its extreme quantiles (u clamped to [2^-53, 1 - 2^-53]) must stay normal,
+                    // positive, finite numbers: exp underflows to 0, outside the support.
+                    let (lo, hi) = (self.quantile(0.0), self.quantile(1.0));
+                    if !(lo >= f64::MIN_POSITIVE && hi.is_finite()) {
+                        return bad(&format!(
+                            "its extreme quantiles exp(mu -+ 8.2 sigma) = {lo:e} and {hi:e} must \
+                             be positive, normal and finite (|mu| + 8.2 sigma below about 708)"
+                        ));
+                    }
+                }
             }
             Distribution::TruncatedNormal {
                 mean,

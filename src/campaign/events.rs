@@ -190,7 +190,7 @@ pub fn parse_table(table: Option<&toml::Table>) -> Result<Vec<Event>, InputError
 /// The events of a campaign file's text (`[events]` only; other tables are not checked here).
 /// Used where a recorded spec is read back (rerun).
 pub fn from_campaign_toml(text: &str, origin: &str) -> Result<Vec<Event>, InputError> {
-    let v: toml::Table = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+    let v: toml::Table = toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
     match v.get("events") {
         None => Ok(Vec::new()),
         Some(toml::Value::Table(t)) => parse_table(Some(t)),

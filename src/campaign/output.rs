@@ -407,6 +407,29 @@ pub enum Cell {
     ListF64(Vec<u64>),
 }
 
+/// A cell as a person reads it: numbers as values (shortest round-trip form, which tells two
+/// different bit patterns apart), not bits. (`Debug` stays the bit-exact form that content
+/// hashes use.)
+impl std::fmt::Display for Cell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Cell::Null => write!(f, "null"),
+            Cell::I64(v) => write!(f, "{v}"),
+            Cell::U64(v) => write!(f, "{v}"),
+            Cell::F64(b) => write!(f, "{:?}", f64::from_bits(*b)),
+            Cell::Bool(v) => write!(f, "{v}"),
+            Cell::Str(v) => write!(f, "{v:?}"),
+            Cell::ListF64(v) => {
+                let items: Vec<String> = v
+                    .iter()
+                    .map(|b| format!("{:?}", f64::from_bits(*b)))
+                    .collect();
+                write!(f, "[{}]", items.join(", "))
+            }
+        }
+    }
+}
+
 impl Cell {
     pub fn f64(&self) -> Option<f64> {
         match self {
@@ -681,4 +704,22 @@ pub fn accumulate_stats_below(
         }
     }
     Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cell;
+
+    #[test]
+    fn rerun_mismatch_shows_values_not_bits() {
+        let bits = 4613588847309030652u64;
+        assert_eq!(
+            Cell::F64(bits).to_string(),
+            format!("{:?}", f64::from_bits(bits))
+        );
+        assert_eq!(Cell::F64(0.1f64.to_bits()).to_string(), "0.1");
+        assert_eq!(Cell::ListF64(vec![1.5f64.to_bits()]).to_string(), "[1.5]");
+        assert_eq!(Cell::Null.to_string(), "null");
+        assert_eq!(Cell::Str("ok".into()).to_string(), "\"ok\"");
+    }
 }

@@ -35,6 +35,9 @@ const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
 /// phase 1, 1 ms in phase 2; a chart's pixel spans more than that).
 pub const DEFAULT_TRACE_EVERY_STEPS: u64 = 10;
 
+/// The longest campaign name (ASCII): `out/<name>-dry-run` stays inside a 255-byte file name.
+pub const MAX_NAME_CHARS: usize = 200;
+
 /// Default number of rows per Parquet part.
 pub const DEFAULT_ROWS_PER_PART: u64 = 256;
 
@@ -196,7 +199,8 @@ impl CampaignSpec {
         base_dir: Option<&Path>,
         ov: &Overrides,
     ) -> Result<CampaignSpec, InputError> {
-        let mut raw: RawSpec = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+        let mut raw: RawSpec =
+            toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
         let mut ov = ov.clone();
         let mut scenario_sets = Vec::new();
         for a in &ov.set {
@@ -257,6 +261,7 @@ impl CampaignSpec {
         }
         let c = &raw.campaign;
         if c.name.is_empty()
+            || c.name.len() > MAX_NAME_CHARS
             || !c
                 .name
                 .chars()
@@ -266,7 +271,10 @@ impl CampaignSpec {
             return Err(InputError::new(
                 "campaign.name",
                 &c.name,
-                "must be non-empty letters, digits, '-', '_' or '.' (it names the output directory)",
+                format!(
+                    "must be 1 to {MAX_NAME_CHARS} letters, digits, '-', '_' or '.' (it names the \
+                     output directory, within a file system's 255-byte name limit)"
+                ),
             ));
         }
         if let (Some(scramble), false) = (c.scramble, c.sampler == SamplerKind::Sobol) {

@@ -519,7 +519,7 @@ pub fn from_campaign_toml(
     origin: &str,
     runs_override: Option<u64>,
 ) -> Result<Option<StopRule>, InputError> {
-    let v: toml::Table = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+    let v: toml::Table = toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
     let Some(stop) = v.get("stop") else {
         return Ok(None);
     };

@@ -109,6 +109,14 @@ pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
     for s in &report.skipped {
         eprintln!("note: not drawn: {s}");
     }
+    if report.written.is_empty() {
+        // Nothing drawable (parts of a foreign schema, say): not a success.
+        return Err(CliError::Input(InputError::new(
+            "INPUT",
+            a.input.display(),
+            "holds nothing any chart can be drawn from (see the notes above)",
+        )));
+    }
     for p in &report.written {
         println!("{}", p.display());
     }

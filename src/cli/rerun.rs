@@ -148,7 +148,8 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
     for (name, c) in &fresh {
         match cell(name) {
             Some(old) if old == c => {}
-            old => diffs.push(format!("  {name}: recorded {old:?}, rerun {c:?}")),
+            Some(old) => diffs.push(format!("  {name}: recorded {old}, rerun {c}")),
+            None => diffs.push(format!("  {name}: not recorded, rerun {c}")),
         }
     }
     if a.json {

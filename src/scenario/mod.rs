@@ -319,7 +319,7 @@ pub struct Solver {
 impl Scenario {
     /// Parse a scenario from TOML text. `origin` names the source in messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, InputError> {
-        toml::from_str(text).map_err(|e| InputError::parse(origin, &e))
+        toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))
     }
 
     /// The built-in heavy-cargo scenario.

@@ -222,6 +222,25 @@ fn pick<T: Clone>(v: &[T], idx: &[usize]) -> Vec<T> {
 /// Train both networks on `ds` with the seed of its spec.
 pub fn train_models(ds: &Dataset) -> Result<SurrogateModel, SurrogateError> {
     let spec = &ds.spec;
+    // A recogniser of one class learns nothing: refuse rather than report its accuracy.
+    let mut classes: Vec<usize> = ds.traction_ratio.iter().map(|&k| spec.k_class(k)).collect();
+    classes.sort_unstable();
+    classes.dedup();
+    if classes.len() < 2 {
+        return Err(SurrogateError::Input(crate::error::InputError::new(
+            "surrogate.traction_ratio_bins",
+            format!("{:?}", spec.traction_ratio_bins),
+            format!(
+                "every ok run of {} falls in one traction-ratio class ({}): the recogniser needs \
+                 runs in at least two (disperse {} across the bins, or choose the bins)",
+                ds.dir.display(),
+                classes
+                    .first()
+                    .map_or("none".to_string(), |&c| spec.k_class_label(c)),
+                spec.traction_ratio_input
+            ),
+        )));
+    }
     let split = ds.split(spec.seed);
     let tr = &split.train;
     let p = ds.pitch_points();

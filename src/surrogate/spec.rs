@@ -94,7 +94,8 @@ impl SurrogateSpec {
     /// Read the `[surrogate]` table out of a campaign spec's TOML text (other tables are the
     /// campaign's and ignored here). `origin` names the source in messages.
     pub fn from_campaign_toml(text: &str, origin: &str) -> Result<SurrogateSpec, InputError> {
-        let root: toml::Value = toml::from_str(text).map_err(|e| InputError::parse(origin, &e))?;
+        let root: toml::Value =
+            toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
         let spec = match root.get("surrogate") {
             None => SurrogateSpec::default(),
             Some(table) => table.clone().try_into().map_err(|e: toml::de::Error| {

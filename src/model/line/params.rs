@@ -366,6 +366,17 @@ impl LineModel {
         let bag_mass = check::positive("bag.mass_kg", s.bag.mass_kg)?;
         let bag_cds = check::non_negative("bag.drag_area_m2", s.bag.drag_area_m2)?;
         let gap = check::non_negative("bag.gap_m", s.bag.gap_m)?;
+        if gap >= line_length + canopy_length {
+            return Err(InputError::new(
+                "bag.gap_m",
+                crate::error::show(gap),
+                format!(
+                    "must be < line.length_m + canopy.length_m = {} m (the bag starts near the \
+                     attachment; one at or beyond the full length has nothing left to deploy)",
+                    line_length + canopy_length
+                ),
+            ));
+        }
         let b = &s.bridle;
         let bridle_mass = check::positive("bridle.mass_kg", b.mass_kg)?;
         let bridle_ea = check::positive("bridle.ea_n", b.ea_n)?;
