@@ -23,10 +23,20 @@ impl InputError {
         }
     }
 
-    /// A TOML parse or schema error (unknown key, missing key, wrong type) in `text`. The
-    /// message names the key and the position (line, column), and quotes nothing of the file:
-    /// a file that is not TOML at all (`/etc/shadow`, say) must not be echoed.
+    /// A TOML parse or schema error (unknown key, missing key, wrong type) in `text`. A schema
+    /// error shows the key's line (the crate's message); a syntax error gives the position
+    /// (line, column) and the message but quotes nothing of the file: a file that is not TOML
+    /// at all (`/etc/shadow`, say) must not be echoed.
     pub fn parse(origin: &str, text: &str, e: &toml::de::Error) -> Self {
+        if text.parse::<toml::Table>().is_ok() {
+            // Valid TOML that fails the schema: the crate's message shows the key's line,
+            // which is the user's own TOML.
+            return InputError {
+                path: origin.to_string(),
+                value: String::new(),
+                rule: e.to_string().trim_end().to_string(),
+            };
+        }
         let at = match e.span() {
             Some(span) => {
                 let before = &text.as_bytes()[..span.start.min(text.len())];

@@ -116,11 +116,18 @@ fn pitch_history_rows_identical_across_threads_shards_resume() {
         }
         hashes.push(table_hash(&dir));
     }
+    // A directory holds one shard count: the second shard of 2 completes it, and a resume of
+    // the first finds its 5 runs done.
     let dir = fresh_dir("keep-det-resume");
     let mut o = Options::new(&dir);
     o.shard = Shard { k: 1, n: 2 };
     run_campaign(&s, &o, &Physics).unwrap();
     let mut o = Options::new(&dir);
+    o.shard = Shard { k: 2, n: 2 };
+    o.resume = true;
+    run_campaign(&s, &o, &Physics).unwrap();
+    let mut o = Options::new(&dir);
+    o.shard = Shard { k: 1, n: 2 };
     o.resume = true;
     let r = run_campaign(&s, &o, &Physics).unwrap();
     assert_eq!(r.already_done, 5);
@@ -299,7 +306,7 @@ fn options_are_checked_and_hashed() {
         (
             format!("{base}[surrogate]\npitch_history_points = 1\n"),
             "surrogate.pitch_history_points",
-            ">= 2",
+            "[2, 10000]",
         ),
     ];
     for (text, path, rule) in cases {

@@ -62,7 +62,8 @@ impl Bare {
         s.pilot.mass_kg = self.m_pilot;
         s.pilot.axial_coefficient = Some(0.0);
         s.solver.line_dt_s = self.dt;
-        s.solver.line_time_limit_s = 1e3;
+        // No limit within these tests: the longest a phase may be at this step.
+        s.solver.line_time_limit_s = self.dt * airdrop_mc::model::steps::MAX_STEPS as f64;
         s
     }
 

@@ -124,3 +124,18 @@ fn sizes_that_exhaust_memory_segments_are_bounded_before_allocating() {
     s.solver.reduce_line_dt = true;
     Model::build(&s).expect("1000 segments are allowed");
 }
+
+#[test]
+fn danger_points_unbounded_count_is_refused_without_phase1() {
+    // 1000 points gave 5.4 GB of trace memory for the missile, which has no phase 1.
+    let mut s = Scenario::missile_line_sail();
+    s.payload.danger_points = (0..1000)
+        .map(|i| airdrop_mc::scenario::DangerPoint {
+            name: "A".repeat(i % 3 + 1),
+            x_m: 1.0,
+            y_m: 0.1,
+        })
+        .collect();
+    let e = Model::build(&s).expect_err("refused");
+    assert_eq!(e.path, "payload.danger_points");
+}

@@ -161,6 +161,14 @@ impl Model {
                         "a free deployment has no extraction: remove [bay] and [extraction]",
                     ));
                 }
+                if !s.payload.danger_points.is_empty() {
+                    // Their clearance is watched in phase 1 only.
+                    return Err(InputError::new(
+                        "payload.danger_points",
+                        format!("{} points", s.payload.danger_points.len()),
+                        "a free deployment has no phase 1, where danger points are watched: remove them",
+                    ));
+                }
                 None
             }
         };
