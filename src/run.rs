@@ -27,6 +27,7 @@ impl RunStatus {
     pub const ALL: &'static [RunStatus] = &[
         RunStatus::Ok,
         RunStatus::NoExit,
+        RunStatus::NoStretch,
         RunStatus::Diverged,
         RunStatus::Failed,
     ];
@@ -277,14 +278,15 @@ mod tests {
         let position = |s: RunStatus| match s {
             RunStatus::Ok => 0,
             RunStatus::NoExit => 1,
-            RunStatus::Diverged => 2,
-            RunStatus::Failed => 3,
+            RunStatus::NoStretch => 2,
+            RunStatus::Diverged => 3,
+            RunStatus::Failed => 4,
         };
         for (i, s) in RunStatus::ALL.iter().enumerate() {
             assert_eq!(position(*s), i);
             assert_eq!(RunStatus::from_name(s.as_str()), Some(*s));
         }
-        assert_eq!(RunStatus::ALL.len(), 4);
+        assert_eq!(RunStatus::ALL.len(), 5);
         assert_eq!(RunStatus::from_name("OK"), None);
     }
 }

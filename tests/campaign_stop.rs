@@ -155,7 +155,8 @@ fn stop_point_and_rows_are_the_same_with_threads_and_shards() {
     // The shards ran past the stop point; merge writes the result only, and its content is the
     // single process's.
     assert!(j3["outside_result_rows"].as_u64().unwrap() > 0);
-    let merged = sh.join("merged.parquet.out");
+    // Outside the campaign directory (merge refuses an output inside it).
+    let merged = sh.with_file_name("stop-det-3-merged.parquet");
     let o = Command::new(BIN)
         .args([
             "merge",

@@ -561,7 +561,8 @@ fn concurrent_writers_of_every_kind_on_one_directory() {
     // And a sharded survivor refuses an unsharded intruder the same way.
     let survivor = start_writer(&d, spec, "c2", Some("1/2"));
     let o = airdrop_within(&["run", spec, "--out", "c2", "--threads", "1"], &d, 30);
-    assert_exit(&o, 2, "shard 1/2");
+    // Refused for the running writer's count (its lock, or the manifest it wrote first).
+    assert_exit(&o, 2, "--shard 1/1");
     let o = airdrop_within(
         &[
             "run",
