@@ -13,7 +13,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::sync_channel;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -272,6 +272,9 @@ pub struct Options {
     pub run_delay: Duration,
     /// Test hook: fail, as a full disk would, when writing part number `n` (0-based).
     pub fail_writing_part: Option<u64>,
+    /// Set from another thread (the Python package's Ctrl-C) to stop starting runs: the runs
+    /// in flight finish and are written, so the directory stays valid and `--resume` goes on.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Options {
@@ -285,6 +288,7 @@ impl Options {
             progress: false,
             run_delay: Duration::ZERO,
             fail_writing_part: None,
+            cancel: None,
         }
     }
 }
@@ -1008,7 +1012,9 @@ fn execute(
                 .map(|j| j as u64)
                 .filter(|j| !done.contains_index(*j))
                 .for_each_with(tx, |tx, j| {
-                    if abort.load(Ordering::Relaxed) {
+                    if abort.load(Ordering::Relaxed)
+                        || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+                    {
                         return;
                     }
                     let id = shard.run_id(j);

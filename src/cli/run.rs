@@ -90,6 +90,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         progress: !a.quiet && std::io::stderr().is_terminal(),
         run_delay,
         fail_writing_part: None,
+        cancel: None,
     };
     let report = run_campaign(&spec, &opts, &Physics).map_err(|e| match e {
         CampaignError::Refused(e) => CliError::Input(e),

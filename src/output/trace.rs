@@ -7,7 +7,9 @@
 
 use std::path::Path;
 
-use crate::output::table::{write_parquet, Column, ColumnData};
+use arrow_array::RecordBatch;
+
+use crate::output::table::{record_batch, schema, write_parquet, Column, ColumnData};
 use crate::run::RunTrace;
 use crate::scenario::Scenario;
 
@@ -17,6 +19,12 @@ pub fn write_trace(
     danger_names: &[String],
     metadata: &[(String, String)],
 ) -> std::io::Result<()> {
+    write_parquet(path, &trace_columns(trace, danger_names), metadata)
+}
+
+/// The trace's columns (the schema of the module doc), danger-point columns named after
+/// `danger_names`.
+fn trace_columns(trace: &RunTrace, danger_names: &[String]) -> Vec<Column> {
     let p1 = &trace.extraction.rows;
     let p2 = &trace.line.rows;
     let n = p1.len() + p2.len();
@@ -110,7 +118,7 @@ pub fn write_trace(
             ColumnData::F64(dy),
         ));
     }
-    write_parquet(path, &cols, metadata)
+    cols
 }
 
 /// Write the trace of one run of `scenario` with `seed`: the danger-point columns named from the
@@ -130,6 +138,16 @@ pub fn write_run_trace(
     seed: u64,
     extra: &[(String, String)],
 ) -> std::io::Result<()> {
+    let (names, md) = run_trace_metadata(scenario, seed, extra);
+    write_trace(path, trace, &names, &md)
+}
+
+/// Danger-point names and file metadata of a run's trace.
+fn run_trace_metadata(
+    scenario: &Scenario,
+    seed: u64,
+    extra: &[(String, String)],
+) -> (Vec<String>, Vec<(String, String)>) {
     let names: Vec<String> = scenario
         .payload
         .danger_points
@@ -145,5 +163,17 @@ pub fn write_run_trace(
         ),
     ];
     md.extend_from_slice(extra);
-    write_trace(path, trace, &names, &md)
+    (names, md)
+}
+
+/// The trace of one run as an Arrow record batch, the columns and metadata of
+/// [`write_run_trace`] (the Python package hands it to pyarrow without a file).
+pub fn run_trace_batch(
+    trace: &RunTrace,
+    scenario: &Scenario,
+    seed: u64,
+) -> std::io::Result<RecordBatch> {
+    let (names, md) = run_trace_metadata(scenario, seed, &[]);
+    let cols = trace_columns(trace, &names);
+    record_batch(&cols, schema(&cols, &md))
 }

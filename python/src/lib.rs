@@ -1,0 +1,240 @@
+//! `airdrop_mc._native`: the engine's entry points for the Python package. The Python layer
+//! (`airdrop_mc/__init__.py`) turns the JSON these return into dicts and the Arrow streams into
+//! pyarrow tables or polars frames; everything that computes is here, in the engine's own code,
+//! so a value from Python is the value the command line prints.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use arrow_array::{RecordBatch, RecordBatchIterator, RecordBatchReader};
+use arrow_pyarrow::{IntoPyArrow, ToPyArrow};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use pyo3::create_exception;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
+use pyo3::prelude::*;
+
+use airdrop_mc::campaign::output::{list_dir, Kind};
+use airdrop_mc::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
+use airdrop_mc::error::InputError as EngineInputError;
+use airdrop_mc::model::Model;
+use airdrop_mc::run::{run as run_one, RunTrace, Workspace};
+
+create_exception!(
+    _native,
+    InputError,
+    PyValueError,
+    "Bad input, refused before anything runs or is written: `path` names the field (a dotted \
+     scenario path, a campaign key or an argument), `value` what was given and `rule` what it \
+     must satisfy; the command line exits with code 2 for the same input."
+);
+
+fn input_error(py: Python<'_>, e: &EngineInputError) -> PyErr {
+    let err = InputError::new_err(e.to_string());
+    let v = err.value(py);
+    // Setting attributes on a fresh exception instance cannot fail.
+    let _ = v.setattr("path", e.path.as_str());
+    let _ = v.setattr("value", e.value.as_str());
+    let _ = v.setattr("rule", e.rule.as_str());
+    err
+}
+
+fn campaign_error(py: Python<'_>, e: CampaignError) -> PyErr {
+    match e {
+        CampaignError::Refused(e) => input_error(py, &e),
+        CampaignError::Io(s) => PyOSError::new_err(s),
+    }
+}
+
+/// One run: the summary as the JSON text of `airdrop simulate --json`, and the trace as a
+/// pyarrow RecordBatch when asked.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, sets=Vec::new(), seed=0, trace=false, trace_every=1))]
+fn simulate(
+    py: Python<'_>,
+    scenario: Option<PathBuf>,
+    sets: Vec<String>,
+    seed: u64,
+    trace: bool,
+    trace_every: usize,
+) -> PyResult<(String, Option<PyObject>)> {
+    if trace_every == 0 {
+        return Err(input_error(
+            py,
+            &EngineInputError::new("trace_every", 0, "must be >= 1"),
+        ));
+    }
+    let sc = airdrop_mc::cli::load_scenario(scenario.as_deref(), &sets)
+        .map_err(|e| input_error(py, &e))?;
+    let model = Model::build(&sc).map_err(|e| input_error(py, &e))?;
+    let (summary, tr) = py.allow_threads(|| {
+        let mut ws = Workspace::default();
+        let mut tr = trace.then(|| RunTrace::new(trace_every));
+        let summary = run_one(&model, seed, &mut ws, tr.as_mut());
+        (summary, tr)
+    });
+    let batch = match tr {
+        Some(t) => {
+            let b = airdrop_mc::output::trace::run_trace_batch(&t, &sc, seed)
+                .map_err(|e| PyOSError::new_err(e.to_string()))?;
+            Some(b.to_pyarrow(py)?)
+        }
+        None => None,
+    };
+    Ok((summary.to_json().to_string(), batch))
+}
+
+/// Run (or resume) a campaign with the GIL released. Ctrl-C stops starting runs; the runs in
+/// flight are written, then KeyboardInterrupt is raised (the directory stays resumable).
+/// Returns the report as JSON text.
+#[pyfunction]
+#[pyo3(signature = (spec=None, out=None, threads=None, resume=false, progress=true, dry_run=false))]
+fn run(
+    py: Python<'_>,
+    spec: Option<PathBuf>,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    resume: bool,
+    progress: bool,
+    dry_run: bool,
+) -> PyResult<String> {
+    let spec = match &spec {
+        Some(p) => CampaignSpec::from_file(p),
+        None => CampaignSpec::builtin(),
+    }
+    .map_err(|e| input_error(py, &e))?;
+    if threads == Some(0) {
+        return Err(input_error(
+            py,
+            &EngineInputError::new("threads", 0, "must be >= 1"),
+        ));
+    }
+    let cancel = Arc::new(AtomicBool::new(false));
+    let mut opts = Options::new(out.unwrap_or_else(|| spec.default_out_dir()));
+    opts.threads = threads;
+    opts.shard = Shard::WHOLE;
+    opts.resume = resume;
+    opts.dry_run = dry_run;
+    opts.progress = progress;
+    opts.cancel = Some(cancel.clone());
+
+    let worker = std::thread::spawn(move || run_campaign(&spec, &opts, &Physics));
+    let mut interrupted: Option<PyErr> = None;
+    // Python handles signals on its main thread only: poll for them while the campaign runs.
+    while !worker.is_finished() {
+        py.allow_threads(|| std::thread::sleep(Duration::from_millis(50)));
+        if interrupted.is_none() {
+            if let Err(e) = py.check_signals() {
+                cancel.store(true, Ordering::SeqCst);
+                interrupted = Some(e);
+            }
+        }
+    }
+    let result = py
+        .allow_threads(|| worker.join())
+        .map_err(|_| PyOSError::new_err("the campaign thread panicked"))?;
+    let report = result.map_err(|e| campaign_error(py, e))?;
+    if let Some(e) = interrupted {
+        if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+            return Err(PyKeyboardInterrupt::new_err(format!(
+                "campaign interrupted after {} runs of this call ({} of {} in {}); run it again \
+                 with resume=True to finish it",
+                report.ran,
+                report.manifest.rows,
+                report.manifest.shard_runs,
+                report.dir.display()
+            )));
+        }
+        return Err(e);
+    }
+    let json = serde_json::json!({
+        "dir": report.dir.display().to_string(),
+        "kind": report.kind.as_str(),
+        "ran": report.ran,
+        "already_done": report.already_done,
+        "was_complete": report.was_complete,
+        "elapsed_s": report.elapsed.as_secs_f64(),
+        "warnings": report.warnings,
+        "summary_text": report.render(),
+        "manifest": report.manifest,
+    });
+    Ok(json.to_string())
+}
+
+/// Every row of the campaign's result parts in `dir` (file order, each part sorted by run_id),
+/// as a pyarrow RecordBatchReader over the Arrow C stream interface: the batches decoded by the
+/// engine's Parquet reader are handed over without a copy. The schema carries the first part's
+/// file metadata (spec, its hash, versions).
+#[pyfunction]
+fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
+    let io = |p: &Path, e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", p.display()));
+    let listing = list_dir(&dir).map_err(|e| io(&dir, &e))?;
+    let mut parts: Vec<PathBuf> = listing
+        .parts
+        .iter()
+        .filter(|(_, n)| n.kind == Kind::Runs)
+        .map(|(p, _)| p.clone())
+        .collect();
+    if parts.is_empty() {
+        // A dry run's directory holds only sampled inputs: read those.
+        parts = listing.parts.iter().map(|(p, _)| p.clone()).collect();
+    }
+    if parts.is_empty() {
+        return Err(input_error(
+            py,
+            &EngineInputError::new(
+                "out",
+                dir.display(),
+                "must be a campaign directory holding part-*.parquet files",
+            ),
+        ));
+    }
+    let (schema, batches) = py.allow_threads(|| -> Result<_, String> {
+        let mut schema = None;
+        let mut batches: Vec<RecordBatch> = Vec::new();
+        for p in &parts {
+            let f = File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let b = ParquetRecordBatchReaderBuilder::try_new(f)
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            let s = b.schema().clone();
+            let first = schema.get_or_insert_with(|| s.clone());
+            if first.fields() != s.fields() {
+                return Err(format!(
+                    "{}: its columns differ from the first part's: not one campaign",
+                    p.display()
+                ));
+            }
+            let reader = b.build().map_err(|e| format!("{}: {e}", p.display()))?;
+            for batch in reader {
+                let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                // One schema for the stream (parts differ only in file metadata, e.g. shard).
+                let batch = RecordBatch::try_new(first.clone(), batch.columns().to_vec())
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                batches.push(batch);
+            }
+        }
+        Ok((schema.expect("at least one part"), batches))
+    })
+    .map_err(PyOSError::new_err)?;
+    let reader = RecordBatchIterator::new(batches.into_iter().map(Ok), schema);
+    let reader: Box<dyn RecordBatchReader + Send> = Box::new(reader);
+    reader.into_pyarrow(py)
+}
+
+/// The engine's version.
+#[pyfunction]
+fn engine_version() -> &'static str {
+    airdrop_mc::campaign::output::ENGINE_VERSION
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(read_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(engine_version, m)?)?;
+    Ok(())
+}

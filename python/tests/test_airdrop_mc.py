@@ -1,0 +1,189 @@
+"""The Python package against the command line and independent readers.
+
+The command line is the reference: `am.simulate` must return exactly its JSON, `am.run` must
+write the rows `airdrop run` writes, and `am.read` must hold what DuckDB reads from the parts.
+The binary is `AIRDROP_BIN`, else `target/release/airdrop` of this repository.
+"""
+
+import _thread
+import sys
+import json
+import os
+import pathlib
+import subprocess
+import threading
+
+import duckdb
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+import airdrop_mc as am
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CAMPAIGNS = ROOT / "campaigns"
+BIN = os.environ.get("AIRDROP_BIN", str(ROOT / "target" / "release" / "airdrop"))
+
+
+def cli(*args, check=True):
+    return subprocess.run([BIN, *args], capture_output=True, text=True, check=check)
+
+
+def cli_json(*args):
+    return json.loads(cli("simulate", *args, "--json").stdout)
+
+
+def small_spec(tmp_path, runs, name="py-small"):
+    """The default campaign's spreads over `runs` runs (random sampler, so the rows of a
+    resumed run are the rows of an uninterrupted one)."""
+    text = (CAMPAIGNS / "heavy-cargo-dispersion.toml").read_text()
+    lines = []
+    for line in text.splitlines():
+        key = line.split("=")[0].strip()
+        if key == "runs":
+            line = f"runs = {runs}"
+        elif key == "name":
+            line = f'name = "{name}"'
+        elif key == "scenario":
+            line = f'scenario = "{CAMPAIGNS / "heavy-cargo.toml"}"'
+        elif key == "sampler":
+            line = 'sampler = "random"'
+        elif key == "rows_per_part":
+            line = "rows_per_part = 16"
+        lines.append(line)
+    p = tmp_path / f"{name}.toml"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+SIM_CASES = [
+    (None, {}, 0),
+    (None, {"extraction.traction_ratio": 1.5}, 0),
+    (None, {"extraction.traction_ratio": 0.1}, 0),  # no_exit: null phase-2 fields
+    (
+        None,
+        {
+            "extraction.traction_ratio": 0.6,
+            "wind.gust_max_mps": 6,
+            "wind.gust_band_top_m": 1200,
+            "wind.random_max_mps": 0.8,
+        },
+        7,
+    ),
+    (CAMPAIGNS / "missile-line-sail.toml", {}, 0),
+    (CAMPAIGNS / "missile-line-sail.toml", {"payload.angle_of_attack_deg": 5}, 3),
+]
+
+
+@pytest.mark.parametrize("scenario,sets,seed", SIM_CASES)
+def test_simulate_equals_the_cli_json(scenario, sets, seed):
+    args = [] if scenario is None else [str(scenario)]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={v}"]
+    args += ["--seed", str(seed)]
+    want = cli_json(*args)
+    got = am.simulate(scenario, set=sets, seed=seed)
+    assert got == want
+    # Equal as floats is not enough: the same bits, so the same shortest repr.
+    assert json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True)
+
+
+def test_simulate_trace_equals_the_cli_trace_file(tmp_path):
+    f = tmp_path / "t.parquet"
+    cli("simulate", "--set", "extraction.traction_ratio=1.5", "--trace", str(f), "--trace-every", "5")
+    summary, trace = am.simulate(set={"extraction.traction_ratio": 1.5}, trace=True, trace_every=5)
+    assert summary["status"] == "ok"
+    want = pq.read_table(f)
+    assert trace.column_names == want.column_names
+    assert trace.equals(want)
+    assert trace.schema.metadata[b"airdrop.seed"] == b"0"
+
+
+def test_input_errors_name_path_value_and_rule_as_the_cli_does():
+    with pytest.raises(am.InputError) as e:
+        am.simulate(set={"bay.frictoin": 0.2})
+    assert (e.value.path, e.value.value) == ("bay.frictoin", "0.2")
+    assert "unknown path" in e.value.rule
+    r = cli("simulate", "--set", "bay.frictoin=0.2", check=False)
+    assert r.returncode == 2
+    assert str(e.value) in r.stderr
+    with pytest.raises(am.InputError) as e:
+        am.simulate(set={"bay.friction": -1})
+    assert e.value.path == "bay.friction"
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(am.InputError):
+        am.run(CAMPAIGNS / "no-such-campaign.toml", out="/nonexistent-never-written")
+
+
+def sorted_duckdb(out):
+    r = duckdb.sql(f"SELECT * FROM '{out}/*.parquet' ORDER BY run_id").arrow()
+    # DuckDB 1.x returns a Table, 2.x a RecordBatchReader.
+    return r.read_all() if isinstance(r, pa.RecordBatchReader) else r
+
+
+def test_run_and_read_equal_the_cli_and_duckdb(tmp_path):
+    spec = small_spec(tmp_path, 48)
+    rep = am.run(spec, tmp_path / "py", threads=2, progress=False)
+    assert rep["ran"] == 48 and rep["manifest"]["complete"]
+    assert "runs: 48" in rep["summary_text"]
+    cli("run", str(spec), "--out", str(tmp_path / "cli"), "--quiet")
+
+    table = am.read(tmp_path / "py")
+    assert table.num_rows == 48
+    assert table.column("run_id").to_pylist() == list(range(48))
+    # The engine's reader and DuckDB's agree cell by cell; the CLI's directory is the same.
+    ddb = sorted_duckdb(tmp_path / "py")
+    assert table.column_names == ddb.column_names
+    for name in table.column_names:
+        assert table.column(name).to_pylist() == ddb.column(name).to_pylist(), name
+    assert am.read(tmp_path / "cli").equals(table)
+
+    frame = am.read(tmp_path / "py", polars=True)
+    assert isinstance(frame, pl.DataFrame)
+    assert frame.equals(pl.from_arrow(table))
+
+    md = am.metadata(tmp_path / "py")
+    assert md["airdrop.spec_hash"] == rep["manifest"]["spec_hash"]
+    assert md["airdrop.campaign_spec"] == spec.read_text()
+
+
+def test_keyboard_interrupt_stops_cleanly_and_resume_finishes_identically(tmp_path):
+    spec = small_spec(tmp_path, 400, name="py-interrupt")
+    out = tmp_path / "int"
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt, match="resume=True"):
+        am.run(spec, out, threads=1, progress=False)
+    timer.cancel()
+    partial = am.read(out)
+    assert 0 < partial.num_rows < 400
+    rep = am.run(spec, out, threads=2, resume=True, progress=False)
+    assert rep["already_done"] == partial.num_rows
+    assert rep["manifest"]["complete"]
+    cli("run", str(spec), "--out", str(tmp_path / "whole"), "--quiet")
+    assert am.read(out).equals(am.read(tmp_path / "whole"))
+
+
+def test_read_refuses_a_directory_without_parts(tmp_path):
+    with pytest.raises(am.InputError) as e:
+        am.read(tmp_path)
+    assert e.value.path == "out"
+
+
+def test_help_is_useful():
+    for f in (am.simulate, am.run, am.read, am.metadata):
+        assert f.__doc__ and len(f.__doc__) > 100
+    assert "KeyboardInterrupt" in am.run.__doc__
+
+
+def test_quickstart_example_runs(tmp_path):
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "python" / "quickstart.py")],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "P(line sail) by traction ratio K" in r.stdout
+    assert am.read(tmp_path / "out" / "quickstart").num_rows == 400
