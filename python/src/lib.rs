@@ -169,7 +169,8 @@ fn run(
 /// file metadata (spec, its hash, versions).
 #[pyfunction]
 fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
-    let io = |p: &Path, e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", p.display()));
+    let io =
+        |p: &Path, e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", p.display()));
     let listing = list_dir(&dir).map_err(|e| io(&dir, &e))?;
     let mut parts: Vec<PathBuf> = listing
         .parts
@@ -191,33 +192,34 @@ fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
             ),
         ));
     }
-    let (schema, batches) = py.allow_threads(|| -> Result<_, String> {
-        let mut schema = None;
-        let mut batches: Vec<RecordBatch> = Vec::new();
-        for p in &parts {
-            let f = File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let b = ParquetRecordBatchReaderBuilder::try_new(f)
-                .map_err(|e| format!("{}: {e}", p.display()))?;
-            let s = b.schema().clone();
-            let first = schema.get_or_insert_with(|| s.clone());
-            if first.fields() != s.fields() {
-                return Err(format!(
-                    "{}: its columns differ from the first part's: not one campaign",
-                    p.display()
-                ));
-            }
-            let reader = b.build().map_err(|e| format!("{}: {e}", p.display()))?;
-            for batch in reader {
-                let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
-                // One schema for the stream (parts differ only in file metadata, e.g. shard).
-                let batch = RecordBatch::try_new(first.clone(), batch.columns().to_vec())
+    let (schema, batches) = py
+        .allow_threads(|| -> Result<_, String> {
+            let mut schema = None;
+            let mut batches: Vec<RecordBatch> = Vec::new();
+            for p in &parts {
+                let f = File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+                let b = ParquetRecordBatchReaderBuilder::try_new(f)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
-                batches.push(batch);
+                let s = b.schema().clone();
+                let first = schema.get_or_insert_with(|| s.clone());
+                if first.fields() != s.fields() {
+                    return Err(format!(
+                        "{}: its columns differ from the first part's: not one campaign",
+                        p.display()
+                    ));
+                }
+                let reader = b.build().map_err(|e| format!("{}: {e}", p.display()))?;
+                for batch in reader {
+                    let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                    // One schema for the stream (parts differ only in file metadata, e.g. shard).
+                    let batch = RecordBatch::try_new(first.clone(), batch.columns().to_vec())
+                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                    batches.push(batch);
+                }
             }
-        }
-        Ok((schema.expect("at least one part"), batches))
-    })
-    .map_err(PyOSError::new_err)?;
+            Ok((schema.expect("at least one part"), batches))
+        })
+        .map_err(PyOSError::new_err)?;
     let reader = RecordBatchIterator::new(batches.into_iter().map(Ok), schema);
     let reader: Box<dyn RecordBatchReader + Send> = Box::new(reader);
     reader.into_pyarrow(py)

@@ -1013,7 +1013,10 @@ fn execute(
                 .filter(|j| !done.contains_index(*j))
                 .for_each_with(tx, |tx, j| {
                     if abort.load(Ordering::Relaxed)
-                        || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+                        || opts
+                            .cancel
+                            .as_ref()
+                            .is_some_and(|c| c.load(Ordering::Relaxed))
                     {
                         return;
                     }
