@@ -65,7 +65,7 @@ def main():
                        capture_output=True, text=True)
     if r.returncode != 0:
         fail(f"engine exited {r.returncode}: {r.stderr}")
-    manifests = glob.glob(os.path.join(args.out, "manifest-*.json"))
+    manifests = glob.glob(os.path.join(args.out, "_manifest-*.json"))
     if len(manifests) != 1:
         fail(f"expected one manifest, found {manifests}")
     with open(manifests[0]) as f:

@@ -254,14 +254,16 @@ fn resume_leaves_no_half_trace() {
     let parts = parquet_files(&dir);
     assert_eq!(parts.len(), 2);
     std::fs::remove_file(dir.join(&parts[1])).unwrap();
-    let tmp = dir.join("traces").join("run-2.parquet.tmp-4242");
+    let tmp = dir
+        .join(airdrop_mc::campaign::runner::TRACES_DIR)
+        .join("run-2.parquet.tmp-4242");
     std::fs::write(&tmp, b"half a file").unwrap();
     let mut o = Options::new(&dir);
     o.resume = true;
     let r = run_campaign(&s, &o, &Physics).unwrap();
     assert_eq!((r.already_done, r.ran), (2, 1));
     assert!(!tmp.exists(), "the temporary trace is removed");
-    let left: Vec<String> = std::fs::read_dir(dir.join("traces"))
+    let left: Vec<String> = std::fs::read_dir(dir.join(airdrop_mc::campaign::runner::TRACES_DIR))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .collect();

@@ -1,5 +1,5 @@
-//! Scale-out (issue #8) without a scheduler: shards from the environment (Slurm array task ids,
-//! Kubernetes JOB_COMPLETION_INDEX), `airdrop status` and `airdrop merge` on a directory that
+//! Scale-out without a scheduler: shards from the environment when asked (`--shard env`: Slurm
+//! array task ids, Kubernetes JOB_COMPLETION_INDEX), `airdrop status` and `airdrop merge` on a directory that
 //! shards filled, a dead shard rerun with --resume on its own, and the merged result identical to
 //! a single-process run. The real-Slurm end-to-end check is scripts/slurm/ci-test.sh (in CI).
 
@@ -89,7 +89,7 @@ fn slurm_array_tasks_from_the_environment_fill_one_directory() {
         ok(&run_into(
             &spec,
             &out,
-            &[],
+            &["--shard", "env"],
             &[
                 ("SLURM_ARRAY_TASK_ID", &id),
                 ("SLURM_ARRAY_TASK_COUNT", "4"),
@@ -148,7 +148,7 @@ fn indexed_job_index_with_a_count() {
         ok(&run_into(
             &spec,
             &out,
-            &["--shard-count", "3"],
+            &["--shard", "env", "--shard-count", "3"],
             &[("JOB_COMPLETION_INDEX", &i)],
         ));
     }
@@ -159,6 +159,32 @@ fn indexed_job_index_with_a_count() {
     let o = run_into(&spec, &out, &["--shard-count", "3"], &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("JOB_COMPLETION_INDEX"));
+}
+
+#[test]
+fn plain_run_inside_a_job_array_runs_the_whole_campaign_and_says_so() {
+    let (base, spec) = setup("scale-plain-in-array");
+    let want = reference_hash(&base, &spec);
+    let out = base.join("plain");
+    let o = run_into(
+        &spec,
+        &out,
+        &[],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ],
+    );
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("SLURM_ARRAY_TASK_ID=0") && err.contains("--shard env"),
+        "{err}"
+    );
+    let (code, v) = status_json(&out);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["rows"], RUNS);
+    assert_eq!(v["content_sha256"].as_str().unwrap(), want);
 }
 
 /// A shard killed mid-way: status names the missing run_ids and exits 1; rerunning that shard
@@ -248,8 +274,8 @@ fn status_refuses_what_is_not_a_campaign() {
     assert_eq!(o.status.code(), Some(2));
 }
 
-/// The shipped job scripts only use flags that `airdrop run` has, and pass the shard through
-/// the environment (no hard-coded --shard).
+/// The shipped job scripts only use flags that `airdrop run` has, and take the shard from the
+/// environment (`--shard env`, never a hard-coded K/N).
 #[test]
 fn shipped_job_scripts_use_existing_flags() {
     let help = ok(&airdrop(&["run", "--help"], &[]));
@@ -268,16 +294,27 @@ fn shipped_job_scripts_use_existing_flags() {
         ("campaign.sbatch", slurm_cmd),
     ] {
         let mut flags = 0;
-        for w in cmd.split(|c: char| c.is_whitespace() || c == '"' || c == ',') {
+        let words: Vec<&str> = cmd
+            .split(|c: char| c.is_whitespace() || c == '"' || c == ',')
+            .filter(|w| !w.is_empty())
+            .collect();
+        for (i, w) in words.iter().enumerate() {
             if w.starts_with("--") && w.len() > 2 {
                 flags += 1;
                 assert!(help.contains(w), "{f}: `airdrop run` has no flag {w}");
-                assert_ne!(
-                    w, "--shard",
-                    "{f}: the shard must come from the environment"
-                );
+                if *w == "--shard" {
+                    assert_eq!(
+                        words.get(i + 1),
+                        Some(&"env"),
+                        "{f}: the shard must come from the environment"
+                    );
+                }
             }
         }
+        assert!(
+            words.windows(2).any(|p| p == ["--shard", "env"]),
+            "{f}: without --shard env every task runs the whole campaign: {cmd}"
+        );
         assert!(flags >= 2, "{f}: found only {flags} flags in {cmd}");
     }
 }

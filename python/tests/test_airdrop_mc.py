@@ -187,3 +187,39 @@ def test_quickstart_example_runs(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "P(line sail) by traction ratio K" in r.stdout
     assert am.read(tmp_path / "out" / "quickstart").num_rows == 400
+
+
+def test_campaign_directory_is_a_dataset_for_every_reader(tmp_path):
+    """Manifests, kept traces, the lock and a killed writer's temporary file are all in the
+    directory; every dataset reader opening DIR (pyarrow, pandas) or its parts' glob (DuckDB,
+    polars) sees the runs and nothing else."""
+    spec = small_spec(tmp_path, 40, name="py-dataset")
+    spec.write_text(spec.read_text().replace("rows_per_part = 16", "rows_per_part = 16\nkeep_traces = true"))
+    out = tmp_path / "ds"
+    am.run(spec, out, progress=False)
+    names = sorted(p.name for p in out.iterdir())
+    assert any(n.startswith("_manifest-") for n in names), names
+    assert "_traces" in names and any(n.startswith(".lock-") for n in names), names
+    (out / ".part-deadbeef-s1of1-0000000000.parquet.tmp-12345").write_bytes(b"half a file")
+
+    want = am.read(out)
+    assert want.num_rows == 40
+
+    def same(table, who):
+        table = table.sort_by("run_id")
+        assert table.column_names == want.column_names, who
+        for name in want.column_names:
+            assert table.column(name).to_pylist() == want.column(name).to_pylist(), (who, name)
+
+    import pandas as pd
+    import pyarrow.dataset as ds
+
+    same(ds.dataset(out, format="parquet").to_table(), "pyarrow.dataset")
+    same(pq.read_table(out), "pyarrow.parquet.read_table")
+    # polars (2.x) reads every non-empty file below a directory, hidden or not, so it takes the
+    # glob of the parts (docs/campaigns.md).
+    same(pl.read_parquet(f"{out}/*.parquet").to_arrow(), "polars.read_parquet")
+    same(pl.scan_parquet(f"{out}/*.parquet").collect().to_arrow(), "polars.scan_parquet")
+    same(pa.Table.from_pandas(pd.read_parquet(out), preserve_index=False), "pandas")
+    r = duckdb.sql(f"SELECT * FROM '{out}/*.parquet'").arrow()
+    same(r.read_all() if isinstance(r, pa.RecordBatchReader) else r, "duckdb")

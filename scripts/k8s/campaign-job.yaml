@@ -23,7 +23,7 @@ spec:
         - name: airdrop
           image: registry.example.org/airdrop-mc:latest
           command: ["airdrop", "run", "/campaigns/heavy-cargo-dispersion.toml",
-                    "--out", "/data/out", "--shard-count", "8", "--resume", "--quiet"]
+                    "--out", "/data/out", "--shard", "env", "--shard-count", "8", "--resume", "--quiet"]
           resources:
             requests: { cpu: "1", memory: "512Mi" }
           volumeMounts:

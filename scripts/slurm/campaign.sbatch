@@ -5,8 +5,8 @@
 #
 #   sbatch --array=0-7 scripts/slurm/campaign.sbatch CAMPAIGN.toml OUT
 #
-# The shard index and count come from SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT, so the job
-# line is one `airdrop run`. A shard that died is rerun on its own with the same array index:
+# `--shard env` takes the shard index and count from SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT,
+# so the job line is one `airdrop run`. A shard that died is rerun on its own with the same array index:
 #   sbatch --array=3 scripts/slurm/campaign.sbatch CAMPAIGN.toml OUT   (it resumes)
 # Set AIRDROP to the binary's path if it is not on PATH.
 #SBATCH --job-name=airdrop-campaign
@@ -24,4 +24,4 @@ if [ "${SLURM_ARRAY_TASK_ID}" = "${SLURM_ARRAY_TASK_MIN:-0}" ] && [ -z "${AIRDRO
 fi
 
 # --resume: a rerun of a dead shard finishes it; a fresh shard starts empty either way.
-exec "$airdrop" run "$campaign" --out "$out" --threads "${SLURM_CPUS_PER_TASK:-1}" --resume --quiet
+exec "$airdrop" run "$campaign" --out "$out" --shard env --threads "${SLURM_CPUS_PER_TASK:-1}" --resume --quiet

@@ -2,7 +2,7 @@
 //! manifests, and reading them back (resume, rerun, summary, tests).
 //!
 //! Part names: `part-<hash8>-s<K>of<N>-<first_run_id>.parquet` (dry runs: `inputs-...`), rows
-//! sorted by run_id inside a part. Each part is written to `<name>.tmp-<pid>` and renamed, so a
+//! sorted by run_id inside a part. Each part is written to `.<name>.tmp-<pid>` and renamed, so a
 //! name ending in `.parquet` is always a complete file; readers use `DIR/*.parquet`.
 
 use std::collections::HashMap;
@@ -573,7 +573,7 @@ pub struct ManifestPart {
 
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
     dir.join(format!(
-        "manifest-{}-{}-{}.json",
+        "_manifest-{}-{}-{}.json",
         kind.prefix(),
         spec.hash8(),
         shard.tag()

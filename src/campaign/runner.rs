@@ -149,7 +149,9 @@ pub fn trace_path(dir: &Path, run_id: u64) -> PathBuf {
 }
 
 /// Subdirectory of kept traces.
-pub const TRACES_DIR: &str = "traces";
+/// Kept traces, `DIR/_traces/run-<id>.parquet`: a leading `_` so that dataset readers opening
+/// DIR (pyarrow, Spark, polars) skip them, as they skip the manifests.
+pub const TRACES_DIR: &str = "_traces";
 
 /// Write the recorded trace of one run (atomically: a temporary name, then a rename), with the
 /// run's scenario in the metadata as `simulate --trace` writes it.
@@ -192,7 +194,7 @@ pub fn evaluate_row(
 }
 
 /// [`evaluate_row`], and with `trace_dir` (the campaign directory) and `[output] keep_traces`
-/// also the run's trace in `trace_dir/traces/` (Err: the trace could not be written).
+/// also the run's trace in `trace_dir/_traces/` (Err: the trace could not be written).
 pub fn evaluate_row_keeping(
     spec: &CampaignSpec,
     sampler: &crate::campaign::sampling::Sampler,
@@ -602,6 +604,7 @@ fn scan(
         .to_string();
     for t in &listing.tmp {
         let name = t.file_name().unwrap().to_string_lossy();
+        let name = name.trim_start_matches('.');
         if name.starts_with(&own) || name.starts_with(&own_manifest) {
             let _ = std::fs::remove_file(t);
         }
@@ -612,6 +615,7 @@ fn scan(
         for e in rd.filter_map(Result::ok) {
             let name = e.file_name().to_string_lossy().to_string();
             let id = name
+                .trim_start_matches('.')
                 .split_once(".parquet.tmp-")
                 .and_then(|(stem, _)| stem.strip_prefix("run-"))
                 .and_then(|id| id.parse::<u64>().ok());

@@ -59,7 +59,7 @@ pub struct OutputOptions {
     /// Default output directory (relative to the working directory); `out/<name>` if absent.
     pub dir: Option<PathBuf>,
     pub rows_per_part: u64,
-    /// Write each run's trace to `DIR/traces/run-<run_id>.parquet` (`simulate --trace` format),
+    /// Write each run's trace to `DIR/_traces/run-<run_id>.parquet` (`simulate --trace` format),
     /// every `trace_every_steps` steps and every event; `None`: no traces.
     pub trace_every_steps: Option<usize>,
 }

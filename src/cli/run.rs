@@ -26,7 +26,9 @@ pub struct RunArgs {
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     /// Run only shard K of N (run_ids with run_id % N == K - 1); shards share a directory.
-    #[arg(long, value_name = "K/N")]
+    /// `--shard env`: the shard of this Slurm array task (SLURM_ARRAY_TASK_ID, _COUNT, _MIN), or
+    /// with --shard-count N of this Kubernetes Indexed Job pod (JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "K/N|env")]
     pub shard: Option<String>,
     /// With JOB_COMPLETION_INDEX in the environment (a Kubernetes Indexed Job): the number of
     /// shards; this process runs shard JOB_COMPLETION_INDEX + 1 of N.
@@ -60,7 +62,11 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         Some(p) => CampaignSpec::from_file_with(p, &ov)?,
         None => CampaignSpec::builtin_with(&ov)?,
     };
-    let shard = shard_of(a.shard.as_deref(), a.shard_count, |k| std::env::var(k).ok())?;
+    let env = |k: &str| std::env::var(k).ok();
+    let shard = shard_of(a.shard.as_deref(), a.shard_count, env)?;
+    if let Some(note) = ignored_shard_environment(a.shard.as_deref(), a.shard_count, env) {
+        eprintln!("{note}");
+    }
     if a.threads == Some(0) {
         return Err(InputError::new("--threads", 0, "must be >= 1").into());
     }
@@ -105,10 +111,11 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The shard this process runs: `--shard K/N`; else a Slurm job array's task
-/// (`SLURM_ARRAY_TASK_ID` - `SLURM_ARRAY_TASK_MIN` + 1 of `SLURM_ARRAY_TASK_COUNT`); else, with
-/// `--shard-count N`, a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` + 1 of N; else the whole
-/// campaign. So a job script is one line.
+/// The shard this process runs: `--shard K/N`; with `--shard-count N`, a Kubernetes Indexed
+/// Job's `JOB_COMPLETION_INDEX` + 1 of N; with `--shard env`, a Slurm job array's task
+/// (`SLURM_ARRAY_TASK_ID` - `SLURM_ARRAY_TASK_MIN` + 1 of `SLURM_ARRAY_TASK_COUNT`); else the
+/// whole campaign. The environment is read only when asked: a job array that runs one whole
+/// campaign per task must not lose most of each.
 pub fn shard_of(
     shard: Option<&str>,
     shard_count: Option<u64>,
@@ -119,7 +126,8 @@ pub fn shard_of(
             .parse()
             .map_err(|_| InputError::new(name, v, "must be a whole number"))
     };
-    if let Some(s) = shard {
+    let from_env = shard == Some("env");
+    if let Some(s) = shard.filter(|s| *s != "env") {
         if let Some(n) = shard_count {
             return Err(InputError::new(
                 "--shard-count",
@@ -150,6 +158,9 @@ pub fn shard_of(
         }
         return Ok(Shard { k: i + 1, n });
     }
+    if !from_env {
+        return Ok(Shard::WHOLE);
+    }
     if let Some(id) = env("SLURM_ARRAY_TASK_ID") {
         let id = num("SLURM_ARRAY_TASK_ID", &id)?;
         let count = env("SLURM_ARRAY_TASK_COUNT").ok_or_else(|| {
@@ -177,7 +188,33 @@ pub fn shard_of(
         }
         return Ok(Shard { k: id - min + 1, n });
     }
-    Ok(Shard::WHOLE)
+    Err(InputError::new(
+        "--shard",
+        "env",
+        "needs a Slurm job array task (SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT in the \
+         environment), or --shard-count N with a Kubernetes Indexed Job's JOB_COMPLETION_INDEX",
+    ))
+}
+
+/// The note a plain `airdrop run` prints when it runs inside a Slurm job array or an Indexed
+/// Job without being asked to shard, so the user knows the whole campaign runs in this task.
+pub fn ignored_shard_environment(
+    shard: Option<&str>,
+    shard_count: Option<u64>,
+    env: impl Fn(&str) -> Option<String>,
+) -> Option<String> {
+    if shard.is_some() || shard_count.is_some() {
+        return None;
+    }
+    ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"]
+        .iter()
+        .find_map(|k| env(k).map(|v| (k, v)))
+        .map(|(k, v)| {
+            format!(
+                "note: {k}={v} is set but not used: this process runs the whole campaign. To run \
+                 this task's shard, pass --shard env (and --shard-count N in an Indexed Job)."
+            )
+        })
 }
 
 #[cfg(test)]
@@ -210,23 +247,29 @@ mod tests {
             ("SLURM_ARRAY_TASK_ID", "0"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
         ]);
-        assert_eq!(shard_of(None, None, &e).unwrap(), Shard { k: 1, n: 4 });
+        assert_eq!(
+            shard_of(Some("env"), None, &e).unwrap(),
+            Shard { k: 1, n: 4 }
+        );
         let e = env(&[
             ("SLURM_ARRAY_TASK_ID", "7"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
             ("SLURM_ARRAY_TASK_MIN", "4"),
         ]);
-        assert_eq!(shard_of(None, None, &e).unwrap(), Shard { k: 4, n: 4 });
+        assert_eq!(
+            shard_of(Some("env"), None, &e).unwrap(),
+            Shard { k: 4, n: 4 }
+        );
         // A non-contiguous array cannot be mapped onto shards.
         let e = env(&[
             ("SLURM_ARRAY_TASK_ID", "9"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
         ]);
-        let err = shard_of(None, None, &e).unwrap_err();
+        let err = shard_of(Some("env"), None, &e).unwrap_err();
         assert_eq!(err.path, "SLURM_ARRAY_TASK_ID");
         let e = env(&[("SLURM_ARRAY_TASK_ID", "1")]);
         assert_eq!(
-            shard_of(None, None, &e).unwrap_err().path,
+            shard_of(Some("env"), None, &e).unwrap_err().path,
             "SLURM_ARRAY_TASK_COUNT"
         );
     }
@@ -245,6 +288,31 @@ mod tests {
         let e = env(&[("JOB_COMPLETION_INDEX", "8")]);
         assert!(shard_of(None, Some(8), &e).is_err());
         assert!(shard_of(Some("1/2"), Some(2), &none).is_err());
+    }
+
+    #[test]
+    fn plain_run_in_a_job_array_runs_the_whole_campaign_and_says_so() {
+        let e = env(&[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(shard_of(None, None, &e).unwrap(), Shard::WHOLE);
+        let note = ignored_shard_environment(None, None, &e).unwrap();
+        assert!(note.contains("SLURM_ARRAY_TASK_ID=0") && note.contains("--shard env"));
+        assert_eq!(ignored_shard_environment(Some("env"), None, &e), None);
+        assert_eq!(ignored_shard_environment(None, None, env(&[])), None);
+        let k8s = env(&[("JOB_COMPLETION_INDEX", "2")]);
+        assert!(ignored_shard_environment(None, None, &k8s)
+            .unwrap()
+            .contains("JOB_COMPLETION_INDEX=2"));
+        assert_eq!(
+            shard_of(Some("env"), Some(8), &k8s).unwrap(),
+            Shard { k: 3, n: 8 }
+        );
+        assert_eq!(
+            shard_of(Some("env"), None, env(&[])).unwrap_err().path,
+            "--shard"
+        );
     }
 
     #[test]

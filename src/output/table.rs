@@ -1,5 +1,5 @@
 //! A small column table and its Parquet writer. Used for traces and campaign parts.
-//! Files are written to `NAME.tmp-PID` and renamed into place, so no partial file is ever
+//! Files are written to `.NAME.tmp-PID` and renamed into place, so no partial file is ever
 //! visible under its final name.
 
 use std::collections::HashMap;
@@ -152,9 +152,25 @@ pub fn write_parquet(
     result
 }
 
-/// The temporary name beside `path` used while writing it.
+/// The temporary name beside `path` used while writing it: hidden (a leading `.`), so dataset
+/// readers that open a whole directory (pyarrow, Spark, polars) never see a half-written file.
 pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    let mut name = std::ffi::OsString::from(".");
+    name.push(path.file_name().unwrap_or_default());
     name.push(format!(".tmp-{}", std::process::id()));
     path.with_file_name(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temporary_files_are_hidden_from_dataset_readers() {
+        let p = tmp_path(Path::new("/d/part-abc-s1of1-0000000000.parquet"));
+        assert_eq!(p.parent(), Some(Path::new("/d")));
+        let name = p.file_name().unwrap().to_str().unwrap();
+        assert!(name.starts_with(".part-abc-s1of1-0000000000.parquet.tmp-"), "{name}");
+        assert!(!name.ends_with(".parquet"));
+    }
 }

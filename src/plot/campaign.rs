@@ -190,12 +190,12 @@ pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
 
 pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     let parts = parquet_files(dir, "")?;
-    let traces = parquet_files(&dir.join("traces"), "run-")?;
+    let traces = parquet_files(&dir.join(crate::campaign::runner::TRACES_DIR), "run-")?;
     if parts.is_empty() && traces.is_empty() {
         return Err(InputError::new(
             "INPUT",
             dir.display(),
-            "a campaign directory must hold *.parquet part files or traces/run-*.parquet",
+            "a campaign directory must hold *.parquet part files or _traces/run-*.parquet",
         )
         .into());
     }
@@ -351,7 +351,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     }
 
     if traces.is_empty() {
-        skipped.push("sweep_*: no traces/run-*.parquet in the campaign directory".into());
+        skipped.push("sweep_*: no _traces/run-*.parquet in the campaign directory".into());
     } else {
         let sw = sweep::plan(&traces, &table, &inputs, opts)?;
         charts.extend(sw.charts);
