@@ -46,6 +46,25 @@ impl RunStatus {
             RunStatus::Failed => "failed",
         }
     }
+
+    /// The status written as `text`, if it is one.
+    pub fn parse(text: &str) -> Option<RunStatus> {
+        [
+            RunStatus::Ok,
+            RunStatus::NoExit,
+            RunStatus::Diverged,
+            RunStatus::Failed,
+        ]
+        .into_iter()
+        .find(|s| s.as_str() == text)
+    }
+
+    /// A run the engine could not carry out (refused inputs, a non-finite state), as the
+    /// progress bar's "failed" and `status`'s "failed runs" count it. `no_exit` is not one: it
+    /// is an outcome of the physics (the payload stayed aboard), counted by status.
+    pub fn is_failure(self) -> bool {
+        matches!(self, RunStatus::Failed | RunStatus::Diverged)
+    }
 }
 
 /// A time-history recorder: keeps every `every_steps`-th step (and every event).

@@ -19,6 +19,7 @@ use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, DirReader, StopState};
 use crate::output::table::{tmp_path, writer_properties};
+use crate::run::RunStatus;
 
 /// Why a set of files cannot be read as one campaign.
 #[derive(Debug)]
@@ -148,7 +149,8 @@ pub struct Completeness {
     pub duplicate_run_ids: Vec<u64>,
     /// run_ids outside 0..runs.
     pub unexpected_run_ids: Vec<u64>,
-    /// Runs whose status is not `ok`: (run_id, status, error).
+    /// Runs the engine could not carry out (status `failed` or `diverged`, see
+    /// [`RunStatus::is_failure`]): (run_id, status, error). `no_exit` runs are outcomes, not here.
     pub failed: Vec<FailedRun>,
     /// With `[stop]`: the rule's state. Once it has a stop point n, the result is run_ids
     /// 0..n (`runs` is n) and rows past it are counted in `outside_result_rows`, not above.
@@ -275,7 +277,8 @@ pub fn completeness_exact(
                 Cell::Str(s) => s.clone(),
                 _ => "(null)".to_string(),
             };
-            if status != "ok" {
+            // Engine failures only; an unknown status string is listed too, as it is no result.
+            if RunStatus::parse(&status).is_none_or(RunStatus::is_failure) {
                 let error = error_col.and_then(|c| match &row[c] {
                     Cell::Str(s) => Some(s.clone()),
                     _ => None,

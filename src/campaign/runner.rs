@@ -352,8 +352,12 @@ impl Report {
             );
         } else {
             let secs = self.elapsed.as_secs_f64();
+            let did = match self.kind {
+                Kind::Runs => "ran",
+                Kind::Inputs => "sampled",
+            };
             title.push_str(&format!(
-                "\nran {} runs in {:.1} s ({:.1} runs/s); {} were already done",
+                "\n{did} {} runs in {:.1} s ({:.1} runs/s); {} were already done",
                 self.ran,
                 secs,
                 if secs > 0.0 {
@@ -1041,10 +1045,12 @@ fn execute(
                         std::thread::sleep(opts.run_delay);
                     }
                     let bad = match kind {
-                        Kind::Runs => matches!(
-                            row.summary.status.as_deref(),
-                            Some("failed") | Some("diverged")
-                        ),
+                        Kind::Runs => row
+                            .summary
+                            .status
+                            .as_deref()
+                            .and_then(RunStatus::parse)
+                            .is_none_or(RunStatus::is_failure),
                         Kind::Inputs => row.summary.error.is_some(),
                     };
                     if tx.send(row).is_err() {

@@ -71,7 +71,8 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
         let title = format!(
             "campaign {} (spec {}) in {}: {} part file(s), {} row(s) for {} runs\n\
              complete: {}\nmissing run_ids: {}\nduplicate run_ids: {}\nunexpected run_ids: {}\n\
-             failed runs: {}{}\ncontent sha256: {}",
+             failed runs (status failed or diverged; no_exit is an outcome, counted below): {}{}\n\
+             content sha256: {}",
             c.campaign_name,
             &c.spec_hash[..8.min(c.spec_hash.len())],
             a.dir.display(),

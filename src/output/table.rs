@@ -170,7 +170,10 @@ mod tests {
         let p = tmp_path(Path::new("/d/part-abc-s1of1-0000000000.parquet"));
         assert_eq!(p.parent(), Some(Path::new("/d")));
         let name = p.file_name().unwrap().to_str().unwrap();
-        assert!(name.starts_with(".part-abc-s1of1-0000000000.parquet.tmp-"), "{name}");
+        assert!(
+            name.starts_with(".part-abc-s1of1-0000000000.parquet.tmp-"),
+            "{name}"
+        );
         assert!(!name.ends_with(".parquet"));
     }
 }
