@@ -223,3 +223,30 @@ def test_campaign_directory_is_a_dataset_for_every_reader(tmp_path):
     same(pa.Table.from_pandas(pd.read_parquet(out), preserve_index=False), "pandas")
     r = duckdb.sql(f"SELECT * FROM '{out}/*.parquet'").arrow()
     same(r.read_all() if isinstance(r, pa.RecordBatchReader) else r, "duckdb")
+
+
+def test_inputs_and_outputs_are_told_apart_by_role(tmp_path):
+    spec = small_spec(tmp_path, 8, name="py-roles")
+    out = tmp_path / "roles"
+    am.run(spec, out, progress=False)
+    part = sorted(out.glob("part-*.parquet"))[0]
+    schema = pq.read_schema(part)
+    roles = {f.name: f.metadata[b"role"].decode() for f in schema}
+    dispersed = [d["column"] for d in json.loads(am.metadata(out)["airdrop.dispersed"])]
+    assert [n for n, r in roles.items() if r == "input"] == dispersed
+    assert {n for n, r in roles.items() if r == "id"} == {"run_id", "seed"}
+    # The outputs whose names start like inputs' are outputs.
+    for name in ("line_stretch_time_s", "line_sail_index", "line_sail", "status"):
+        assert roles[name] == "output", name
+    assert not schema.field("run_id").nullable
+    # The docs' DuckDB query for the inputs selects exactly them.
+    con = duckdb.connect()
+    con.sql(
+        f"""SET VARIABLE inputs = (
+          SELECT json_extract_string(decode(value), '$[*].column')
+          FROM parquet_kv_metadata('{out}/*.parquet') WHERE decode(key) = 'airdrop.dispersed' LIMIT 1)"""
+    )
+    rel = con.sql(
+        f"SELECT COLUMNS(lambda c: list_contains(getvariable('inputs'), c)) FROM '{out}/*.parquet'"
+    )
+    assert rel.columns == dispersed

@@ -167,8 +167,30 @@ pub struct Row {
 /// The columns of a part: run_id, seed, status, error, the dispersed inputs, then (runs only)
 /// every other summary field in `SUMMARY_FIELDS` order, one boolean `event_<name>` per event
 /// (evaluated on the row's summary), and `pitch_history_deg` when `pitch_history` (the
-/// campaign keeps it).
+/// campaign keeps it). Each carries the field metadata `role`: `id` (run_id, seed), `input`
+/// (the dispersed inputs) or `output` (everything the run produced, events included), so a
+/// reader tells inputs from outputs by metadata, never by a name pattern.
 pub fn columns(
+    dims: &[Dim],
+    events: &[Event],
+    rows: &[Row],
+    kind: Kind,
+    pitch_history: bool,
+) -> Vec<Column> {
+    let mut cols = untagged_columns(dims, events, rows, kind, pitch_history);
+    for c in &mut cols {
+        c.role = Some(if c.name == "run_id" || c.name == "seed" {
+            "id"
+        } else if dims.iter().any(|d| d.column == c.name) {
+            "input"
+        } else {
+            "output"
+        });
+    }
+    cols
+}
+
+fn untagged_columns(
     dims: &[Dim],
     events: &[Event],
     rows: &[Row],

@@ -44,12 +44,14 @@ impl ColumnData {
     }
 }
 
-/// A named column with its unit ("" dimensionless, "-" none).
+/// A named column with its unit ("" dimensionless, "-" none) and, in campaign parts, its role.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Column {
     pub name: String,
     pub unit: String,
     pub data: ColumnData,
+    /// Field metadata `role`: `id`, `input` or `output` (campaign parts); none elsewhere.
+    pub role: Option<&'static str>,
 }
 
 impl Column {
@@ -58,6 +60,7 @@ impl Column {
             name: name.into(),
             unit: unit.into(),
             data,
+            role: None,
         }
     }
 
@@ -75,6 +78,11 @@ impl Column {
         };
         let mut md = HashMap::new();
         md.insert("unit".to_string(), self.unit.clone());
+        if let Some(role) = self.role {
+            md.insert("role".to_string(), role.to_string());
+        }
+        // Every row has a run_id: readers may rely on it (a key, a join, Spark's schema).
+        let nullable = nullable && !(self.role == Some("id"));
         Field::new(&self.name, dt, nullable).with_metadata(md)
     }
 
