@@ -18,7 +18,7 @@ use crate::campaign::output::{self, read_metadata, Cell, Kind};
 use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, DirReader, StopState};
-use crate::output::table::{tmp_path, writer_properties};
+use crate::output::table::{tmp_path, writer_properties_compressed};
 use crate::run::RunStatus;
 
 /// Why a set of files cannot be read as one campaign.
@@ -443,8 +443,15 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
     let tmp = tmp_path(out);
     let result = (|| -> Result<(), CollectError> {
         let file = File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-        let mut w = ArrowWriter::try_new(file, schema.clone(), Some(writer_properties(&md)))
-            .map_err(|e| io_err(&tmp, e))?;
+        let mut w = ArrowWriter::try_new(
+            file,
+            schema.clone(),
+            Some(writer_properties_compressed(
+                &md,
+                parquet::basic::Compression::ZSTD(Default::default()),
+            )),
+        )
+        .map_err(|e| io_err(&tmp, e))?;
         w.write(&sorted).map_err(|e| io_err(&tmp, e))?;
         let file = w.into_inner().map_err(|e| io_err(&tmp, e))?;
         file.sync_all().map_err(|e| io_err(&tmp, e))?;

@@ -18,8 +18,8 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
 use crate::campaign::events::Event;
-use crate::campaign::spec::{CampaignSpec, Dim, SCHEMA_VERSION};
-use crate::output::table::{write_parquet, Column, ColumnData};
+use crate::campaign::spec::{CampaignSpec, Compression, Dim, SCHEMA_VERSION};
+use crate::output::table::{write_parquet_compressed, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
 /// The engine version written into every file.
@@ -369,7 +369,11 @@ pub fn write_part(
     let path = dir.join(name.file_name());
     let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
     let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
-    write_parquet(&path, &cols, &file_metadata(spec, kind, shard))?;
+    let codec = match spec.output.compression {
+        Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
+        Compression::None => parquet::basic::Compression::UNCOMPRESSED,
+    };
+    write_parquet_compressed(&path, &cols, &file_metadata(spec, kind, shard), codec)?;
     sync_dir(dir);
     Ok(path)
 }

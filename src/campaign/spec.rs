@@ -59,6 +59,8 @@ pub struct OutputOptions {
     /// Default output directory (relative to the working directory); `out/<name>` if absent.
     pub dir: Option<PathBuf>,
     pub rows_per_part: u64,
+    /// The parts' compression codec.
+    pub compression: Compression,
     /// Write each run's trace to `DIR/_traces/run-<run_id>.parquet` (`simulate --trace` format),
     /// every `trace_every_steps` steps and every event; `None`: no traces.
     pub trace_every_steps: Option<usize>,
@@ -78,6 +80,18 @@ impl Overrides {
     pub fn is_empty(&self) -> bool {
         self.runs.is_none() && self.set.is_empty()
     }
+}
+
+/// How parts are compressed (`[output] compression`). It does not change the rows, so it is not
+/// in the spec hash.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    /// Zstandard at its default level: small files that every Parquet reader opens.
+    #[default]
+    Zstd,
+    /// Uncompressed.
+    None,
 }
 
 /// A validated campaign.
@@ -146,6 +160,7 @@ struct RawCampaign {
 struct RawOutput {
     dir: Option<String>,
     rows_per_part: Option<u64>,
+    compression: Option<Compression>,
     keep_traces: Option<bool>,
     trace_every_steps: Option<u64>,
 }
@@ -348,6 +363,7 @@ impl CampaignSpec {
             output: OutputOptions {
                 dir,
                 rows_per_part,
+                compression: out.and_then(|o| o.compression).unwrap_or_default(),
                 trace_every_steps,
             },
             surrogate,

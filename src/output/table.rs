@@ -122,11 +122,18 @@ pub fn record_batch(columns: &[Column], schema: Arc<Schema>) -> std::io::Result<
     RecordBatch::try_new(schema, arrays).map_err(std::io::Error::other)
 }
 
-/// Writer properties: uncompressed (no codec crates to build; DuckDB and polars read it), with
-/// file-level key-value metadata.
+/// Writer properties: uncompressed, with file-level key-value metadata.
 pub fn writer_properties(metadata: &[(String, String)]) -> WriterProperties {
+    writer_properties_compressed(metadata, Compression::UNCOMPRESSED)
+}
+
+/// Writer properties with the given codec and file-level key-value metadata.
+pub fn writer_properties_compressed(
+    metadata: &[(String, String)],
+    compression: Compression,
+) -> WriterProperties {
     WriterProperties::builder()
-        .set_compression(Compression::UNCOMPRESSED)
+        .set_compression(compression)
         .set_key_value_metadata(Some(
             metadata
                 .iter()
@@ -136,19 +143,31 @@ pub fn writer_properties(metadata: &[(String, String)]) -> WriterProperties {
         .build()
 }
 
-/// Write `columns` as one Parquet file at `path`, atomically (temporary file, then rename).
+/// Write `columns` as one uncompressed Parquet file at `path`, atomically (temporary file, then
+/// rename).
 pub fn write_parquet(
     path: &Path,
     columns: &[Column],
     metadata: &[(String, String)],
+) -> std::io::Result<()> {
+    write_parquet_compressed(path, columns, metadata, Compression::UNCOMPRESSED)
+}
+
+/// [`write_parquet`] with a codec.
+pub fn write_parquet_compressed(
+    path: &Path,
+    columns: &[Column],
+    metadata: &[(String, String)],
+    compression: Compression,
 ) -> std::io::Result<()> {
     let schema = schema(columns, metadata);
     let batch = record_batch(columns, schema.clone())?;
     let tmp = tmp_path(path);
     let result = (|| {
         let file = File::create(&tmp)?;
-        let mut w = ArrowWriter::try_new(file, schema, Some(writer_properties(metadata)))
-            .map_err(std::io::Error::other)?;
+        let props = writer_properties_compressed(metadata, compression);
+        let mut w =
+            ArrowWriter::try_new(file, schema, Some(props)).map_err(std::io::Error::other)?;
         w.write(&batch).map_err(std::io::Error::other)?;
         let file = w.into_inner().map_err(std::io::Error::other)?;
         file.sync_all()?;

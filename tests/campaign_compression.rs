@@ -1,0 +1,93 @@
+//! Parts are Zstandard-compressed unless `[output] compression = "none"`; the rows do not
+//! depend on it (same table, same spec hash), and the files shrink.
+
+mod campaign_common;
+
+use std::fs::File;
+use std::process::Command;
+
+use campaign_common::*;
+use parquet::basic::Compression;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+
+const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
+
+fn codecs_and_bytes(dir: &std::path::Path) -> (Vec<Compression>, u64) {
+    let mut codecs = Vec::new();
+    let mut bytes = 0;
+    for name in parquet_files(dir) {
+        let p = dir.join(&name);
+        bytes += std::fs::metadata(&p).unwrap().len();
+        let r = SerializedFileReader::new(File::open(&p).unwrap()).unwrap();
+        for rg in r.metadata().row_groups() {
+            codecs.extend(rg.columns().iter().map(|c| c.compression()));
+        }
+    }
+    (codecs, bytes)
+}
+
+#[test]
+fn parts_are_zstd_by_default_and_the_rows_do_not_depend_on_it() {
+    let base = fresh_dir("compression");
+    let text = heavy_spec_text("compression", 120, "random", 120);
+    let mut hashes = Vec::new();
+    let mut sizes = Vec::new();
+    for (tag, extra) in [("default", ""), ("none", "compression = \"none\"\n")] {
+        let spec = base.join(format!("{tag}.toml"));
+        std::fs::write(
+            &spec,
+            text.replace("[output]\n", &format!("[output]\n{extra}")),
+        )
+        .unwrap();
+        let out = base.join(tag);
+        let ok = Command::new(BIN)
+            .args(["run", spec.to_str().unwrap(), "--quiet", "--out"])
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(ok.success());
+        let (codecs, bytes) = codecs_and_bytes(&out);
+        let want = if tag == "default" {
+            |c: &Compression| matches!(c, Compression::ZSTD(_))
+        } else {
+            |c: &Compression| *c == Compression::UNCOMPRESSED
+        };
+        assert!(
+            !codecs.is_empty() && codecs.iter().all(want),
+            "{tag}: {codecs:?}"
+        );
+        hashes.push(table_hash(&out));
+        sizes.push(bytes);
+    }
+    assert_eq!(hashes[0], hashes[1], "the codec changed the rows");
+    assert!(
+        sizes[0] < sizes[1],
+        "zstd {} B is not smaller than none {} B",
+        sizes[0],
+        sizes[1]
+    );
+}
+
+#[test]
+fn an_unknown_codec_is_refused_naming_the_key() {
+    let base = fresh_dir("compression-bad");
+    let spec = base.join("bad.toml");
+    std::fs::write(
+        &spec,
+        heavy_spec_text("compression-bad", 4, "random", 2)
+            .replace("[output]\n", "[output]\ncompression = \"lz4\"\n"),
+    )
+    .unwrap();
+    let o = Command::new(BIN)
+        .args(["run", spec.to_str().unwrap(), "--out"])
+        .arg(base.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("compression") && err.contains("lz4"), "{err}");
+    assert!(
+        !base.join("out").exists(),
+        "a refused run wrote its directory"
+    );
+}
