@@ -47,18 +47,6 @@ impl RunStatus {
         }
     }
 
-    /// The status written as `text`, if it is one.
-    pub fn parse(text: &str) -> Option<RunStatus> {
-        [
-            RunStatus::Ok,
-            RunStatus::NoExit,
-            RunStatus::Diverged,
-            RunStatus::Failed,
-        ]
-        .into_iter()
-        .find(|s| s.as_str() == text)
-    }
-
     /// A run the engine could not carry out (refused inputs, a non-finite state), as the
     /// progress bar's "failed" and `status`'s "failed runs" count it. `no_exit` is not one: it
     /// is an outcome of the physics (the payload stayed aboard), counted by status.

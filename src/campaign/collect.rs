@@ -278,7 +278,7 @@ pub fn completeness_exact(
                 _ => "(null)".to_string(),
             };
             // Engine failures only; an unknown status string is listed too, as it is no result.
-            if RunStatus::parse(&status).is_none_or(RunStatus::is_failure) {
+            if RunStatus::from_name(&status).is_none_or(RunStatus::is_failure) {
                 let error = error_col.and_then(|c| match &row[c] {
                     Cell::Str(s) => Some(s.clone()),
                     _ => None,

@@ -1049,7 +1049,7 @@ fn execute(
                             .summary
                             .status
                             .as_deref()
-                            .and_then(RunStatus::parse)
+                            .and_then(RunStatus::from_name)
                             .is_none_or(RunStatus::is_failure),
                         Kind::Inputs => row.summary.error.is_some(),
                     };
