@@ -25,7 +25,7 @@ from typing import Any, Dict, Mapping, Optional, Union
 from . import _native
 from ._native import InputError
 
-__all__ = ["InputError", "simulate", "run", "read", "metadata", "__version__"]
+__all__ = ["InputError", "simulate", "run", "status", "read", "metadata", "__version__"]
 
 __version__: str = _native.engine_version()
 
@@ -89,6 +89,8 @@ def run(
     spec: Optional[PathLike] = None,
     out: Optional[PathLike] = None,
     threads: Optional[int] = None,
+    runs: Optional[int] = None,
+    set: Optional[Mapping[str, Any]] = None,  # noqa: A002 - the command line's --set
     resume: bool = False,
     progress: bool = True,
     dry_run: bool = False,
@@ -104,6 +106,10 @@ def run(
         out: the output directory (default: the campaign's ``[output] dir``, else
             ``out/<campaign name>``).
         threads: worker threads (default: all cores).
+        runs: the number of runs, replacing ``campaign.runs`` (``--runs N``). A random or Sobol
+            campaign grows with ``resume=True, runs=M``: its first runs stay as they are.
+        set: base-scenario values for every run by dotted path (``--set PATH=VALUE``),
+            recorded in the file metadata.
         resume: continue a campaign in ``out``: run the run_ids no part holds yet.
         progress: draw the progress bar on stderr (when it is a terminal).
         dry_run: write only the sampled inputs; run nothing.
@@ -122,11 +128,27 @@ def run(
         None if spec is None else os.fspath(spec),
         None if out is None else os.fspath(out),
         threads,
+        runs,
+        _set_args(set),
         resume,
         progress,
         dry_run,
     )
     return json.loads(text)
+
+
+def status(out: PathLike) -> Dict[str, Any]:
+    """The state and end summary of a campaign directory, as ``airdrop status DIR --json``.
+
+    Returns:
+        A dict: ``complete``, ``rows``, ``runs``, ``missing_run_ids``, ``failed`` (runs the
+        engine could not carry out: status ``failed`` or ``diverged``), ``content_sha256``,
+        and ``summary``: counts by status, every event of the campaign's ``[events]`` with its
+        probability, Wilson and Clopper-Pearson 95 % intervals (and, for an event never seen,
+        the one-sided bound and the runs a zero-failure demonstration needs), exact
+        percentiles of every numeric output, and the adaptive-stopping state.
+    """
+    return json.loads(_native.status(os.fspath(out)))
 
 
 def read(out: PathLike, polars: bool = False, sort: bool = True):

@@ -35,6 +35,8 @@ def run(
     spec: Optional[PathLike] = ...,
     out: Optional[PathLike] = ...,
     threads: Optional[int] = ...,
+    runs: Optional[int] = ...,
+    set: Optional[Mapping[str, Any]] = ...,
     resume: bool = ...,
     progress: bool = ...,
     dry_run: bool = ...,
@@ -44,3 +46,4 @@ def read(out: PathLike, polars: Literal[False] = ..., sort: bool = ...) -> pyarr
 @overload
 def read(out: PathLike, polars: Literal[True], sort: bool = ...) -> Any: ...
 def metadata(out: PathLike) -> Dict[str, str]: ...
+def status(out: PathLike) -> Dict[str, Any]: ...

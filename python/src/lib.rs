@@ -17,7 +17,9 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
 use pyo3::prelude::*;
 
 use airdrop_mc::campaign::output::{list_dir, Kind};
+use airdrop_mc::campaign::spec::Overrides;
 use airdrop_mc::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
+use airdrop_mc::cli::CliError;
 use airdrop_mc::error::InputError as EngineInputError;
 use airdrop_mc::model::Model;
 use airdrop_mc::run::{run as run_one, RunTrace, Workspace};
@@ -90,19 +92,23 @@ fn simulate(
 /// flight are written, then KeyboardInterrupt is raised (the directory stays resumable).
 /// Returns the report as JSON text.
 #[pyfunction]
-#[pyo3(signature = (spec=None, out=None, threads=None, resume=false, progress=true, dry_run=false))]
+#[pyo3(signature = (spec=None, out=None, threads=None, runs=None, sets=Vec::new(), resume=false, progress=true, dry_run=false))]
+#[allow(clippy::too_many_arguments)] // the keyword arguments of `airdrop_mc.run`
 fn run(
     py: Python<'_>,
     spec: Option<PathBuf>,
     out: Option<PathBuf>,
     threads: Option<usize>,
+    runs: Option<u64>,
+    sets: Vec<String>,
     resume: bool,
     progress: bool,
     dry_run: bool,
 ) -> PyResult<String> {
+    let ov = Overrides { runs, set: sets };
     let spec = match &spec {
-        Some(p) => CampaignSpec::from_file(p),
-        None => CampaignSpec::builtin(),
+        Some(p) => CampaignSpec::from_file_with(p, &ov),
+        None => CampaignSpec::builtin_with(&ov),
     }
     .map_err(|e| input_error(py, &e))?;
     if threads == Some(0) {
@@ -225,6 +231,19 @@ fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
     reader.into_pyarrow(py)
 }
 
+/// `airdrop status DIR --json` as JSON text: completeness, failed runs, content hash, and under
+/// `summary` the end summary (counts by status, events with both intervals, exact percentiles).
+#[pyfunction]
+fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
+    let j = py
+        .allow_threads(|| airdrop_mc::cli::status::status_json(&dir))
+        .map_err(|e| match e {
+            CliError::Input(e) => input_error(py, &e),
+            CliError::Io(s) => PyOSError::new_err(s),
+        })?;
+    Ok(j.to_string())
+}
+
 /// The engine's version.
 #[pyfunction]
 fn engine_version() -> &'static str {
@@ -237,6 +256,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(status, m)?)?;
     m.add_function(wrap_pyfunction!(engine_version, m)?)?;
     Ok(())
 }

@@ -250,3 +250,31 @@ def test_inputs_and_outputs_are_told_apart_by_role(tmp_path):
         f"SELECT COLUMNS(lambda c: list_contains(getvariable('inputs'), c)) FROM '{out}/*.parquet'"
     )
     assert rel.columns == dispersed
+
+
+def test_status_equals_the_cli_json_with_events(tmp_path):
+    spec = CAMPAIGNS / "missile-line-sail-dispersion.toml"
+    out = tmp_path / "ms"
+    am.run(spec, out, runs=32, progress=False)
+    got = am.status(out)
+    want = json.loads(cli("status", str(out), "--json").stdout)
+    assert got == want
+    events = got["summary"]["events"]
+    assert any("line_break" in json.dumps(e) for e in (events if isinstance(events, list) else [events]))
+
+
+def test_runs_and_set_grow_a_campaign_like_the_cli(tmp_path):
+    spec = small_spec(tmp_path, 400, name="py-grow")
+    out = tmp_path / "grow"
+    sets = {"wind.random_knot_spacing_s": 0.25}
+    am.run(spec, out, runs=16, set=sets, progress=False)
+    first = am.read(out)
+    assert first.num_rows == 16
+    rep = am.run(spec, out, runs=32, set=sets, resume=True, progress=False)
+    assert rep["already_done"] == 16 and rep["manifest"]["complete"]
+    grown = am.read(out)
+    assert grown.slice(0, 16).equals(first)
+    cli("run", str(spec), "--out", str(tmp_path / "cli"), "--runs", "32",
+        "--set", "wind.random_knot_spacing_s=0.25", "--quiet")
+    assert grown.equals(am.read(tmp_path / "cli"))
+    assert "0.25" in am.metadata(out)["airdrop.overrides"]

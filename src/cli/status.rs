@@ -58,15 +58,30 @@ fn list_missing(c: &Completeness) -> String {
     s.join(", ")
 }
 
+/// What `status --json` prints (the Python package's `status` returns it too).
+pub fn status_json(dir: &std::path::Path) -> Result<serde_json::Value, CliError> {
+    let parts = find_parts(dir).map_err(collect_error)?;
+    let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
+    completeness_json(&c, &stats, &exact)
+}
+
+fn completeness_json(
+    c: &Completeness,
+    stats: &crate::campaign::stats::CampaignStats,
+    exact: &crate::campaign::stats::ExactValues,
+) -> Result<serde_json::Value, CliError> {
+    let mut j = serde_json::to_value(c).map_err(|e| CliError::Io(e.to_string()))?;
+    j["summary"] = stats.to_json(exact);
+    j["summary"]["stop"] =
+        serde_json::to_value(&c.stop).map_err(|e| CliError::Io(e.to_string()))?;
+    Ok(j)
+}
+
 pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     let parts = find_parts(&a.dir).map_err(collect_error)?;
     let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
     if a.json {
-        let mut j = serde_json::to_value(&c).map_err(|e| CliError::Io(e.to_string()))?;
-        j["summary"] = stats.to_json(&exact);
-        j["summary"]["stop"] =
-            serde_json::to_value(&c.stop).map_err(|e| CliError::Io(e.to_string()))?;
-        println!("{j}");
+        println!("{}", completeness_json(&c, &stats, &exact)?);
     } else {
         let title = format!(
             "campaign {} (spec {}) in {}: {} part file(s), {} row(s) for {} runs\n\
