@@ -48,8 +48,9 @@ impl RunStatus {
     }
 
     /// A run the engine could not carry out (refused inputs, a non-finite state), as the
-    /// progress bar's "failed" and `status`'s "failed runs" count it. `no_exit` is not one: it
-    /// is an outcome of the physics (the payload stayed aboard), counted by status.
+    /// progress bar's "failed" and `status`'s "failed runs" count it. `no_exit` and
+    /// `no_stretch` are not: they are outcomes within the time limits (the payload stayed
+    /// aboard, the line never stretched), counted by status.
     pub fn is_failure(self) -> bool {
         matches!(self, RunStatus::Failed | RunStatus::Diverged)
     }

@@ -73,7 +73,7 @@ fn status_failed_runs_are_engine_failures_not_no_exit() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
         text.contains(
-            "failed runs (status failed or diverged; no_exit is an outcome, counted below): 0"
+            "failed runs (status failed or diverged; no_exit and no_stretch are outcomes, counted below): 0"
         ),
         "{text}"
     );

@@ -86,7 +86,7 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
         let title = format!(
             "campaign {} (spec {}) in {}: {} part file(s), {} row(s) for {} runs\n\
              complete: {}\nmissing run_ids: {}\nduplicate run_ids: {}\nunexpected run_ids: {}\n\
-             failed runs (status failed or diverged; no_exit is an outcome, counted below): {}{}\n\
+             failed runs (status failed or diverged; no_exit and no_stretch are outcomes, counted below): {}{}\n\
              content sha256: {}",
             c.campaign_name,
             &c.spec_hash[..8.min(c.spec_hash.len())],

@@ -82,7 +82,7 @@ impl Column {
             md.insert("role".to_string(), role.to_string());
         }
         // Every row has a run_id: readers may rely on it (a key, a join, Spark's schema).
-        let nullable = nullable && !(self.role == Some("id"));
+        let nullable = nullable && self.role != Some("id");
         Field::new(&self.name, dt, nullable).with_metadata(md)
     }
 
