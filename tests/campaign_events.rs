@@ -169,7 +169,7 @@ fn event_columns_match_the_expressions_on_each_row() {
                     p.file_name()
                         .unwrap()
                         .to_string_lossy()
-                        .starts_with("manifest-")
+                        .starts_with("_manifest-")
                 })
                 .unwrap(),
         )

@@ -670,3 +670,25 @@ fn surrogate_train_on_one_class_is_refused() {
     assert_exit(&o, 2, "one traction-ratio class");
     assert!(!d.join("m.json").exists());
 }
+
+/// A directory whose only trace of another shard count is that count's manifest (its parts not
+/// written yet) is refused too: the manifest's name is read under its hidden prefix.
+#[test]
+fn shard_lock_another_count_seen_from_its_manifest_alone() {
+    let base = fresh_dir("shard-count-manifest");
+    let spec = missile_spec(&base, "shard-count-manifest", 4, "");
+    let out = base.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("_manifest-part-0123abcd-s1of2.json"), "{}").unwrap();
+    let o = airdrop(
+        &[
+            "run",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &base,
+    );
+    assert_exit(&o, 2, "shard");
+    assert_eq!(listing(&out), vec!["_manifest-part-0123abcd-s1of2.json"]);
+}

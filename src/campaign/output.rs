@@ -597,9 +597,13 @@ pub struct ManifestPart {
     pub rows: u64,
 }
 
+/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.json`: the leading `_` hides them
+/// from dataset readers.
+pub const MANIFEST_PREFIX: &str = "_manifest-";
+
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
     dir.join(format!(
-        "_manifest-{}-{}-{}.json",
+        "{MANIFEST_PREFIX}{}-{}-{}.json",
         kind.prefix(),
         spec.hash8(),
         shard.tag()
