@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CI throughput check (issue #5): run the quick bench and fail only on a gross regression,
+# CI throughput check: run the quick bench and fail only on a gross regression,
 # i.e. a figure over 2x slower than benches/baseline.json, both measured in units of the fixed
 # reference computation timed in the same run (the machine is shared and noisy).
 # Usage: scripts/bench-check.sh   (from anywhere; builds the release binary if needed)

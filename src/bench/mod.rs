@@ -1,4 +1,4 @@
-//! Throughput measurements behind `airdrop bench` (issue #5) and the CI regression check.
+//! Throughput measurements behind `airdrop bench` and the CI regression check.
 //!
 //! Single-thread costs are measured on the thread's CPU clock (CLOCK_THREAD_CPUTIME_ID where
 //! available), not wall time: on the shared machine a 10 ms run is preempted by other jobs, and
@@ -39,7 +39,7 @@ impl Effort {
             full
         }
     }
-    /// The campaign size of the parallel measurement: 2,000 runs as issue #5 asks (quick: 48,
+    /// The campaign size of the parallel measurement: 2,000 runs (quick: 48,
     /// a quarter of a second: host noise, kept only so that the CI form exercises the path).
     pub fn parallel_campaign_runs(self) -> u64 {
         if self.quick {
@@ -385,9 +385,8 @@ impl ParallelReport {
     fn least_of(&self, f: impl Fn(&Quartet) -> [f64; 2]) -> f64 {
         self.quartets.iter().flat_map(f).fold(f64::NAN, f64::min)
     }
-    /// The median over quartets of each quartet's speedup. (Before session 5 the bench took
-    /// the fastest campaign of each kind instead: a median over quartets narrows as quartets
-    /// are added, a ratio of two minima does not; docs/performance.md.)
+    /// The median over quartets of each quartet's speedup: a median narrows as quartets are
+    /// added, where a ratio of two minima does not (docs/performance.md).
     pub fn speedup(&self) -> f64 {
         self.median_of(Quartet::speedup)
     }

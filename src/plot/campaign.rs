@@ -14,7 +14,7 @@ use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
 use crate::summary::SUMMARY_FIELDS;
 
-/// The outputs whose histograms and CDFs are drawn (issue #7).
+/// The outputs whose histograms and CDFs are drawn.
 pub const KEY_OUTPUTS: [&str; 5] = [
     "departure_time_s",
     "max_pitch_deg",

@@ -1,4 +1,4 @@
-//! Status recognition and a neural surrogate trained on campaign results (issue #6).
+//! Status recognition and a neural surrogate trained on campaign results.
 //!
 //! - [`data`]: reads a campaign directory (Parquet parts, `pitch_history_deg` column) and splits
 //!   it 70/20/10 with a seed.
