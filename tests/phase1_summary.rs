@@ -1,4 +1,4 @@
-//! The phase-1 summary fields against their MODEL.md definitions, recomputed independently from
+//! The phase-1 summary fields against their docs/model.md definitions, recomputed independently from
 //! the trace (every step and every event kept): exit speed at CLEAR, departure = the end of the
 //! last contact, the 0.2 s after CLEAR, the hand-over state, and the extrema, located inside the
 //! step and checked against a 40x finer step (danger clearance by a separate formula for the

@@ -114,7 +114,7 @@ fn dispersed_phase1(spec: &CampaignSpec, id: u64, dt: f64) -> ExtractionOutcome 
 }
 
 /// Step study: the summary at the shipped step agrees with a run at half the step to 1 %
-/// (MODEL.md's rule), for the reference K and across the sweep's table.
+/// (the model's (docs/model.md) rule), for the reference K and across the sweep's table.
 #[test]
 fn shipped_step_is_within_one_percent_of_half_the_step() {
     let (m0, _) = build(&[]);

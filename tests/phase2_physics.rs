@@ -126,7 +126,7 @@ fn energy_momentum(m: &LineModel, ws: &LineWorkspace, g: f64) -> (f64, [f64; 2])
 
 /// A step in velocity at one end launches a strain front that travels at c = sqrt(EA / mu).
 /// Measured between two interior nodes (160 segments apart) by the time each reaches half the
-/// imposed speed; start-up and end reflections are excluded. 2%: the bound; the
+/// imposed speed; start-up and end reflections are excluded. 2%: the stated bound; the
 /// discrete chain's dispersion moves the mid-crossing by O(dx) over 160 dx, and the crossing
 /// is interpolated within a step of 2% of a segment's transit time.
 #[test]
@@ -322,7 +322,7 @@ fn catenary_a(l: f64, s: f64) -> f64 {
 
 /// A line hanging between two pinned ends settles, with its damping and the air's drag, to the
 /// catenary. Start: a parabola of the same length (its sag differs from the catenary's by a few
-/// percent, so the test can fail). 1%: the bound; the elastic stretch (strain <= 1e-4)
+/// percent, so the test can fail). 1%: the stated bound; the elastic stretch (strain <= 1e-4)
 /// and the 40-segment discretisation (O(1/N^2)) each move the sag by < 0.1%.
 #[test]
 fn hanging_line_settles_to_the_catenary() {
@@ -510,6 +510,6 @@ fn payout_tension_is_the_momentum_flux() {
         residual.abs() < tol,
         "mean tension {t_mean}, momentum flux + f {e_mean}"
     );
-    // The pull-out resistance is a small part: the flux dominates, as MODEL.md says.
+    // The pull-out resistance is a small part: the flux dominates, as docs/model.md says.
     assert!(f < 0.1 * e_mean);
 }

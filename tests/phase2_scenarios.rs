@@ -175,7 +175,7 @@ fn missile_step_halving_changes_every_field_below_one_percent() {
     assert_eq!(a.line_sail, b.line_sail);
 }
 
-/// Heavy cargo: a single run's snatch peak is sensitive to tiny perturbations (MODEL.md
+/// Heavy cargo: a single run's snatch peak is sensitive to tiny perturbations (docs/model.md
 /// Numerics), so the step rule applies to ensemble medians over runs whose start velocity
 /// differs by k * 1e-12 m/s: halving the shipped step moves the median peak tension by less
 /// than 2% and the median stretch time by less than 0.5%.
@@ -418,7 +418,7 @@ fn trace_rows_follow_the_chain() {
     assert!(max_payload <= o.peak_payload_overload_g * (1.0 + 1e-12));
 }
 
-/// The derived parameters of the missile scenario against reference-scenarios.md.
+/// The derived parameters of the missile scenario against the reference scenarios (docs/model.md).
 #[test]
 fn missile_parameters_match_the_reference() {
     let s = Scenario::missile_line_sail();

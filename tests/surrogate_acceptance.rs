@@ -1,4 +1,4 @@
-//! Issue #6 acceptance: on a traction sweep of at least 120 ok runs, the recogniser's test
+//! The surrogate's acceptance: on a traction sweep of at least 120 ok runs, the recogniser's test
 //! accuracy beats the majority-class baseline by more than two binomial standard errors, and
 //! the surrogate's median test Fréchet distance is below 10 % of the median peak |pitch|
 //! (criteria derived in src/surrogate/acceptance.rs and docs/surrogate.md).

@@ -69,7 +69,7 @@ fn train_eval_predict_round_trip() {
         "{out}"
     );
 
-    // JSON: one object with the keys, each a number in its range.
+    // JSON: one object with the documented keys, each a number in its range.
     let (out, _) = ok(&["surrogate", "eval", m, c, "--json"]);
     let j: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
     for k in [

@@ -583,7 +583,7 @@ fn is_integer_field(s: &Scenario, path: &str) -> bool {
     matches!(node, toml::Value::Integer(_))
 }
 
-/// The unit of a scenario key from its suffix (MODEL.md keys carry their unit).
+/// The unit of a scenario key from its suffix (docs/model.md keys carry their unit).
 pub fn unit_of(path: &str) -> &'static str {
     let key = path
         .rsplit('.')

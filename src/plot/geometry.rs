@@ -37,7 +37,7 @@ impl PayloadBox {
     }
 }
 
-/// Clearance of point `p` to the ceiling polyline (MODEL.md): the Euclidean distance to its
+/// Clearance of point `p` to the ceiling polyline (docs/model.md): the Euclidean distance to its
 /// nearest point, negative while the point is above the ceiling within the ceiling's x-range.
 /// Returns `None` for an empty polyline.
 pub fn ceiling_clearance_m(xs: &[f64], ys: &[f64], p: [f64; 2]) -> Option<f64> {
@@ -95,7 +95,7 @@ pub struct Bow {
     pub distance_m: f64,
     /// The foot of the perpendicular on the chord line.
     pub foot_m: [f64; 2],
-    /// distance / chord length (MODEL.md's bow ratio).
+    /// distance / chord length (the model's (docs/model.md) bow ratio).
     pub ratio: f64,
 }
 

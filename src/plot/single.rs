@@ -623,7 +623,7 @@ impl_chart!(PhasePlaneChart);
 // ---------------------------------------------------------------------------------------------
 
 /// The bow of one frame, when its chord is long enough for the line-sail rule (at least 10 % of
-/// the full line-plus-canopy length, MODEL.md).
+/// the full line-plus-canopy length, docs/model.md).
 pub fn frame_bow(frame: &P2Frame, full_line_m: Option<f64>) -> Option<Bow> {
     let bag = frame.bag_index()?;
     let pts: Vec<[f64; 2]> = frame.nodes.iter().map(|n| [n.x_m, n.y_m]).collect();

@@ -1,4 +1,4 @@
-//! The acceptance check, as a function of a campaign directory so it runs on the
+//! The surrogate's acceptance check, as a function of a campaign directory so it runs on the
 //! synthetic stand-in now and on a real traction sweep later:
 //! `check_traction_sweep(DIR, None)` trains, evaluates and judges.
 //!

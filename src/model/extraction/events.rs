@@ -805,7 +805,7 @@ fn correction(rows: &[Vector3<f64>], res: &[f64], minv: &Vector3<f64>) -> Option
     dx.iter().all(|v| v.is_finite()).then_some(dx)
 }
 
-/// Status name of an active set (MODEL.md table). `clear`: no contact and both bottom corners
+/// Status name of an active set (docs/model.md table). `clear`: no contact and both bottom corners
 /// aft of the sill.
 pub fn status_name(
     set: &ActiveSet,

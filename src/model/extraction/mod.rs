@@ -1,4 +1,4 @@
-//! Phase 1: extraction of the payload from the cargo bay (MODEL.md, phase 1).
+//! Phase 1: extraction of the payload from the cargo bay (docs/model.md, phase 1).
 //!
 //! A rigid rectangle on a polyline floor with unilateral rigid contact, Coulomb friction,
 //! plastic impacts and a pull towards the extraction chute. The status (active contact set)

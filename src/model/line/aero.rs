@@ -1,4 +1,4 @@
-//! Aerodynamic coefficients of phase 2 (MODEL.md, "Aerodynamic forces", corrected seed eqs.
+//! Aerodynamic coefficients of phase 2 (docs/model.md, "Aerodynamic forces", corrected seed eqs.
 //! 26-38): Webster's normal and tangential line coefficients by Reynolds number, the bundle's
 //! equivalent diameter with mutual shading, the canopy's solid-section diameter and Jorgensen's
 //! slender-body normal-force coefficient.

@@ -813,7 +813,7 @@ fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
 
 #[cfg(test)]
 mod tests {
-    //! The fused, vectorised node pass against a node-by-node transcription of MODEL.md's line
+    //! The fused, vectorised node pass against a node-by-node transcription of the model's (docs/model.md) line
     //! forces (a second formulation: per-segment force vectors added to both end nodes, drag per
     //! half-segment with each half's own material and coefficients, no fast paths).
     use super::*;

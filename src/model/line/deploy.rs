@@ -24,7 +24,7 @@ fn rotate(a: f64, v: [f64; 2]) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
-/// The initial state of MODEL.md phase 2, "Initial state".
+/// The initial state of docs/model.md phase 2, "Initial state".
 pub fn initial_state(
     m: &LineModel,
     env: &EnvModel,
@@ -114,7 +114,7 @@ pub fn initial_state(
 }
 
 impl LineWorkspace {
-    /// Let nodes leave the bag (once per full step, MODEL.md "Deployment from the bag"): while
+    /// Let nodes leave the bag (once per full step, docs/model.md "Deployment from the bag"): while
     /// the last deployed node and the bag are at least the next segment's rest length apart,
     /// the next node is placed at that rest length along the chord with the bag's velocity and
     /// its mass leaves the bag. The last canopy node out is line stretch, its time interpolated
@@ -162,7 +162,7 @@ impl LineWorkspace {
         }
     }
 
-    /// Bow ratio of the deployed line (MODEL.md "Line sail"), while the payload-bag chord is at
+    /// Bow ratio of the deployed line (docs/model.md "Line sail"), while the payload-bag chord is at
     /// least 10% of the full length; also flags a node passing the bag along the chord by more
     /// than its segment's rest length.
     pub(super) fn measure_bow(&mut self) {

@@ -1,4 +1,4 @@
-//! Phase 2: lines-first straightening of the parachute line as a spring network (MODEL.md,
+//! Phase 2: lines-first straightening of the parachute line as a spring network (docs/model.md,
 //! phase 2). See `docs/model.md`, section "Phase 2", for the equations as implemented.
 //!
 //! - [`params`]: [`LineModel::build`] (validation, derived quantities, stability limit);

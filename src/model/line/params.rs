@@ -1,6 +1,6 @@
 //! Phase-2 parameters: [`LineModel::build`] validates the scenario once, derives every SI
 //! quantity the chain needs (segment rest lengths, EA, damping B, lumped node masses, drag
-//! factors) and computes the explicit RK4 stability limit (Gershgorin, MODEL.md Numerics).
+//! factors) and computes the explicit RK4 stability limit (Gershgorin, docs/model.md Numerics).
 
 use crate::error::{check, InputError};
 use crate::model::extraction::ExtractionModel;
@@ -9,7 +9,7 @@ use crate::scenario::{DeploymentMode, LineDragModel, PayloadAeroModel, Scenario}
 
 use super::aero;
 
-/// RK4 stability bound on w_max dt (MODEL.md Numerics): 2 sqrt 2 on the imaginary axis for an
+/// RK4 stability bound on w_max dt (docs/model.md Numerics): 2 sqrt 2 on the imaginary axis for an
 /// undamped chain, 2.6 as the safe bound once strain-rate damping (zeta <= 0.5) is present.
 pub const RK4_LIMIT_UNDAMPED: f64 = 2.8;
 pub const RK4_LIMIT_DAMPED: f64 = 2.6;
@@ -351,7 +351,7 @@ impl LineModel {
             seg_l0[k] = l0;
             seg_ea[k] = m.ea_n;
             seg_mass[k] = mb;
-            // B = 2 zeta m_b sqrt(EA / mu_l) (MODEL.md, internal forces).
+            // B = 2 zeta m_b sqrt(EA / mu_l) (docs/model.md, internal forces).
             seg_b[k] = 2.0 * m.damping_ratio * mb * (m.ea_n / m.mu_kgpm).sqrt();
             seg_mat[k] = mat;
         }
@@ -541,7 +541,7 @@ impl LineModel {
         }
     }
 
-    /// Gershgorin bound over the full chain with the emptiest bag (MODEL.md Numerics):
+    /// Gershgorin bound over the full chain with the emptiest bag (docs/model.md Numerics):
     /// w_max^2 <= max_i 2 (sum of k = EA / l0 at node i) / m_i, the bag sitting on the apex.
     pub fn stability_limit(&self, bridle_length_m: f64) -> StabilityLimit {
         let n = self.segments();
