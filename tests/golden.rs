@@ -165,26 +165,7 @@ fn column_hashes(dir: &Path) -> ColumnHashes {
 
 fn run_campaign(c: &CampaignCase) -> ColumnHashes {
     let dir = fresh_dir(&format!("golden-{}", c.file));
-    let spec = dir.join("spec.toml");
-    std::fs::write(&spec, campaign_text(c)).unwrap();
-    let out = dir.join("out");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            spec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{}: {}",
-        c.file,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    column_hashes(&out)
+    column_hashes(&run_spec_text(&dir, &campaign_text(c)))
 }
 
 fn fixture_path() -> std::path::PathBuf {

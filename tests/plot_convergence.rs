@@ -4,11 +4,7 @@
 
 mod campaign_common;
 
-use std::process::Command;
-
 use campaign_common::*;
-
-const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
 
 #[test]
 fn convergence_charts_for_every_event_and_the_main_quantiles() {
@@ -17,31 +13,14 @@ fn convergence_charts_for_every_event_and_the_main_quantiles() {
         "{}\n[events]\nstuck = \"status == 'no_exit'\"\nslow = \"departure_time_s > 2.5\"\n",
         heavy_spec_text("plot-convergence", 40, "random", 40)
     );
-    let spec = base.join("spec.toml");
-    std::fs::write(&spec, text).unwrap();
-    let out = base.join("out");
-    let o = Command::new(BIN)
-        .args([
-            "run",
-            spec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = run_spec_text(&base, &text);
     let charts = base.join("charts");
-    let o = Command::new(BIN)
-        .args([
-            "plot",
-            out.to_str().unwrap(),
-            "--out",
-            charts.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = airdrop_ok(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--out",
+        charts.to_str().unwrap(),
+    ]);
     // 40 runs cannot bound a 0.99-quantile at 95 % (0.99^40 = 67 % > 2.5 %): said, not drawn.
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(

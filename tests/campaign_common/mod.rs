@@ -116,3 +116,34 @@ pub fn parquet_files(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// `airdrop ARGS...` (the binary under test); panics with its stderr unless it succeeds.
+pub fn airdrop_ok(args: &[&str]) -> std::process::Output {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_airdrop"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "airdrop {args:?}: exit {:?}: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// Write `text` as `dir/spec.toml` and run it into `dir/out` quietly; returns the output
+/// directory.
+pub fn run_spec_text(dir: &Path, text: &str) -> PathBuf {
+    let spec = dir.join("spec.toml");
+    std::fs::write(&spec, text).unwrap();
+    let out = dir.join("out");
+    airdrop_ok(&[
+        "run",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    out
+}
