@@ -9,6 +9,7 @@
 // Numerical kernels index several arrays in step; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analytic;
 pub mod bench;
 pub mod campaign;
 pub mod cli;

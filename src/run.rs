@@ -123,6 +123,9 @@ fn run_phases(
     ex_trace: Option<&mut Trace<ExtractionTraceRow>>,
     line_trace: Option<&mut Trace<LineTraceRow>>,
 ) -> (Summary, Option<Phase1End>) {
+    if let Some(a) = &model.analytic {
+        return (a.summary(), None);
+    }
     let mut summary = Summary::default();
     // Both phases read the random wind: knots up to the end of the longest possible run.
     let horizon_s =

@@ -106,6 +106,7 @@ summary_fields! {
     peak_payload_overload_g: F64, "g", "Peak magnitude of the payload node's specific force (a - g) / g over phase 2.";
     line_sail_index: F64, "", "Largest bow ratio of the deployed line (perpendicular distance from the payload-bag chord over the chord) up to line stretch.";
     line_sail: Bool, "-", "The run has line sail: line_sail_index above the threshold, or a node passed the bag by more than a segment.";
+    analytic_y: F64, "", "Value of the analytic test function of an [analytic] scenario (null for a drop).";
 }
 
 impl Summary {

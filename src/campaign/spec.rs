@@ -497,7 +497,7 @@ fn resolve_base(
             raw.campaign.scenario.as_deref().unwrap_or("(absent)"),
             "give exactly one of campaign.scenario (a scenario file) and an inline [scenario] table",
         )),
-        (None, Some(v)) => v.clone().try_into::<Scenario>().map_err(|e| {
+        (None, Some(v)) => Scenario::from_toml_value(v.clone()).map_err(|e| {
             InputError::new(
                 format!("{origin}: [scenario]"),
                 "",

@@ -145,6 +145,8 @@ pub struct Model {
     pub extraction: Option<extraction::ExtractionModel>,
     /// Phase 2.
     pub line: line::LineModel,
+    /// An analytic test function run instead of both phases (`[analytic]` scenarios).
+    pub analytic: Option<crate::analytic::AnalyticModel>,
 }
 
 impl Model {
@@ -173,10 +175,15 @@ impl Model {
             }
         };
         let line = line::LineModel::build(s, &env, extraction.as_ref())?;
+        let analytic = match &s.analytic {
+            Some(a) => Some(crate::analytic::AnalyticModel::build(a)?),
+            None => None,
+        };
         Ok(Model {
             env,
             extraction,
             line,
+            analytic,
         })
     }
 }

@@ -46,6 +46,57 @@ pub struct Scenario {
     pub pilot: Pilot,
     pub deployment: Deployment,
     pub solver: Solver,
+    /// An analytic test function evaluated instead of the drop (see `crate::analytic`). A
+    /// scenario with `[analytic]` may omit the physics sections: they are then the built-in heavy
+    /// cargo's, built and validated but never run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analytic: Option<Analytic>,
+}
+
+/// The analytic test functions (closed-form answers for the statistical methods' tests).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum AnalyticFunction {
+    /// Ishigami and Homma: 3 inputs, U(-pi, pi); parameters `a` (default 7) and `b` (0.1).
+    Ishigami,
+    /// Sobol's G-function: one input per `coefficients` entry (its a_i), U(0, 1).
+    GFunction,
+    /// y = sum of `coefficients[i] * x[i]`.
+    Linear,
+    /// Limit state y = `beta` - (x_0 + ... + x_{d-1}) / sqrt(d), for x ~ N(0, I).
+    LimitLinear,
+    /// The two-input four-branch series system, branch offset `k` (default 7).
+    FourBranch,
+}
+
+impl AnalyticFunction {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AnalyticFunction::Ishigami => "ishigami",
+            AnalyticFunction::GFunction => "g_function",
+            AnalyticFunction::Linear => "linear",
+            AnalyticFunction::LimitLinear => "limit_linear",
+            AnalyticFunction::FourBranch => "four_branch",
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Analytic {
+    pub function: AnalyticFunction,
+    /// The inputs (dotted paths `analytic.x.0`, `analytic.x.1`, ...).
+    pub x: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coefficients: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -319,7 +370,41 @@ pub struct Solver {
 impl Scenario {
     /// Parse a scenario from TOML text. `origin` names the source in messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, InputError> {
-        toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
+        match Scenario::with_placeholder_physics(table) {
+            Some(filled) => toml::Value::Table(filled)
+                .try_into()
+                .map_err(|e: toml::de::Error| InputError::parse(origin, text, &e)),
+            None => toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e)),
+        }
+    }
+
+    /// Read a scenario from a TOML value (a campaign's inline `[scenario]`), with the same rule
+    /// for analytic scenarios as [`Scenario::from_toml_str`].
+    pub fn from_toml_value(v: toml::Value) -> Result<Scenario, toml::de::Error> {
+        match v {
+            toml::Value::Table(t) => match Scenario::with_placeholder_physics(t.clone()) {
+                Some(filled) => toml::Value::Table(filled).try_into(),
+                None => toml::Value::Table(t).try_into(),
+            },
+            other => other.try_into(),
+        }
+    }
+
+    /// For a table with `[analytic]`: the sections it omits, taken from the built-in heavy
+    /// cargo (never run, only there because a `Scenario` always has its physics). `None` for a
+    /// physics scenario, which must give every section itself.
+    fn with_placeholder_physics(mut table: toml::Table) -> Option<toml::Table> {
+        if !table.contains_key("analytic") {
+            return None;
+        }
+        let base: toml::Table =
+            toml::from_str(HEAVY_CARGO_TOML).expect("the built-in scenario parses");
+        for (k, v) in base {
+            table.entry(k).or_insert(v);
+        }
+        Some(table)
     }
 
     /// The built-in heavy-cargo scenario.
