@@ -1,3 +1,6 @@
-//! Time integration: classic fixed-step RK4 that owns its workspace (phase 1 adds event location
-//! on top of it, in `crate::model::extraction`).
+//! Time integration: the one classic fixed-step RK4 both phases step with. It owns its stage
+//! buffers; the equations stay with each phase (`model::extraction::dynamics`,
+//! `model::line::chain`), which implement [`rk4::OdeSystem`].
 pub mod rk4;
+
+pub use rk4::{OdeSystem, Rk4, Stages};

@@ -9,6 +9,7 @@ use super::geometry::{body_axes, cross, rotate_with, LEADING, TRAILING, V2};
 use super::kane::{self, flat_segment, ActiveSet, Friction, Shape, Solution, MAX_ACTIVE};
 use super::ExtractionModel;
 use crate::model::wind::WindField;
+use crate::solver::{OdeSystem, Rk4};
 
 /// A state y = (x, y, theta, x', y', theta').
 pub type State = [f64; 6];
@@ -77,6 +78,19 @@ pub struct Dyn<'a> {
     /// The gust's x-component at the drop altitude, where phase 1 evaluates the wind: a
     /// constant of the run, computed once.
     gust_x_mps: f64,
+}
+
+/// Phase 1's equations of motion under one active set, as the integrator sees them.
+pub struct Rhs<'d, 'a> {
+    pub d: &'d Dyn<'a>,
+    pub set: &'d ActiveSet,
+}
+
+impl OdeSystem<State> for Rhs<'_, '_> {
+    #[inline(always)]
+    fn derivative(&mut self, t: f64, y: &State, dydt: &mut State) {
+        *dydt = self.d.derivative(self.set, t, y);
+    }
 }
 
 impl<'a> Dyn<'a> {
@@ -186,29 +200,19 @@ impl<'a> Dyn<'a> {
         [y[3], y[4], y[5], a[0], a[1], a[2]]
     }
 
-    /// One classic RK4 step of length h (h may be any sub-step: RK4 is a smooth function of h,
-    /// which the root finder relies on). Allocates nothing.
-    pub fn rk4(&self, set: &ActiveSet, t: f64, y: &State, h: f64) -> State {
-        self.rk4_from(set, t, y, h, &self.derivative(set, t, y))
-    }
-
-    /// [`Dyn::rk4`] with the first stage given (the derivative at (t, y), which the event
-    /// functions at the end of the previous step already computed).
-    pub fn rk4_from(&self, set: &ActiveSet, t: f64, y: &State, h: f64, k1: &State) -> State {
-        let add = |a: &State, k: &State, s: f64| {
-            let mut o = *a;
-            for i in 0..6 {
-                o[i] += s * k[i];
-            }
-            o
-        };
-        let k2 = self.derivative(set, t + 0.5 * h, &add(y, k1, 0.5 * h));
-        let k3 = self.derivative(set, t + 0.5 * h, &add(y, &k2, 0.5 * h));
-        let k4 = self.derivative(set, t + h, &add(y, &k3, h));
+    /// A (sub-)step of length h from (t, y) under `set`, whose first stage `rk` holds already
+    /// (the derivative at (t, y)): h may be any length, since RK4 is a smooth function of h,
+    /// which the root finder relies on. Allocates nothing.
+    pub fn sub_step(
+        &self,
+        rk: &mut Rk4<State>,
+        set: &ActiveSet,
+        t: f64,
+        y: &State,
+        h: f64,
+    ) -> State {
         let mut o = *y;
-        for i in 0..6 {
-            o[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-        }
+        rk.advance(&mut Rhs { d: self, set }, t, &mut o, h);
         o
     }
 
@@ -361,18 +365,18 @@ impl<'a> Dyn<'a> {
     /// where it leaves its range (bisection on the sub-step, RK4 from the step start); if it
     /// penetrates before it, locate the touch on that bracket ([`locate`]). Returns the
     /// earliest located touch over all such candidates: (sub-step length, gap slot).
-    /// `start`, `end`: the event evaluations at the two ends of the step; `f0`: the event
-    /// functions at its start; `buf`: scratch for [`locate`].
+    /// `rk`: holds the step's first stage; `start`, `end`: the event evaluations at the two
+    /// ends of the step; `f0`: the event functions at its start.
     #[allow(clippy::too_many_arguments)]
     pub fn missed_touch(
         &self,
+        rk: &mut Rk4<State>,
         set: &ActiveSet,
         cleared: bool,
         t: f64,
         y: &State,
         y1: &State,
         h: f64,
-        stage1: &State,
         start: &EventEval,
         end: &EventEval,
         f0: &[f64],
@@ -411,8 +415,8 @@ impl<'a> Dyn<'a> {
                 if mid <= lo || mid >= hi {
                     break;
                 }
-                // `stage1`: the step's first RK4 stage, the same for every trial from (t, y).
-                let ym = self.rk4_from(set, t, y, mid, stage1);
+                // The step's first RK4 stage is the same for every trial from (t, y).
+                let ym = self.sub_step(rk, set, t, y, mid);
                 let (qm, um) = split(&ym);
                 let k = self.kin(i, &qm, &um);
                 if k.in_range(RANGE_TOL_M) {
@@ -424,7 +428,7 @@ impl<'a> Dyn<'a> {
             }
             if f_lo < 0.0 {
                 let slot = 4 * i;
-                let hs = locate(self, set, cleared, t, y, lo, slot, f0[slot], f_lo);
+                let hs = locate(self, rk, set, cleared, t, y, lo, slot, f0[slot], f_lo);
                 if best.is_none_or(|(b, _)| hs < b) {
                     best = Some((hs, slot));
                 }
@@ -840,11 +844,13 @@ pub fn status_name(
 
 /// Locate the crossing of event slot `slot` inside a (sub-)step from (t, y) of length h, where
 /// it is >= 0 at the start (`f0`) and < 0 at the end (`f1`): Illinois on the sub-step length
-/// (re-integrating RK4 from the start). Returns the sub-step length just past the crossing
-/// (the function is < 0 there), so the new status is decided on the far side.
+/// (re-integrating RK4 from the start, whose first stage `rk` holds). Returns the sub-step
+/// length just past the crossing (the function is < 0 there), so the new status is decided on
+/// the far side.
 #[allow(clippy::too_many_arguments)]
 pub fn locate(
     d: &Dyn,
+    rk: &mut Rk4<State>,
     set: &ActiveSet,
     cleared: bool,
     t: f64,
@@ -858,7 +864,6 @@ pub fn locate(
     let (mut b, mut fb) = (h, f1);
     let mut side = 0i8;
     // Every trial step starts from (t, y): its first RK4 stage is the same each time.
-    let k1 = d.derivative(set, t, y);
     for _ in 0..200 {
         if b - a <= EVENT_TIME_TOL_S {
             break;
@@ -868,7 +873,7 @@ pub fn locate(
         if !(s > a && s < b && s.is_finite()) {
             s = 0.5 * (a + b);
         }
-        let ys = d.rk4_from(set, t, y, s, &k1);
+        let ys = d.sub_step(rk, set, t, y, s);
         let fs = d.event_slot(set, cleared, t + s, &ys, slot);
         if fs < 0.0 {
             b = s;

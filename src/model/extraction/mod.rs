@@ -17,9 +17,10 @@ use crate::model::wind::WindField;
 use crate::model::{steps, EnvModel};
 use crate::run::{RunStatus, Trace};
 use crate::scenario::Scenario;
+use crate::solver::Rk4;
 use crate::summary::Summary;
 
-use events::{clear_slot, split, Dyn, EventEval, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
+use events::{clear_slot, split, Dyn, EventEval, Rhs, State, GAP_TOUCH_M, MAX_EVENTS_PER_STEP};
 use geometry::{body_axes, clearance, clearance_with_gradient, perp, rotate_with, Body, Floor, V2};
 use kane::{ActiveSet, Inertia};
 
@@ -289,6 +290,7 @@ impl ExtractionModel {
 pub struct ExtractionWorkspace {
     ev_start: Vec<f64>,
     ev_end: Vec<f64>,
+    rk: Rk4<State>,
 }
 
 /// One traced instant of phase 1.
@@ -637,11 +639,14 @@ pub fn simulate(
             if !start_known {
                 ev_start = d.events(&set, cleared, t, &y, &mut ws.ev_start);
             }
-            let k1 = ev_start
-                .derivative
-                .unwrap_or_else(|| d.derivative(&set, t, &y));
-            let mut y1 = d.rk4_from(&set, t, &y, h, &k1);
-            if !y1.iter().all(|v| v.is_finite()) {
+            // The first stage, shared by the step and by every sub-step that locates an
+            // event in it.
+            match &ev_start.derivative {
+                Some(k1) => ws.rk.set_first_stage(k1),
+                None => ws.rk.first_stage(&mut Rhs { d: &d, set: &set }, t, &y),
+            }
+            let mut y1 = y;
+            if !ws.rk.advance(&mut Rhs { d: &d, set: &set }, t, &mut y1, h) {
                 return fail(
                     rec,
                     t,
@@ -659,20 +664,20 @@ pub fn simulate(
                 // A function already negative at the start (round-off, or drift of a
                 // constraint inside a long step) triggers only if it gets worse.
                 if f1 < 0.0 && (f0 >= 0.0 || f1 < f0 - GAP_TOUCH_M) {
-                    let hs = events::locate(&d, &set, cleared, t, &y, h, slot, f0, f1);
+                    let hs = events::locate(&d, &mut ws.rk, &set, cleared, t, &y, h, slot, f0, f1);
                     if best.is_none_or(|(b, _)| hs < b) {
                         best = Some((hs, slot));
                     }
                 }
             }
             if let Some((hs, slot)) = d.missed_touch(
+                &mut ws.rk,
                 &set,
                 cleared,
                 t,
                 &y,
                 &y1,
                 h,
-                &k1,
                 &ev_start,
                 &ev_end,
                 &ws.ev_start,
@@ -703,7 +708,11 @@ pub fn simulate(
                     format!("more than {MAX_EVENTS_PER_STEP} events in the step ending at t = {t_to} s (Zeno)"),
                 );
             }
-            let mut ye = if hs >= h { y1 } else { d.rk4(&set, t, &y, hs) };
+            let mut ye = if hs >= h {
+                y1
+            } else {
+                d.sub_step(&mut ws.rk, &set, t, &y, hs)
+            };
             let te = if hs >= h { t_to } else { t + hs };
             if !ye.iter().all(|v| v.is_finite()) {
                 return fail(rec, te, &ye, format!("non-finite state at t = {te} s"));

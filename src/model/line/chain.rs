@@ -1,4 +1,5 @@
-//! The chain as a first-order system in structure-of-arrays form, its forces and the RK4 step.
+//! The chain as a first-order system in structure-of-arrays form, its forces, and its RK4 step
+//! (the shared [`crate::solver::Rk4`] over [`ChainRhs`], in the kernel chosen at run time).
 //!
 //! State layout: one vector `y = [x | y | vx | vy]`, each block `n_nodes` long, nodes numbered
 //! 0 = payload, 1..=N line then canopy, N+1 = bag, N+2 = pilot. The derivative is
@@ -11,6 +12,7 @@
 
 use crate::model::atmosphere::Air;
 use crate::model::wind::WindField;
+use crate::solver::{OdeSystem, Rk4};
 
 use super::aero::{
     webster_normal, webster_tangential, CN_SUBCRITICAL, CN_SUPERCRITICAL, CT_HIGH, RN_CRITICAL,
@@ -707,108 +709,68 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     }
 }
 
-/// RK4 stage buffers (each 4 n_nodes long).
-#[derive(Clone, Debug, Default)]
-pub struct Rk4Buffers {
-    pub y: Vec<f64>,
-    pub k1: Vec<f64>,
-    pub k2: Vec<f64>,
-    pub k3: Vec<f64>,
-    pub k4: Vec<f64>,
-    pub tmp: Vec<f64>,
+/// The chain's equations as the integrator sees them: y' = f(t, y) over the parameters and the
+/// force scratch.
+pub struct ChainRhs<'a> {
+    pub p: &'a ChainParams,
+    pub s: &'a mut Scratch,
 }
 
-impl Rk4Buffers {
-    pub fn resize(&mut self, len: usize) {
-        for b in [
-            &mut self.y,
-            &mut self.k1,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.tmp,
-        ] {
-            b.clear();
-            b.resize(len, 0.0);
-        }
-    }
-
-    /// One classic RK4 step from `t` to `t + h`. `after_k1` sees the scratch and k1 of the
-    /// state at `t` (diagnostics, traces) before the later stages overwrite the scratch.
-    /// Returns whether every component of the new state is finite.
-    pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
-        &mut self,
-        p: &ChainParams,
-        s: &mut Scratch,
-        t: f64,
-        h: f64,
-        after_k1: F,
-    ) -> bool {
-        match kernel() {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
-            Kernel::Avx2 => unsafe { self.step_avx2(p, s, t, h, after_k1) },
-            _ => self.step_body(p, s, t, h, after_k1),
-        }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn step_avx2<F: FnMut(&Scratch, &[f64], &[f64])>(
-        &mut self,
-        p: &ChainParams,
-        s: &mut Scratch,
-        t: f64,
-        h: f64,
-        after_k1: F,
-    ) -> bool {
-        self.step_body(p, s, t, h, after_k1)
-    }
-
+impl OdeSystem<Vec<f64>> for ChainRhs<'_> {
     #[inline(always)]
-    fn step_body<F: FnMut(&Scratch, &[f64], &[f64])>(
-        &mut self,
-        p: &ChainParams,
-        s: &mut Scratch,
-        t: f64,
-        h: f64,
-        mut after_k1: F,
-    ) -> bool {
-        let len = self.y.len();
-        derivative_body(p, s, t, &self.y, &mut self.k1);
-        after_k1(s, &self.y, &self.k1);
-        let hh = 0.5 * h;
-        axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k1[..len]);
-        derivative_body(p, s, t + hh, &self.tmp, &mut self.k2);
-        axpy(&mut self.tmp[..len], &self.y[..len], hh, &self.k2[..len]);
-        derivative_body(p, s, t + hh, &self.tmp, &mut self.k3);
-        axpy(&mut self.tmp[..len], &self.y[..len], h, &self.k3[..len]);
-        derivative_body(p, s, t + h, &self.tmp, &mut self.k4);
-        let h6 = h / 6.0;
-        let (y, k1, k2, k3, k4) = (
-            &mut self.y[..len],
-            &self.k1[..len],
-            &self.k2[..len],
-            &self.k3[..len],
-            &self.k4[..len],
-        );
-        // Any NaN or infinity in the new state: an integer OR over the exponent bits, in the
-        // same pass (vectorises, unlike a floating-point sum, whose order must be kept).
-        const EXP: u64 = 0x7ff0_0000_0000_0000;
-        let mut non_finite = 0u64;
-        for i in 0..len {
-            y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            non_finite |= u64::from(y[i].to_bits() & EXP == EXP);
-        }
-        non_finite == 0
+    fn derivative(&mut self, t: f64, y: &Vec<f64>, dydt: &mut Vec<f64>) {
+        derivative_body(self.p, self.s, t, y, dydt)
     }
+}
+
+/// One classic RK4 step of `y` (4 n_nodes long) from `t` to `t + h` with the kernel of
+/// [`kernel`]. `after_k1` sees the scratch, the state at `t` and k1 (diagnostics, traces)
+/// before the later stages overwrite the scratch. Returns whether every component of the new
+/// state is finite.
+pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
+    rk: &mut Rk4,
+    y: &mut Vec<f64>,
+    p: &ChainParams,
+    s: &mut Scratch,
+    t: f64,
+    h: f64,
+    after_k1: F,
+) -> bool {
+    match kernel() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+        Kernel::Avx2 => unsafe { step_avx2(rk, y, p, s, t, h, after_k1) },
+        _ => step_body(rk, y, p, s, t, h, after_k1),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn step_avx2<F: FnMut(&Scratch, &[f64], &[f64])>(
+    rk: &mut Rk4,
+    y: &mut Vec<f64>,
+    p: &ChainParams,
+    s: &mut Scratch,
+    t: f64,
+    h: f64,
+    after_k1: F,
+) -> bool {
+    step_body(rk, y, p, s, t, h, after_k1)
 }
 
 #[inline(always)]
-fn axpy(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
-    for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
-        *o = yi + a * ki;
-    }
+fn step_body<F: FnMut(&Scratch, &[f64], &[f64])>(
+    rk: &mut Rk4,
+    y: &mut Vec<f64>,
+    p: &ChainParams,
+    s: &mut Scratch,
+    t: f64,
+    h: f64,
+    mut after_k1: F,
+) -> bool {
+    rk.step_observed(&mut ChainRhs { p, s }, t, y, h, |sys, y, k1| {
+        after_k1(&*sys.s, y, k1)
+    })
 }
 
 #[cfg(test)]

@@ -127,7 +127,7 @@ impl LineWorkspace {
         while !self.p.stretched {
             let j = self.p.n_dep;
             let next = j + 1;
-            let y = &mut self.rk.y;
+            let y = &mut self.y;
             let rx = y[bag] - y[j];
             let ry = y[n + bag] - y[n + j];
             let d = (rx * rx + ry * ry).sqrt();
@@ -168,7 +168,7 @@ impl LineWorkspace {
     pub(super) fn measure_bow(&mut self) {
         let n = self.p.n_nodes;
         let bag = self.p.bag();
-        let y = &self.rk.y;
+        let y = &self.y;
         let (x0, y0) = (y[0], y[n]);
         let (cx, cy) = (y[bag] - x0, y[n + bag] - y0);
         let c = (cx * cx + cy * cy).sqrt();

@@ -21,7 +21,8 @@ use crate::model::{steps, EnvModel};
 use crate::run::{RunStatus, Trace};
 use crate::summary::Summary;
 
-use chain::{ChainParams, Rk4Buffers, Scratch};
+use crate::solver::Rk4;
+use chain::{ChainParams, Scratch};
 
 /// Vertical travel of the payload after which the air (density, viscosity) is re-evaluated:
 /// 0.5 m moves the density by 5e-5 relative in the troposphere.
@@ -33,7 +34,9 @@ pub const AIR_REFRESH_M: f64 = 0.5;
 pub struct LineWorkspace {
     p: ChainParams,
     s: Scratch,
-    rk: Rk4Buffers,
+    rk: Rk4,
+    /// The chain's state, 4 n_nodes long (layout in [`chain`]).
+    y: Vec<f64>,
     /// Deployed lumped masses of nodes 0..=N.
     node_mass: Vec<f64>,
     /// stowed_mass[k] = mass of nodes k+1..=N (what is still in the bag once k is out).
@@ -166,6 +169,8 @@ impl LineWorkspace {
         let n = n_seg + 3;
         self.p.resize(m, &mut self.s);
         self.rk.resize(4 * n);
+        self.y.clear();
+        self.y.resize(4 * n, 0.0);
         self.node_mass.clone_from(&m.node_mass_kg);
         self.stowed_mass.clear();
         self.stowed_mass.resize(n_seg + 1, 0.0);
@@ -187,7 +192,7 @@ impl LineWorkspace {
         if self.p.windy {
             self.p.wind.clone_from(wind);
         }
-        let y = &mut self.rk.y;
+        let y = &mut self.y;
         let mut put = |i: usize, (r, v): ([f64; 2], [f64; 2])| {
             y[i] = r[0];
             y[n + i] = r[1];
@@ -248,13 +253,13 @@ impl LineWorkspace {
         let h = self.dt_s;
         let n_dep_start = self.p.n_dep;
         let d_start = {
-            let y = &self.rk.y;
+            let y = &self.y;
             let j = n_dep_start;
             ((y[bag] - y[j]).powi(2) + (y[n + bag] - y[n + j]).powi(2)).sqrt()
         };
         // Air at the payload's height, held for the step and re-evaluated once the payload has
         // moved AIR_REFRESH_M vertically (the density changes by ~1e-4 per metre).
-        let h_payload = self.rk.y[n];
+        let h_payload = self.y[n];
         if (h_payload - self.air_height_m).abs() > AIR_REFRESH_M {
             self.air_height_m = h_payload;
             self.p.set_air(&atmosphere::air(h_payload));
@@ -266,12 +271,13 @@ impl LineWorkspace {
             p,
             s,
             rk,
+            y,
             peak_tension_n,
             peak_payload_overload_g,
             last_attachment_tension_n,
             ..
         } = self;
-        let finite = rk.step(p, s, t0, h, |s, y, k1| {
+        let finite = chain::step(rk, y, p, s, t0, h, |s, y, k1| {
             sample(
                 p,
                 s,
@@ -332,23 +338,24 @@ impl LineWorkspace {
             p,
             s,
             rk,
+            y,
             peak_tension_n,
             peak_payload_overload_g,
             last_attachment_tension_n,
             t_s,
             ..
         } = self;
-        chain::derivative(p, s, *t_s, &rk.y, &mut rk.k1);
+        rk.first_stage(&mut chain::ChainRhs { p, s }, *t_s, y);
         sample(
             p,
             s,
-            &rk.k1,
+            rk.k1(),
             peak_tension_n,
             peak_payload_overload_g,
             last_attachment_tension_n,
         );
         if let Some(tr) = trace {
-            trace_rows(p, s, &rk.y, &rk.k1, *t_s, &mut tr.rows);
+            trace_rows(p, s, y, rk.k1(), *t_s, &mut tr.rows);
         }
         if self.t_stretch_s.is_none() {
             // Its tension so far is no snatch load: a status of its own keeps it out of the
@@ -418,19 +425,19 @@ impl LineWorkspace {
         self.last_attachment_tension_n
     }
     pub fn x_m(&self) -> &[f64] {
-        &self.rk.y[..self.p.n_nodes]
+        &self.y[..self.p.n_nodes]
     }
     pub fn y_m(&self) -> &[f64] {
         let n = self.p.n_nodes;
-        &self.rk.y[n..2 * n]
+        &self.y[n..2 * n]
     }
     pub fn vx_mps(&self) -> &[f64] {
         let n = self.p.n_nodes;
-        &self.rk.y[2 * n..3 * n]
+        &self.y[2 * n..3 * n]
     }
     pub fn vy_mps(&self) -> &[f64] {
         let n = self.p.n_nodes;
-        &self.rk.y[3 * n..4 * n]
+        &self.y[3 * n..4 * n]
     }
     /// Mass moving with node `i` as its own: stowed nodes 0; after stretch the apex carries
     /// the bag and the bag reports 0, so that sum of mass_kg(i) v_i is the momentum.
@@ -466,10 +473,10 @@ impl LineWorkspace {
         assert!(pos.len() == n && vel.len() == n);
         for i in 0..n {
             let src = if i == big_n + 1 { big_n } else { i };
-            self.rk.y[i] = pos[src][0];
-            self.rk.y[n + i] = pos[src][1];
-            self.rk.y[2 * n + i] = vel[src][0];
-            self.rk.y[3 * n + i] = vel[src][1];
+            self.y[i] = pos[src][0];
+            self.y[n + i] = pos[src][1];
+            self.y[2 * n + i] = vel[src][0];
+            self.y[3 * n + i] = vel[src][1];
         }
         self.p.n_dep = big_n;
         self.p.stretched = true;
