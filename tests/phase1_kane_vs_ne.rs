@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use phase1_common::build;
 
 use airdrop_mc::model::extraction::contact::Kind;
-use airdrop_mc::model::extraction::events::Dyn;
+use airdrop_mc::model::extraction::dynamics::Dyn;
 use airdrop_mc::model::extraction::geometry::{body_axes, perp, rotate, LEADING, TRAILING, V2};
 use airdrop_mc::model::extraction::kane::{self, ActiveSet, Friction, Shape};
 use airdrop_mc::model::extraction::{newton_euler, ExtractionModel};
