@@ -22,7 +22,7 @@ fn deployed(n_seg: u32) -> LineWorkspace {
     s.canopy.segments = n_seg - line;
     s.solver.reduce_line_dt = true;
     let env = EnvModel::build(&s).unwrap();
-    let m = LineModel::build(&s, &env, None).unwrap();
+    let m = LineModel::build(&s, &env).unwrap();
     let mut ws = LineWorkspace::default();
     ws.begin(&m, &env, &WindField::calm(), None).unwrap();
     while !ws.is_stretched() {

@@ -7,7 +7,7 @@
 //! campaign disperses them with ordinary dotted paths.
 
 use crate::error::InputError;
-use crate::run::RunStatus;
+use crate::outcome::RunStatus;
 use crate::scenario::{Analytic, AnalyticFunction};
 use crate::summary::Summary;
 

@@ -5,72 +5,8 @@ use crate::model::extraction::{self, ExtractionTraceRow, ExtractionWorkspace};
 use crate::model::line::{self, LineTraceRow, LineWorkspace};
 use crate::model::wind::WindField;
 use crate::model::Model;
+pub use crate::outcome::{RunStatus, Trace};
 use crate::summary::Summary;
-
-/// Run status, as written to the summary's `status` field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunStatus {
-    Ok,
-    /// The payload never left the aircraft within the phase-1 time limit.
-    NoExit,
-    /// The line never stretched within the phase-2 time limit: no snatch load, no result.
-    NoStretch,
-    /// A non-finite state, a state outside the model's domain, or a step budget exhausted.
-    Diverged,
-    /// The run's inputs were refused (a campaign draw outside a model rule, say).
-    Failed,
-}
-
-impl RunStatus {
-    /// Every status, in declaration order (event expressions name them; see
-    /// `campaign::events`). A new variant goes here too: `all_statuses_are_listed` checks it.
-    pub const ALL: &'static [RunStatus] = &[
-        RunStatus::Ok,
-        RunStatus::NoExit,
-        RunStatus::NoStretch,
-        RunStatus::Diverged,
-        RunStatus::Failed,
-    ];
-
-    /// The status named `name` (as written in the `status` column).
-    pub fn from_name(name: &str) -> Option<RunStatus> {
-        RunStatus::ALL.iter().copied().find(|s| s.as_str() == name)
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RunStatus::Ok => "ok",
-            RunStatus::NoExit => "no_exit",
-            RunStatus::NoStretch => "no_stretch",
-            RunStatus::Diverged => "diverged",
-            RunStatus::Failed => "failed",
-        }
-    }
-
-    /// A run the engine could not carry out (refused inputs, a non-finite state), as the
-    /// progress bar's "failed" and `status`'s "failed runs" count it. `no_exit` and
-    /// `no_stretch` are not: they are outcomes within the time limits (the payload stayed
-    /// aboard, the line never stretched), counted by status.
-    pub fn is_failure(self) -> bool {
-        matches!(self, RunStatus::Failed | RunStatus::Diverged)
-    }
-}
-
-/// A time-history recorder: keeps every `every_steps`-th step (and every event).
-#[derive(Clone, Debug)]
-pub struct Trace<R> {
-    pub every_steps: usize,
-    pub rows: Vec<R>,
-}
-
-impl<R> Trace<R> {
-    pub fn new(every_steps: usize) -> Self {
-        Trace {
-            every_steps: every_steps.max(1),
-            rows: Vec::new(),
-        }
-    }
-}
 
 /// Per-thread buffers, reused across runs.
 #[derive(Clone, Debug, Default)]
@@ -135,7 +71,7 @@ fn run_phases(
     let mut handover = None;
     let mut end = None;
     if let Some(ex) = &model.extraction {
-        let out = extraction::simulate(ex, &model.env, wind, &mut ws.extraction, ex_trace);
+        let out = extraction::simulate(ex, wind, &mut ws.extraction, ex_trace);
         out.fill_summary(&mut summary);
         end = Some(Phase1End {
             t_s: out.end_time_s,
@@ -244,7 +180,7 @@ pub fn run_recorded(
             rec.t_s.push(end.t_s);
             rec.pitch_deg.push(end.pitch_deg);
         }
-        rec.has_pitch = crate::surrogate::resample::resample_onto_tau(
+        rec.has_pitch = crate::pitch_history::resample_onto_tau(
             &rec.t_s,
             &rec.pitch_deg,
             end.t_s,
@@ -277,27 +213,4 @@ pub fn run_recorded(
     }
     rec.has_trace = rec.trace_every_steps.is_some();
     summary
-}
-
-#[cfg(test)]
-mod tests {
-    use super::RunStatus;
-
-    #[test]
-    fn all_statuses_are_listed() {
-        // An exhaustive match: a new variant fails to compile here until it is placed in ALL.
-        let position = |s: RunStatus| match s {
-            RunStatus::Ok => 0,
-            RunStatus::NoExit => 1,
-            RunStatus::NoStretch => 2,
-            RunStatus::Diverged => 3,
-            RunStatus::Failed => 4,
-        };
-        for (i, s) in RunStatus::ALL.iter().enumerate() {
-            assert_eq!(position(*s), i);
-            assert_eq!(RunStatus::from_name(s.as_str()), Some(*s));
-        }
-        assert_eq!(RunStatus::ALL.len(), 5);
-        assert_eq!(RunStatus::from_name("OK"), None);
-    }
 }

@@ -10,8 +10,8 @@ use airdrop_mc::campaign::output::{read_cells, Cell};
 use airdrop_mc::campaign::runner::trace_path;
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
 use airdrop_mc::model::Model;
+use airdrop_mc::pitch_history::resample_onto_tau;
 use airdrop_mc::run::{run, RunTrace, Workspace};
-use airdrop_mc::surrogate::resample::resample_onto_tau;
 use campaign_common::*;
 
 fn pitch_spec_text(name: &str, runs: u64, points: usize) -> String {

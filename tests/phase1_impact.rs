@@ -18,7 +18,7 @@ use airdrop_mc::model::extraction::geometry::{rotate, TRAILING};
 #[test]
 fn single_corner_impact_matches_impact_theory() {
     for e in [0.0, 0.5] {
-        let (mut m, env) = build(&[
+        let (mut m, _) = build(&[
             ("extraction.traction_ratio", 0.0),
             ("bay.restitution", e),
             ("solver.dt_s", 1e-3),
@@ -30,7 +30,7 @@ fn single_corner_impact_matches_impact_theory() {
         let r = rotate(th, m.body.corners_body_m[TRAILING]);
         m.initial_q = [5.0, h0 - r.y, th];
         m.initial_u = [vx0, vy0, 0.0];
-        let (out, rows) = run(&m, &env, 1);
+        let (out, rows) = run(&m, 1);
         let t_star = (vy0 + (vy0 * vy0 + 2.0 * G * h0).sqrt()) / G;
         let i = rows.iter().position(|r| r.event).expect("an impact event");
         let ev = &rows[i];

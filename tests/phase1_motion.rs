@@ -17,8 +17,8 @@ const EPS: f64 = f64::EPSILON;
 #[test]
 fn sliding_under_constant_pull_is_the_exact_parabola() {
     let k = 0.2;
-    let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", 1e-3)]);
-    let (out, rows) = run(&m, &env, 1);
+    let (m, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", 1e-3)]);
+    let (out, rows) = run(&m, 1);
     assert_eq!(out.status, RunStatus::Ok);
     let t_tip = out.status_change_times_s[1];
     let a = (k - 0.1) * G;
@@ -59,8 +59,8 @@ fn first_tip_time_is_analytic_at_every_step() {
     let k = 0.2;
     let a = (k - 0.1) * G;
     for dt in [4e-3, 2e-3, 1e-3, 5e-4] {
-        let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt)]);
-        let out = run_plain(&m, &env);
+        let (m, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt)]);
+        let out = run_plain(&m);
         let x0 = m.initial_q[0];
         let t_exact = (2.0 * (9.0 + a * 2.2 / (2.0 * G) - x0) / a).sqrt();
         assert_eq!(out.status_sequence[1], "TIP_BREAK");
@@ -79,13 +79,13 @@ fn first_tip_time_is_analytic_at_every_step() {
 #[test]
 fn pull_below_static_friction_does_not_move_the_payload() {
     for (k, mu, mu_s) in [(0.05, 0.1, 0.1), (0.15, 0.1, 0.2)] {
-        let (m, env) = build(&[
+        let (m, _) = build(&[
             ("extraction.traction_ratio", k),
             ("bay.friction", mu),
             ("bay.static_friction", mu_s),
             ("solver.time_limit_s", 3.0),
         ]);
-        let (out, rows) = run(&m, &env, 50);
+        let (out, rows) = run(&m, 50);
         assert_eq!(out.status, RunStatus::NoExit);
         assert!(
             out.error.as_deref().unwrap().contains("static friction"),
@@ -105,7 +105,7 @@ fn pull_below_static_friction_does_not_move_the_payload() {
 /// polynomial of degree 2, which RK4 integrates exactly: round-off only (N eps |value|).
 #[test]
 fn free_flight_is_a_parabola_with_constant_pitch_rate() {
-    let (mut m, env) = build(&[
+    let (mut m, _) = build(&[
         ("extraction.traction_ratio", 0.0),
         ("solver.time_limit_s", 1.5),
         ("solver.dt_s", 1e-3),
@@ -114,7 +114,7 @@ fn free_flight_is_a_parabola_with_constant_pitch_rate() {
     m.contacts_enabled = false;
     m.initial_q = [3.0, 2.0, 0.1];
     m.initial_u = [4.0, 3.0, 0.7];
-    let (out, rows) = run(&m, &env, 1);
+    let (out, rows) = run(&m, 1);
     assert_eq!(out.status_sequence, vec!["AIRBORNE"]);
     let g = m.gravity_bay_mps2;
     let n = rows.len() as f64;
@@ -143,8 +143,8 @@ fn free_flight_is_a_parabola_with_constant_pitch_rate() {
 #[test]
 fn rk4_error_falls_sixteenfold_per_halving_on_a_smooth_stretch() {
     let state_at = |dt: f64| {
-        let (m, env) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 2.9)]);
-        let out = run_plain(&m, &env);
+        let (m, _) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 2.9)]);
+        let out = run_plain(&m);
         assert_eq!(out.status_sequence, vec!["FLAT_FLOOR", "TIP_BREAK"]);
         assert!((out.end_time_s - 2.9).abs() < 1e-12);
         out.final_state
@@ -172,8 +172,8 @@ fn rk4_error_falls_sixteenfold_per_halving_on_a_smooth_stretch() {
 #[test]
 fn ramp_impact_time_converges_faster_than_first_order() {
     let impact_at = |dt: f64| {
-        let (m, env) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 3.1)]);
-        let out = run_plain(&m, &env);
+        let (m, _) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 3.1)]);
+        let out = run_plain(&m);
         assert_eq!(out.status_sequence[2], "FLAT_RAMP");
         out.status_change_times_s[2]
     };
@@ -201,14 +201,14 @@ fn ramp_impact_time_converges_faster_than_first_order() {
 /// fifth derivative at the tip; a friction of mu = 1e-6 alone would dissipate ~1e-4 J per step.
 #[test]
 fn energy_is_conserved_without_friction_and_only_falls_at_impacts() {
-    let (m, env) = build(&[
+    let (m, _) = build(&[
         ("extraction.traction_ratio", 0.0),
         ("bay.friction", 0.0),
         ("bay.static_friction", 0.0),
         ("environment.flying_angle_deg", 8.0),
         ("solver.dt_s", 1e-3),
     ]);
-    let (out, rows) = run(&m, &env, 1);
+    let (out, rows) = run(&m, 1);
     assert_eq!(out.status, RunStatus::Ok, "{:?}", out.error);
     let energy = |r: &airdrop_mc::model::extraction::ExtractionTraceRow| {
         m.energy_j(&[

@@ -20,7 +20,7 @@ fn a_headwind_raises_the_pull_by_the_square_of_the_airspeed_ratio() {
     for (direction_deg, dv) in [(0.0, 10.0), (180.0, -10.0)] {
         let wind = WindField::new(10.0, direction_deg, 1200.0, 0.0, 1.0, 0);
         let mut ws = ExtractionWorkspace::default();
-        let out = extraction::simulate(&m, &env, &wind, &mut ws, None);
+        let out = extraction::simulate(&m, &wind, &mut ws, None);
         let v = env.airspeed_mps;
         let a = (k * ((v + dv) / v).powi(2) - 0.1) * G;
         let t_tip = (2.0 * (9.0 + a * 2.2 / (2.0 * G) - m.initial_q[0]) / a).sqrt();
@@ -37,19 +37,19 @@ fn a_headwind_raises_the_pull_by_the_square_of_the_airspeed_ratio() {
 /// A non-finite state stops the run as `diverged` with a reason, without a panic.
 #[test]
 fn a_non_finite_state_is_diverged_with_a_reason() {
-    let (mut m, env) = build(&[]);
+    let (mut m, _) = build(&[]);
     m.contacts_enabled = false;
     m.initial_u = [f64::NAN, 0.0, 0.0];
-    let out = run_plain(&m, &env);
+    let out = run_plain(&m);
     assert_eq!(out.status, RunStatus::Diverged);
     assert!(
         out.error.as_deref().unwrap().contains("non-finite"),
         "{:?}",
         out.error
     );
-    let (mut m, env) = build(&[]);
+    let (mut m, _) = build(&[]);
     m.initial_q[1] = f64::INFINITY;
-    let out = run_plain(&m, &env);
+    let out = run_plain(&m);
     assert_eq!(out.status, RunStatus::Diverged, "{:?}", out.error);
 }
 
@@ -58,11 +58,11 @@ fn a_non_finite_state_is_diverged_with_a_reason() {
 /// test); with e = 1 the landing on the ramp must bounce (more events than plastic).
 #[test]
 fn restitution_runs_complete() {
-    let plastic = run_plain(&build(&[]).0, &build(&[]).1);
+    let plastic = run_plain(&build(&[]).0);
     for e in [0.3, 1.0] {
         for k in [0.2, 1.0, 4.0] {
-            let (m, env) = build(&[("bay.restitution", e), ("extraction.traction_ratio", k)]);
-            let out = run_plain(&m, &env);
+            let (m, _) = build(&[("bay.restitution", e), ("extraction.traction_ratio", k)]);
+            let out = run_plain(&m);
             assert_eq!(
                 out.status,
                 RunStatus::Ok,
@@ -92,14 +92,14 @@ fn several_events_in_one_step() {
     let mut compared = 0;
     for i in 3..=40 {
         let k = i as f64 * 0.1;
-        let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", DT)]);
-        let coarse = run_plain(&m, &env);
+        let (m, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", DT)]);
+        let coarse = run_plain(&m);
         if coarse.max_events_per_step < 2 {
             continue;
         }
         found += 1;
-        let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", 0.001)]);
-        let fine = run_plain(&m, &env);
+        let (m, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", 0.001)]);
+        let fine = run_plain(&m);
         println!(
             "K = {k:.1}: {} events in one step; {:?}",
             coarse.max_events_per_step, coarse.status_sequence
@@ -129,8 +129,8 @@ fn several_events_in_one_step() {
 /// Trace rows: the start, every N-th grid step, and every event (each status change is one).
 #[test]
 fn trace_keeps_every_nth_step_and_every_event() {
-    let (m, env) = build(&[]);
-    let (out, rows) = phase1_common::run(&m, &env, 10);
+    let (m, _) = build(&[]);
+    let (out, rows) = phase1_common::run(&m, 10);
     let steps = rows.iter().filter(|r| !r.event).count() as u64;
     assert_eq!(
         steps,
@@ -197,7 +197,7 @@ fn dispersed_draws_never_diverge() {
         let m = ExtractionModel::build(&s, &env).unwrap();
         let wind = env.wind_field(run);
         let mut ws = ExtractionWorkspace::default();
-        let out = extraction::simulate(&m, &env, &wind, &mut ws, None);
+        let out = extraction::simulate(&m, &wind, &mut ws, None);
         match out.status {
             RunStatus::Ok => departed += 1,
             RunStatus::NoExit => assert!(out.error.is_some()),
@@ -212,13 +212,13 @@ fn dispersed_draws_never_diverge() {
 /// payload slides forward to the floor's forward end: no_exit, with that reason.
 #[test]
 fn a_payload_sliding_forward_stays_aboard_with_a_reason() {
-    let (m, env) = build(&[
+    let (m, _) = build(&[
         ("extraction.traction_ratio", 0.05),
         ("bay.friction", 0.02),
         ("bay.static_friction", 0.02),
         ("environment.flying_angle_deg", -8.0),
     ]);
-    let out = run_plain(&m, &env);
+    let out = run_plain(&m);
     assert_eq!(out.status, RunStatus::NoExit);
     let why = out.error.unwrap();
     assert!(why.contains("slid forward"), "{why}");
@@ -245,7 +245,7 @@ fn other_floor_polylines_run_through() {
             let q = 0.5 * env.air.density_kgm3 * env.airspeed_mps.powi(2);
             m.traction_ratio = k;
             m.chute_drag_area_m2 = k * m.body.mass_kg * G / q;
-            let out = run_plain(&m, &env);
+            let out = run_plain(&m);
             assert_eq!(out.status, RunStatus::Ok, "y2 {y2}, K {k}: {:?}", out.error);
             println!("y2 = {y2}, K = {k}: {}", out.status_sequence.join(">"));
         }
@@ -279,7 +279,7 @@ fn zeno_at_k_0_597_slow_opening_of_the_heel_on_the_sill() {
     let m = airdrop_mc::model::extraction::ExtractionModel::build(&s, &env).unwrap();
     let wind = env.wind_field(4213059788640743840);
     let mut ws = ExtractionWorkspace::default();
-    let out = extraction::simulate(&m, &env, &wind, &mut ws, None);
+    let out = extraction::simulate(&m, &wind, &mut ws, None);
     assert_eq!(out.status, RunStatus::Ok, "{:?}", out.error);
     assert_eq!(
         out.status_sequence.join(">"),

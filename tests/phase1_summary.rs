@@ -26,8 +26,8 @@ fn summary_fields_match_their_definitions_on_the_trace() {
     // K = 0.2 (slides, leaves over the sill nose down), 1 (flies off the break), 4 (heel from
     // the start; danger point B sets the clearance near the door edge).
     for k in [0.2, 1.0, 4.0] {
-        let (m, env) = build(&[("extraction.traction_ratio", k)]);
-        let (out, rows) = run(&m, &env, 1);
+        let (m, _) = build(&[("extraction.traction_ratio", k)]);
+        let (out, rows) = run(&m, 1);
         assert_eq!(out.status, RunStatus::Ok, "K = {k}: {:?}", out.error);
         // CLEAR: the first row with that status; exit speed = |v_CG| in the (aircraft-fixed)
         // bay frame there.
@@ -99,11 +99,11 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         // ~16/15 of that difference, 9.7e-5), so 0.48 m x 9.7e-5 = 4.7e-5 m and 26 deg x 9.7e-5
         // = 2.5e-3 deg; 1e-4 m and 5e-3 deg leave a factor 2. The coarse grid's own sampling
         // error (240 h^2 m = 0.6 m at 0.05 s) is what the location removes.
-        let (mf, envf) = build(&[
+        let (mf, _) = build(&[
             ("extraction.traction_ratio", k),
             ("solver.dt_s", m.dt_s / 100.0),
         ]);
-        let (out_f, fine) = run(&mf, &envf, 1);
+        let (out_f, fine) = run(&mf, 1);
         let fine_clear = fine
             .iter()
             .flat_map(|r| r.danger_points_m.iter().map(|p| reference_clearance(*p)))
@@ -156,10 +156,10 @@ fn summary_fields_match_their_definitions_on_the_trace() {
 /// nose down over the sill, so it is negative.
 #[test]
 fn pitch_at_departure_has_the_leading_end_up_sign() {
-    let (m, env) = build(&[("extraction.traction_ratio", 4.0)]);
-    let (out, _) = run(&m, &env, 100);
+    let (m, _) = build(&[("extraction.traction_ratio", 4.0)]);
+    let (out, _) = run(&m, 100);
     assert!(out.pitch_at_departure_deg.unwrap() > 0.0, "{out:?}");
-    let (m, env) = build(&[("extraction.traction_ratio", 0.2)]);
-    let (out, _) = run(&m, &env, 100);
+    let (m, _) = build(&[("extraction.traction_ratio", 0.2)]);
+    let (out, _) = run(&m, 100);
     assert!(out.pitch_at_departure_deg.unwrap() < 0.0, "{out:?}");
 }

@@ -40,8 +40,8 @@ fn traction_ratio_sweep_never_diverges() {
     let mut ks: Vec<f64> = table.to_vec();
     ks.extend((2..=80).map(|i| i as f64 * 0.05));
     for (i, &k) in ks.iter().enumerate() {
-        let (m, env) = build(&[("extraction.traction_ratio", k)]);
-        let o = run_plain(&m, &env);
+        let (m, _) = build(&[("extraction.traction_ratio", k)]);
+        let o = run_plain(&m);
         if i < table.len() || std::env::var("PHASE1_SWEEP_ALL").is_ok() {
             println!("{}", table_row(k, &o));
         }
@@ -110,7 +110,7 @@ fn dispersed_phase1(spec: &CampaignSpec, id: u64, dt: f64) -> ExtractionOutcome 
     let m = Model::build(&s).expect("model");
     let wind = m.env.wind_field(sampler.run_seed(id));
     let mut ws = extraction::ExtractionWorkspace::default();
-    extraction::simulate(m.extraction.as_ref().unwrap(), &m.env, &wind, &mut ws, None)
+    extraction::simulate(m.extraction.as_ref().unwrap(), &wind, &mut ws, None)
 }
 
 /// Step study: the summary at the shipped step agrees with a run at half the step to 1 %
@@ -120,9 +120,9 @@ fn shipped_step_is_within_one_percent_of_half_the_step() {
     let (m0, _) = build(&[]);
     let dt = m0.dt_s;
     for k in [0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0] {
-        let (m, env) = build(&[("extraction.traction_ratio", k)]);
-        let (mh, envh) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
-        let worst = compare_fields(&run_plain(&m, &env), &run_plain(&mh, &envh));
+        let (m, _) = build(&[("extraction.traction_ratio", k)]);
+        let (mh, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
+        let worst = compare_fields(&run_plain(&m), &run_plain(&mh));
         println!("K = {k}: dt = {dt} vs dt/2: largest relative difference {worst:.2e}");
         assert!(worst < 0.01, "K = {k}: {worst}");
     }
@@ -139,9 +139,9 @@ fn step_study_table() {
         let mut worst_k = 0.0;
         let mut mismatch = Vec::new();
         for k in [0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0] {
-            let (m, env) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt)]);
-            let (mh, envh) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
-            let (a, b) = (run_plain(&m, &env), run_plain(&mh, &envh));
+            let (m, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt)]);
+            let (mh, _) = build(&[("extraction.traction_ratio", k), ("solver.dt_s", dt / 2.0)]);
+            let (a, b) = (run_plain(&m), run_plain(&mh));
             if a.status_sequence != b.status_sequence {
                 mismatch.push(k);
                 continue;
@@ -167,11 +167,11 @@ fn step_study_table() {
 fn heel_from_the_start_above_the_analytic_traction_ratio() {
     let k_crit = 0.1 + 2.0 * 5.4 * (1.0 - 0.467) / 2.2;
     for (k, first) in [(k_crit - 1e-3, "FLAT_FLOOR"), (k_crit + 1e-3, "HEEL")] {
-        let (m, env) = build(&[
+        let (m, _) = build(&[
             ("extraction.traction_ratio", k),
             ("solver.time_limit_s", 0.01),
         ]);
-        let o = run_plain(&m, &env);
+        let o = run_plain(&m);
         assert_eq!(o.status_sequence[0], first, "K = {k}");
     }
 }

@@ -35,7 +35,7 @@ fn pinned_nodes_are_refused_outside_the_chain_and_twice() {
 fn a_pinned_payload_stays_put_at_rest_while_the_line_deploys() {
     let s = missile(vec![0]);
     let env = EnvModel::build(&s).unwrap();
-    let m = LineModel::build(&s, &env, None).unwrap();
+    let m = LineModel::build(&s, &env).unwrap();
     let mut ws = LineWorkspace::default();
     ws.begin(&m, &env, &WindField::calm(), None).unwrap();
     let (x0, y0) = (ws.x_m()[0], ws.y_m()[0]);

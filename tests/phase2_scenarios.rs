@@ -265,7 +265,7 @@ fn step_above_the_stability_limit_is_refused_or_reduced() {
         lim.dt_max_s
     );
     let too_big = with(&s, &[("solver.line_dt_s", 1.01 * lim.dt_max_s)]);
-    let e = line::LineModel::build(&too_big, &env, None).unwrap_err();
+    let e = line::LineModel::build(&too_big, &env).unwrap_err();
     let msg = e.to_string();
     println!("{msg}");
     assert_eq!(e.path, "solver.line_dt_s");

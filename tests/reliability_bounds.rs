@@ -46,11 +46,11 @@ fn runs_that_never_end_phase2_step_count_is_bounded() {
 
 #[test]
 fn runs_that_never_end_phase1_loop_guard_gives_diverged() {
-    let (mut m, env) = phase1_common::build(&[]);
+    let (mut m, _) = phase1_common::build(&[]);
     // A step far below the one the build bounded the count with.
     m.dt_s = 1e-7;
     let mut ws = ExtractionWorkspace::default();
-    let out = extraction::simulate(&m, &env, &WindField::calm(), &mut ws, None);
+    let out = extraction::simulate(&m, &WindField::calm(), &mut ws, None);
     assert_eq!(out.status, RunStatus::Diverged);
     let why = out.error.unwrap();
     assert!(why.contains("more than 606 steps"), "{why}");
@@ -80,12 +80,12 @@ fn runs_that_never_end_phase2_loop_guard_gives_diverged() {
 
 #[test]
 fn nonsense_reported_as_ok_pitch_beyond_half_turn_gives_diverged() {
-    let (mut m, env) = phase1_common::build(&[]);
+    let (mut m, _) = phase1_common::build(&[]);
     // Spinning from the start: out of phase 1's domain within a fraction of a second.
     m.initial_u = [0.0, 0.0, 40.0];
     m.contacts_enabled = false;
     let mut ws = ExtractionWorkspace::default();
-    let out = extraction::simulate(&m, &env, &WindField::calm(), &mut ws, None);
+    let out = extraction::simulate(&m, &WindField::calm(), &mut ws, None);
     assert_eq!(out.status, RunStatus::Diverged, "{:?}", out.error);
     assert!(out.error.unwrap().contains("beyond a half turn"));
 }

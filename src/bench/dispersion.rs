@@ -126,13 +126,7 @@ pub fn dispersion_cost(e: Effort, output_s: f64) -> DispersionCost {
                 if let Some(ex) = &m.extraction {
                     let horizon = ex.time_limit_s + m.line.time_limit_s;
                     m.env.reset_wind_field(&mut wind, *seed, horizon);
-                    std::hint::black_box(extraction::simulate(
-                        ex,
-                        &m.env,
-                        &wind,
-                        &mut ws.extraction,
-                        None,
-                    ));
+                    std::hint::black_box(extraction::simulate(ex, &wind, &mut ws.extraction, None));
                 }
             }
         }));

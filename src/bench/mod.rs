@@ -121,7 +121,7 @@ pub fn deployed_chain(n_seg: u32) -> LineWorkspace {
     s.canopy.segments = n_seg - line;
     s.solver.reduce_line_dt = true;
     let env = EnvModel::build(&s).expect("missile scenario builds");
-    let m = LineModel::build(&s, &env, None).expect("missile line model builds");
+    let m = LineModel::build(&s, &env).expect("missile line model builds");
     let mut ws = LineWorkspace::default();
     ws.begin(&m, &env, &WindField::calm(), None)
         .expect("missile chain starts");
@@ -201,13 +201,7 @@ pub fn scenario_cost(name: &'static str, s: &Scenario, e: Effort) -> ScenarioCos
             phase1 = phase1.min(min_time(1, || {
                 for seed in 0..seeds {
                     let wind = model.env.wind_field(seed);
-                    std::hint::black_box(extraction::simulate(
-                        ex,
-                        &model.env,
-                        &wind,
-                        &mut ws.extraction,
-                        None,
-                    ));
+                    std::hint::black_box(extraction::simulate(ex, &wind, &mut ws.extraction, None));
                 }
             }));
         }

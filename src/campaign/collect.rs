@@ -18,8 +18,8 @@ use crate::campaign::output::{self, read_metadata, Cell, Kind};
 use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, DirReader, StopState};
+use crate::outcome::RunStatus;
 use crate::output::table::{tmp_path, writer_properties_compressed};
-use crate::run::RunStatus;
 
 /// Why a set of files cannot be read as one campaign.
 #[derive(Debug)]

@@ -9,7 +9,7 @@
 //! null; `false and null` is false, `true or null` is true, any other mix with null is null.
 
 use crate::error::InputError;
-use crate::run::RunStatus;
+use crate::outcome::RunStatus;
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
 /// Prefix of the event columns.

@@ -282,7 +282,7 @@ fn untagged_columns(
     }
     if pitch_history {
         cols.push(Column::new(
-            crate::surrogate::data::PITCH_COLUMN,
+            crate::pitch_history::PITCH_COLUMN,
             "deg",
             ColumnData::ListF64(rows.iter().map(|r| r.pitch_history_deg.clone()).collect()),
         ));

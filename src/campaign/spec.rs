@@ -624,7 +624,7 @@ fn parse_dims(
         .iter()
         .map(|f| (f.name.to_string(), format!("summary field {}", f.name)))
         .collect();
-    for name in ["run_id", "seed", crate::surrogate::data::PITCH_COLUMN] {
+    for name in ["run_id", "seed", crate::pitch_history::PITCH_COLUMN] {
         columns.insert(name.to_string(), format!("column {name}"));
     }
     for (path, value) in flat {

@@ -174,7 +174,7 @@ impl Model {
                 None
             }
         };
-        let line = line::LineModel::build(s, &env, extraction.as_ref())?;
+        let line = line::LineModel::build(s, &env)?;
         let analytic = match &s.analytic {
             Some(a) => Some(crate::analytic::AnalyticModel::build(a)?),
             None => None,

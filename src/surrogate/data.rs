@@ -4,6 +4,7 @@
 //! Only rows with status `ok` are used. Rows are ordered by `run_id`, so the result does not
 //! depend on how the runs were spread over part files.
 
+use crate::pitch_history::PITCH_COLUMN;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -24,8 +25,6 @@ use crate::summary::SUMMARY_FIELDS;
 
 /// The file key-value metadata key holding the campaign spec TOML.
 pub const SPEC_METADATA_KEY: &str = "airdrop.campaign_spec";
-/// The pitch-history column.
-pub const PITCH_COLUMN: &str = "pitch_history_deg";
 
 /// The usable rows of a campaign, ordered by run id.
 #[derive(Clone, Debug)]

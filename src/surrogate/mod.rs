@@ -7,7 +7,6 @@
 //!   the surrogate (inputs -> pitch history and status sequence); training, evaluation,
 //!   prediction, the saved model file.
 //! - [`frechet`]: the discrete Fréchet distance used to score predicted pitch histories.
-//! - [`resample`]: a run's pitch samples onto the fixed tau grid (for the campaign runner).
 //! - [`synthetic`], [`acceptance`]: a synthetic traction sweep and the acceptance check.
 //!
 //! See docs/surrogate.md.
@@ -17,7 +16,6 @@ pub mod data;
 pub mod frechet;
 pub mod mlp;
 pub mod model;
-pub mod resample;
 pub mod spec;
 pub mod synthetic;
 

@@ -25,21 +25,17 @@ pub fn build(edits: &[(&str, f64)]) -> (ExtractionModel, EnvModel) {
 }
 
 /// Run phase 1 (calm air) with a trace of every `every`-th step and every event.
-pub fn run(
-    m: &ExtractionModel,
-    env: &EnvModel,
-    every: usize,
-) -> (ExtractionOutcome, Vec<ExtractionTraceRow>) {
+pub fn run(m: &ExtractionModel, every: usize) -> (ExtractionOutcome, Vec<ExtractionTraceRow>) {
     let mut ws = ExtractionWorkspace::default();
     let mut tr = Trace::new(every);
-    let out = extraction::simulate(m, env, &WindField::calm(), &mut ws, Some(&mut tr));
+    let out = extraction::simulate(m, &WindField::calm(), &mut ws, Some(&mut tr));
     (out, tr.rows)
 }
 
 /// Run without trace.
-pub fn run_plain(m: &ExtractionModel, env: &EnvModel) -> ExtractionOutcome {
+pub fn run_plain(m: &ExtractionModel) -> ExtractionOutcome {
     let mut ws = ExtractionWorkspace::default();
-    extraction::simulate(m, env, &WindField::calm(), &mut ws, None)
+    extraction::simulate(m, &WindField::calm(), &mut ws, None)
 }
 
 pub const G: f64 = 9.80665;

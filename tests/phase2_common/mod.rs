@@ -31,7 +31,7 @@ pub fn with(s: &Scenario, sets: &[(&str, f64)]) -> Scenario {
 
 pub fn build(s: &Scenario) -> (EnvModel, LineModel) {
     let env = EnvModel::build(s).unwrap_or_else(|e| panic!("{e}"));
-    let m = LineModel::build(s, &env, None).unwrap_or_else(|e| panic!("{e}"));
+    let m = LineModel::build(s, &env).unwrap_or_else(|e| panic!("{e}"));
     (env, m)
 }
 

@@ -31,7 +31,7 @@ pub use stepper::{ExtractionStepper, Progress};
 use crate::error::{check, InputError};
 use crate::model::wind::WindField;
 use crate::model::{steps, EnvModel};
-use crate::run::Trace;
+use crate::outcome::Trace;
 use crate::scenario::Scenario;
 use crate::solver::Rk4;
 
@@ -312,7 +312,6 @@ pub struct ExtractionWorkspace {
 /// Phase 1 of one run: [`ExtractionStepper`]'s begin, steps until the phase ends, finish.
 pub fn simulate(
     model: &ExtractionModel,
-    _env: &EnvModel,
     wind: &WindField,
     ws: &mut ExtractionWorkspace,
     trace: Option<&mut Trace<ExtractionTraceRow>>,

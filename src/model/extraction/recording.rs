@@ -6,7 +6,7 @@ use super::geometry::{body_axes, clearance, clearance_with_gradient, perp, rotat
 use super::kane::ActiveSet;
 use super::ExtractionModel;
 use crate::model::handover::HandOver;
-use crate::run::{RunStatus, Trace};
+use crate::outcome::{RunStatus, Trace};
 use crate::summary::Summary;
 
 /// One traced instant of phase 1.

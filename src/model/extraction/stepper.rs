@@ -12,7 +12,7 @@ use super::{ExtractionModel, ExtractionWorkspace, MAX_PITCH_DEG};
 use crate::model::handover::HandOver;
 use crate::model::steps;
 use crate::model::wind::WindField;
-use crate::run::{RunStatus, Trace};
+use crate::outcome::{RunStatus, Trace};
 
 /// What a step leaves the phase in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

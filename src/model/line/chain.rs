@@ -884,7 +884,7 @@ mod tests {
     fn fused_node_pass_matches_a_node_by_node_reference() {
         let s = Scenario::missile_line_sail();
         let env = EnvModel::build(&s).unwrap();
-        let m = LineModel::build(&s, &env, None).unwrap();
+        let m = LineModel::build(&s, &env).unwrap();
         let mut p = ChainParams::default();
         let mut sc = Scratch::default();
         p.resize(&m, &mut sc);

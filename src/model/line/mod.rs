@@ -18,7 +18,7 @@ use crate::model::atmosphere;
 use crate::model::handover::HandOver;
 use crate::model::wind::WindField;
 use crate::model::{steps, EnvModel};
-use crate::run::{RunStatus, Trace};
+use crate::outcome::{RunStatus, Trace};
 use crate::summary::Summary;
 
 use crate::solver::Rk4;
@@ -281,7 +281,6 @@ impl LineWorkspace {
             sample(
                 p,
                 s,
-                k1,
                 peak_tension_n,
                 peak_payload_overload_g,
                 last_attachment_tension_n,
@@ -349,7 +348,6 @@ impl LineWorkspace {
         sample(
             p,
             s,
-            rk.k1(),
             peak_tension_n,
             peak_payload_overload_g,
             last_attachment_tension_n,
@@ -504,7 +502,6 @@ impl LineWorkspace {
 fn sample(
     p: &ChainParams,
     s: &Scratch,
-    _k1: &[f64],
     peak_tension: &mut f64,
     peak_overload: &mut f64,
     last_tension: &mut f64,

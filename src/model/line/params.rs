@@ -3,7 +3,6 @@
 //! factors) and computes the explicit RK4 stability limit (Gershgorin, docs/model.md Numerics).
 
 use crate::error::{check, InputError};
-use crate::model::extraction::ExtractionModel;
 use crate::model::{steps, EnvModel};
 use crate::scenario::{DeploymentMode, LineDragModel, PayloadAeroModel, Scenario};
 
@@ -172,11 +171,7 @@ impl LineModel {
         2.0 * self.bridle_damping_ratio * self.bridle_mass_kg * (self.bridle_ea_n / mu).sqrt()
     }
 
-    pub fn build(
-        s: &Scenario,
-        env: &EnvModel,
-        _extraction: Option<&ExtractionModel>,
-    ) -> Result<Self, InputError> {
+    pub fn build(s: &Scenario, env: &EnvModel) -> Result<Self, InputError> {
         let p = &s.payload;
         let payload_mass_kg = check::positive("payload.mass_kg", p.mass_kg)?;
         let alpha_deg = check::within(

@@ -1,6 +1,10 @@
-//! Resampling a pitch history onto the fixed grid of normalised time the surrogate reads
-//! (`pitch_history_deg`): P points at tau_i = i / (P - 1), tau = t / t_end, over phase 1.
-//! For the campaign runner, which records the samples (steps and events) of each run.
+//! A run's phase-1 pitch history on a fixed grid of normalised time, as a campaign keeps it in
+//! the column [`PITCH_COLUMN`] (the surrogate's training input): P points at
+//! tau_i = i / (P - 1), tau = t / t_end, over phase 1, resampled from the samples (steps and
+//! events) the run recorded.
+
+/// The campaign column of the resampled pitch history.
+pub const PITCH_COLUMN: &str = "pitch_history_deg";
 
 /// Linear interpolation of the samples (`t_s`, `pitch_deg`) at t = tau_i t_end_s into `out`
 /// (cleared first, so a reused buffer allocates only when it grows).
