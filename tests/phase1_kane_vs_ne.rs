@@ -3,6 +3,8 @@
 //! forces solved explicitly from the gap functions' J and c, at random (seeded) states
 //! consistent with the status's contacts.
 
+#[path = "phase1_common/newton_euler.rs"]
+mod newton_euler;
 mod phase1_common;
 
 use nalgebra::Vector3;
@@ -12,7 +14,7 @@ use airdrop_mc::model::extraction::contact::Kind;
 use airdrop_mc::model::extraction::dynamics::Dyn;
 use airdrop_mc::model::extraction::geometry::{body_axes, perp, rotate, LEADING, TRAILING, V2};
 use airdrop_mc::model::extraction::kane::{self, ActiveSet, Friction, Shape};
-use airdrop_mc::model::extraction::{newton_euler, ExtractionModel};
+use airdrop_mc::model::extraction::ExtractionModel;
 use airdrop_mc::model::wind::WindField;
 use airdrop_mc::rng;
 

@@ -111,7 +111,7 @@ fn free_flight_is_a_parabola_with_constant_pitch_rate() {
         ("solver.dt_s", 1e-3),
         ("environment.flying_angle_deg", 5.0),
     ]);
-    m.contacts_enabled = false;
+    m.candidates.clear(); // no contact: free flight
     m.initial_q = [3.0, 2.0, 0.1];
     m.initial_u = [4.0, 3.0, 0.7];
     let (out, rows) = run(&m, 1);

@@ -38,7 +38,7 @@ fn a_headwind_raises_the_pull_by_the_square_of_the_airspeed_ratio() {
 #[test]
 fn a_non_finite_state_is_diverged_with_a_reason() {
     let (mut m, _) = build(&[]);
-    m.contacts_enabled = false;
+    m.candidates.clear(); // no contact: free flight
     m.initial_u = [f64::NAN, 0.0, 0.0];
     let out = run_plain(&m);
     assert_eq!(out.status, RunStatus::Diverged);

@@ -83,7 +83,7 @@ fn nonsense_reported_as_ok_pitch_beyond_half_turn_gives_diverged() {
     let (mut m, _) = phase1_common::build(&[]);
     // Spinning from the start: out of phase 1's domain within a fraction of a second.
     m.initial_u = [0.0, 0.0, 40.0];
-    m.contacts_enabled = false;
+    m.candidates.clear(); // no contact: free flight
     let mut ws = ExtractionWorkspace::default();
     let out = extraction::simulate(&m, &WindField::calm(), &mut ws, None);
     assert_eq!(out.status, RunStatus::Diverged, "{:?}", out.error);

@@ -71,7 +71,7 @@ impl Dyn<'_> {
             *v = 1.0;
         }
         let mut derivative = None;
-        if self.m.contacts_enabled && !cleared {
+        if !self.m.candidates.is_empty() && !cleared {
             let sol = self.solve(set, t, y);
             let a = sol.acc;
             derivative = Some([y[3], y[4], y[5], a[0], a[1], a[2]]);
@@ -150,7 +150,7 @@ impl Dyn<'_> {
                 1.0
             };
         }
-        if !self.m.contacts_enabled || cleared {
+        if self.m.candidates.is_empty() || cleared {
             return 1.0;
         }
         let i = slot / 4;
@@ -192,7 +192,7 @@ impl Dyn<'_> {
         // first 64 candidates; any further ones, on floors of over 20 segments, are checked).
         let left = start.in_range & !end.in_range;
         let nc = self.m.candidates.len();
-        if !self.m.contacts_enabled || cleared || (left == 0 && nc <= 64) {
+        if self.m.candidates.is_empty() || cleared || (left == 0 && nc <= 64) {
             return None;
         }
         let (q0, u0) = split(y);

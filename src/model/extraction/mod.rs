@@ -11,8 +11,8 @@
 //! - [`transitions`]: impacts, the choice of the active set and friction states, projection;
 //! - [`recording`]: summary quantities, status sequence, trace rows, the outcome;
 //! - [`geometry`], [`contact`], [`kane`], [`bounds`]: the body and bay, contact kinematics,
-//!   the equations' algebra, the step's stability bound; [`newton_euler`]: a second
-//!   formulation for tests.
+//!   the equations' algebra, the step's stability bound (a second formulation, Newton-Euler,
+//!   checks Kane's equations from the tests: `tests/phase1_common/newton_euler.rs`).
 
 pub mod bounds;
 pub mod contact;
@@ -20,7 +20,6 @@ pub mod dynamics;
 pub mod events;
 pub mod geometry;
 pub mod kane;
-pub mod newton_euler;
 pub mod recording;
 pub mod stepper;
 pub mod transitions;
@@ -53,6 +52,7 @@ pub struct ExtractionModel {
     pub floor: Floor,
     pub ceiling: Vec<V2>,
     /// Contact candidates (corner x segment, contact vertices), see [`contact::candidates`].
+    /// A floor always has some; none (set by tests) is free flight.
     pub candidates: Vec<contact::Kind>,
     pub friction: f64,
     pub static_friction: f64,
@@ -79,8 +79,6 @@ pub struct ExtractionModel {
     /// Initial state (q, u): on the floor at the installation position, at rest.
     pub initial_q: [f64; 3],
     pub initial_u: [f64; 3],
-    /// Contact on (always, except in tests of free flight).
-    pub contacts_enabled: bool,
 }
 
 fn polyline(s_x: &str, s_y: &str, xs: &[f64], ys: &[f64]) -> Result<Vec<V2>, InputError> {
@@ -280,7 +278,6 @@ impl ExtractionModel {
             max_steps,
             initial_q: [cg.x, cg.y, theta0],
             initial_u: [0.0; 3],
-            contacts_enabled: true,
         })
     }
 

@@ -111,7 +111,7 @@ impl<'a> ExtractionStepper<'a> {
             st.rec.out.exit_velocity_mps = Some(y[3].hypot(y[4]));
         }
         st.in_contact = st.set.len > 0;
-        if !st.in_contact && model.contacts_enabled {
+        if !st.in_contact && !model.candidates.is_empty() {
             st.rec.out.departure_time_s = Some(0.0);
             st.rec.out.pitch_at_departure_deg = Some(y[2].to_degrees());
         }
@@ -389,7 +389,7 @@ impl<'a> ExtractionStepper<'a> {
         }
         // The floor ends forward at its first point (the forward bulkhead): a payload whose
         // pull does not beat gravity along a nose-down floor slides there and stays aboard.
-        if !self.cleared && m.contacts_enabled && self.d.forward_of_floor(&split(&y).0) {
+        if !self.cleared && !m.candidates.is_empty() && self.d.forward_of_floor(&split(&y).0) {
             self.slid_forward = true;
             self.progress = Progress::Finished;
         }

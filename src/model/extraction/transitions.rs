@@ -129,7 +129,7 @@ impl Dyn<'_> {
     /// the chosen constraints. Err: no consistent choice.
     /// `plastic`: impacts use e = 0 (the Zeno guard, see [`PLASTIC_AFTER_EVENTS`]).
     pub fn select(&self, t: f64, y: &mut State, plastic: bool) -> Result<ActiveSet, String> {
-        if !self.m.contacts_enabled {
+        if self.m.candidates.is_empty() {
             return Ok(ActiveSet::free());
         }
         let (q, mut u) = split(y);

@@ -1,15 +1,18 @@
-//! The independent check of [`super::kane`]: full Newton-Euler with the contact forces solved
+//! The independent check of `model::extraction::kane`: full Newton-Euler with the contact forces solved
 //! explicitly. Unknowns (a (3), lambda (per contact), f (per sticking friction unit)):
 //!   M a - sum_i lambda_i (J_i - mu sigma Jt_u(i)) - sum_stick f_u Jt_u = F
 //!   J_i a = -c_i                   (each active normal: g'' = 0)
 //!   Jt_u a = -ct_u                 (each sticking unit: s' = 0)
-//! J, c, Jt, ct come from the gap functions of [`super::contact`], not from the status
-//! parametrization Kane uses. Used by the tests only.
+//! J, c, Jt, ct come from the gap functions of `model::extraction::contact`, not from the status
+//! parametrization Kane uses. A test harness (`phase1_kane_vs_ne.rs`), not part of the engine.
+
+// Index loops over the contact units read as the equations above.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::contact::ContactKin;
-use super::kane::{ActiveSet, Friction, Inertia, Solution, MAX_ACTIVE};
+use airdrop_mc::model::extraction::contact::ContactKin;
+use airdrop_mc::model::extraction::kane::{ActiveSet, Friction, Inertia, Solution, MAX_ACTIVE};
 
 pub fn solve(
     set: &ActiveSet,
