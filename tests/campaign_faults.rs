@@ -12,8 +12,8 @@ use airdrop_mc::scenario::{paths, Scenario};
 use airdrop_mc::summary::Summary;
 use campaign_common::*;
 
-/// The physics, except that the builder also refuses friction above 0.09 (a hook standing for a
-/// model rule the placeholder physics does not have yet), and run 5's seed panics.
+/// The physics, except that the builder also refuses friction above 0.09 (a model rule of the
+/// test's own, which refuses a known share of the draws), and run 5's seed panics.
 struct Refusing {
     panic_seed: u64,
 }

@@ -129,8 +129,10 @@ fn shipped_step_is_within_one_percent_of_half_the_step() {
 }
 
 /// The study behind the choice (printed with --nocapture): for each step, the largest relative
-/// difference of the summary between dt and dt/2 over the sweep's table of K.
+/// difference of the summary between dt and dt/2 over the sweep's table of K. A study, not a
+/// check (198 runs; the check at the chosen step is the test above): run it with `--ignored`.
 #[test]
+#[ignore]
 fn step_study_table() {
     for dt in [
         2e-1, 1.5e-1, 1e-1, 7.5e-2, 5e-2, 4e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3,

@@ -34,7 +34,8 @@ use crate::scenario::Scenario;
 use crate::summary::Summary;
 
 /// What evaluates one run. The physics is [`Physics`]; tests substitute synthetic engines to
-/// reach paths the placeholder physics cannot (refusals, divergence, panics).
+/// reach paths on demand that the physics reaches only for particular inputs (refusals,
+/// divergence, panics).
 pub trait Engine: Sync {
     fn evaluate(&self, scenario: &Scenario, seed: u64, ws: &mut Workspace) -> Summary;
 
@@ -901,7 +902,6 @@ fn execute(
 ) -> Result<u64, CampaignError> {
     let shard = opts.shard;
     let shard_total = shard.len(spec.runs);
-    let todo = shard_total - done.count;
     let sampler = spec.sampler();
     let threads = opts
         .threads
@@ -1072,7 +1072,6 @@ fn execute(
         writer.join().expect("the writer thread does not panic");
     });
     pb.finish_and_clear();
-    let _ = todo;
     if let Some(e) = write_error.into_inner().unwrap() {
         return Err(CampaignError::Io(e));
     }

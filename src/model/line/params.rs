@@ -431,12 +431,14 @@ impl LineModel {
                         "must be absent after extraction (the pilot's drag area is the one that set K)",
                     ));
                 }
-                let nominal = s
-                    .extraction
-                    .as_ref()
-                    .map(|e| e.line_length_m)
-                    .filter(|v| v.is_finite() && *v > 0.0)
-                    .unwrap_or(30.0);
+                let ex = s.extraction.as_ref().ok_or_else(|| {
+                    InputError::new(
+                        "extraction",
+                        "(missing)",
+                        "is required for deployment.mode = after_extraction",
+                    )
+                })?;
+                let nominal = check::positive("extraction.line_length_m", ex.line_length_m)?;
                 Start::AfterExtraction {
                     nominal_bridle_length_m: nominal,
                 }
