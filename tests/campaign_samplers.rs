@@ -55,6 +55,15 @@ fn dists() -> Vec<Distribution> {
     ]
 }
 
+/// The distributions under made-up paths `input_0`, `input_1`, ... (a sampler keys its draws by
+/// path).
+fn named(ds: &[Distribution]) -> Vec<(String, Distribution)> {
+    ds.iter()
+        .enumerate()
+        .map(|(d, x)| (format!("input_{d}"), x.clone()))
+        .collect()
+}
+
 fn design_factor(kind: SamplerKind, scramble: bool) -> f64 {
     match (kind, scramble) {
         (SamplerKind::Random, _) => 1.0,
@@ -85,7 +94,7 @@ fn moments_and_bounds_under_every_sampler() {
         (SamplerKind::Sobol, true),
         (SamplerKind::Sobol, false),
     ] {
-        let s = Sampler::new(kind, N, 2024, scramble, ds.clone());
+        let s = Sampler::new(kind, N, 2024, scramble, named(&ds));
         let f = design_factor(kind, scramble);
         let n = N as f64;
         for (d, xs) in columns(&s, ds.len()).iter().enumerate() {
@@ -181,7 +190,7 @@ fn lhs_strata_each_hit_once() {
     ];
     for n in [1u64, 2, 7, 64, 1000, 4097] {
         for seed in [0u64, 99] {
-            let s = Sampler::new(SamplerKind::Lhs, n, seed, false, ds.clone());
+            let s = Sampler::new(SamplerKind::Lhs, n, seed, false, named(&ds));
             let mut u = vec![0.0; ds.len()];
             let mut hits = vec![vec![0u32; n as usize]; ds.len()];
             for id in 0..n {
@@ -220,7 +229,7 @@ fn sobol_points_are_balanced() {
     let m = 10u32;
     let n = 1u64 << m;
     for scramble in [true, false] {
-        let s = Sampler::new(SamplerKind::Sobol, n, 5, scramble, ds.clone());
+        let s = Sampler::new(SamplerKind::Sobol, n, 5, scramble, named(&ds));
         let mut pts = Vec::new();
         let mut u = vec![0.0; ds.len()];
         for id in 0..n {
@@ -259,8 +268,8 @@ fn sobol_points_are_balanced() {
     // Scrambling depends on the campaign seed; plain Sobol does not.
     let mut a = vec![0.0; 6];
     let mut b = vec![0.0; 6];
-    Sampler::new(SamplerKind::Sobol, n, 5, true, ds.clone()).unit_point(3, &mut a);
-    Sampler::new(SamplerKind::Sobol, n, 6, true, ds.clone()).unit_point(3, &mut b);
+    Sampler::new(SamplerKind::Sobol, n, 5, true, named(&ds)).unit_point(3, &mut a);
+    Sampler::new(SamplerKind::Sobol, n, 6, true, named(&ds)).unit_point(3, &mut b);
     assert_ne!(a, b);
 }
 
@@ -278,7 +287,7 @@ fn grid_is_the_full_factorial_first_axis_slowest() {
         },
         Distribution::Fixed { value: 7.0 },
     ];
-    let s = Sampler::new(SamplerKind::Grid, 120, 0, false, ds.clone());
+    let s = Sampler::new(SamplerKind::Grid, 120, 0, false, named(&ds));
     let mut seen = std::collections::BTreeSet::new();
     let mut x = Vec::new();
     for id in 0..120 {
@@ -305,9 +314,9 @@ fn grid_is_the_full_factorial_first_axis_slowest() {
 fn inputs_are_a_function_of_seed_and_run_id() {
     let ds = dists();
     for kind in [SamplerKind::Random, SamplerKind::Lhs, SamplerKind::Sobol] {
-        let a = Sampler::new(kind, 100, 42, true, ds.clone());
-        let b = Sampler::new(kind, 100, 42, true, ds.clone());
-        let c = Sampler::new(kind, 100, 43, true, ds.clone());
+        let a = Sampler::new(kind, 100, 42, true, named(&ds));
+        let b = Sampler::new(kind, 100, 42, true, named(&ds));
+        let c = Sampler::new(kind, 100, 43, true, named(&ds));
         let (mut x, mut y, mut z) = (Vec::new(), Vec::new(), Vec::new());
         for id in (0..100).rev() {
             a.inputs(id, &mut x);

@@ -252,7 +252,7 @@ fn other_floor_polylines_run_through() {
     }
 }
 
-/// Regression, run 1936 of the default campaign (K = 0.597, gust and random wind): sliding down
+/// Regression, a draw of the default campaign (K = 0.597, gust and random wind): sliding down
 /// the ramp on the trailing corner and the sill, the CG passed the sill and the corner's normal
 /// force fell through zero so slowly (the pull's nose-up moment almost balancing gravity's, the
 /// corner's gap then growing only as t^3) that within the 1e-13 s event bracket it stayed within

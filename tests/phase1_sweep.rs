@@ -277,22 +277,85 @@ fn shipped_step_is_within_one_percent_of_half_the_step_over_the_dispersion() {
     assert!(worst < 0.01, "draw {worst_id}: {worst}");
 }
 
-/// Regression: draws 88, 95 and 138 of the default dispersion failed as Zeno at steps of
-/// 0.01-0.02 s. In HEEL on the ramp the leading corner dropped onto the ramp ~0.1 m before
-/// the sill and passed the sill inside one step; its gap counts only over the ramp, so both
-/// step ends saw it positive (out of range at the end) and the touch was missed. The payload
-/// then entered with the sill vertex 1.4 cm inside its bottom face, and the event at the step
-/// boundary fired forever. `Dyn::missed_touch` now locates such touches.
+/// Regression: three draws of the default dispersion (pinned below with their run seeds, the
+/// wind's) failed as Zeno at steps of 0.01-0.02 s. In HEEL on the ramp the leading corner
+/// dropped onto the ramp ~0.1 m before the sill and passed the sill inside one step; its gap
+/// counts only over the ramp, so both step ends saw it positive (out of range at the end) and
+/// the touch was missed. The payload then entered with the sill vertex 1.4 cm inside its bottom
+/// face, and the event at the step boundary fired forever. `Dyn::missed_touch` locates such
+/// touches.
 #[test]
 fn corner_lands_on_the_ramp_and_passes_the_sill_within_one_step() {
-    let spec = CampaignSpec::builtin().expect("built-in campaign");
-    for id in [88u64, 95, 138] {
+    const PATHS: [&str; 9] = [
+        "bay.friction",
+        "bay.static_friction",
+        "extraction.traction_ratio",
+        "line.ea_n",
+        "payload.cg_factor",
+        "wind.gust_band_top_m",
+        "wind.gust_direction_deg",
+        "wind.gust_max_mps",
+        "wind.random_max_mps",
+    ];
+    let draws: [(u64, [f64; 9]); 3] = [
+        (
+            8570806283522671896,
+            [
+                0.07868089125213024,
+                0.1242995647765231,
+                0.9493639752116602,
+                16623.971986020493,
+                0.4861336245582962,
+                1200.0,
+                237.4962938135268,
+                5.201219155585889,
+                0.25598493767856256,
+            ],
+        ),
+        (
+            15561474027732528884,
+            [
+                0.08035894831845408,
+                0.11546889084121892,
+                0.8675845110382002,
+                15255.349294433197,
+                0.48776027148005113,
+                1200.0,
+                356.6197850578263,
+                0.6505769185008892,
+                0.5748074465189975,
+            ],
+        ),
+        (
+            8920803809164135112,
+            [
+                0.09965570194986381,
+                0.12943950980871838,
+                0.9025691686756174,
+                15589.801265577693,
+                0.4721958975843258,
+                1200.0,
+                53.88125764878074,
+                0.9222196581365514,
+                0.8747638099903409,
+            ],
+        ),
+    ];
+    for (seed, values) in draws {
+        let edits: Vec<(&str, f64)> = PATHS.iter().copied().zip(values).collect();
         for dt in [0.01, 0.02] {
-            let o = dispersed_phase1(&spec, id, dt);
-            assert_eq!(o.status, RunStatus::Ok, "draw {id}, dt {dt}: {:?}", o.error);
+            let mut e = edits.clone();
+            e.push(("solver.dt_s", dt));
+            let s = phase1_common::scenario(&e);
+            let m = Model::build(&s).expect("model");
+            let wind = m.env.wind_field(seed);
+            let mut ws = extraction::ExtractionWorkspace::default();
+            let o = extraction::simulate(m.extraction.as_ref().unwrap(), &wind, &mut ws, None);
+            let tag = format!("K = {}, dt {dt}", values[2]);
+            assert_eq!(o.status, RunStatus::Ok, "{tag}: {:?}", o.error);
             assert!(
                 o.status_sequence.contains(&"FLAT_RAMP"),
-                "draw {id}, dt {dt}: {:?}",
+                "{tag}: {:?}",
                 o.status_sequence
             );
         }

@@ -250,7 +250,7 @@ fn default_scatter_takes_the_strongest_input_not_the_first() {
 #[test]
 fn no_exit_runs_are_labelled_by_their_status() {
     let o = outcomes(&table(&data().join("hc300")));
-    assert_eq!(o.iter().filter(|s| *s == "no_exit").count(), 6);
+    assert_eq!(o.iter().filter(|s| *s == "no_exit").count(), 2);
     assert!(!o.iter().any(|s| s.contains("unknown")));
 }
 
@@ -378,5 +378,5 @@ fn ecdf_has_its_dkw_band_and_the_event_threshold() {
 fn status_sequences_count_every_run() {
     let text = svg("hc300", "status_sequences");
     assert!(text.contains("11 distinct in 300 runs"));
-    assert!(text.contains("FLAT_FLOOR: 6 (2.0 %)"));
+    assert!(text.contains("FLAT_FLOOR: 2 (0.7 %)"), "{text}");
 }

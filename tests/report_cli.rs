@@ -56,9 +56,9 @@ fn report_is_self_contained_and_holds_every_chart() {
         "heavy-cargo-dispersion",
         "20231905",
         "lhs",
-        "<td class=\"l\">no_exit</td><td>6</td>",
-        "<td class=\"l\">ok</td><td>294</td>",
-        "line sail (line_sail)</td><td>0</td><td>294</td><td>0.0000</td><td>[0.0000, 0.0129]",
+        "<td class=\"l\">no_exit</td><td>2</td>",
+        "<td class=\"l\">ok</td><td>298</td>",
+        "line sail (line_sail)</td><td>0</td><td>298</td><td>0.0000</td><td>[0.0000, 0.0127]",
         "95 % interval of the mean",
         "all 300 runs: 1.323 m",
     ] {

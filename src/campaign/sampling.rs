@@ -3,14 +3,20 @@
 //! Every sampler first places the run in the unit cube, one coordinate per dispersed input, then
 //! maps each coordinate through its distribution's inverse CDF. No sampler holds a design in
 //! memory, so any shard or a resumed process computes any run's inputs alone:
-//! - `random`: coordinates from the run's own Xoshiro256++ stream (seeded from the run seed).
-//! - `lhs`: the stratum of run `run_id` in dimension d is a seeded pseudo-random permutation of
-//!   0..runs evaluated at run_id (Kensler's hashed permutation with cycle walking: a bijection
-//!   computed in O(1) without storing it); the position inside the stratum comes from the run's
-//!   stream.
+//! - `random`: the coordinate of input `path` is one draw of a Xoshiro256++ stream seeded from
+//!   (run seed, key of `path`), so it depends on (campaign seed, run_id, path) alone: common
+//!   random numbers, whatever the other dispersed inputs are.
+//! - `lhs`: the stratum of run `run_id` for input `path` is a pseudo-random permutation of
+//!   0..runs keyed by (campaign seed, `path`), evaluated at run_id (Kensler's hashed permutation
+//!   with cycle walking: a bijection computed in O(1) without storing it); the position inside
+//!   the stratum is the `random` draw of (run, path). The value depends on (campaign seed, runs,
+//!   run_id, path) alone.
 //! - `sobol`: point `run_id` of the Sobol sequence (Joe-Kuo direction numbers, 32 bits), either
 //!   plain (cell centre at 2^-33) or Owen-scrambled by a seeded hash per dimension (Burley 2020,
-//!   Laine-Karras hash) with the digits below 2^-32 filled from the run's stream.
+//!   Laine-Karras hash) with the digits below 2^-32 filled from the run's stream. The dimension
+//!   of an input is its rank in path order, so its value depends on the inputs whose paths sort
+//!   before it (the first dimensions are the best-distributed ones; a path-keyed dimension
+//!   would waste them).
 //! - `grid`: the full factorial of the axes, first dispersed path varying slowest.
 
 use std::sync::OnceLock;
@@ -51,6 +57,14 @@ pub const SOBOL_MAX_DIMS: usize = 256;
 /// Largest number of runs of a campaign (LHS and Sobol index runs with 32 bits).
 pub const MAX_DESIGN_RUNS: u64 = u32::MAX as u64;
 
+/// The 64-bit key of a dispersed input's path: the first 8 bytes of its SHA-256, so it is the
+/// same on every platform and in every release, and unrelated for different paths.
+pub fn path_key(path: &str) -> u64 {
+    use sha2::{Digest, Sha256};
+    let h = Sha256::digest(path.as_bytes());
+    u64::from_le_bytes(h[..8].try_into().expect("a SHA-256 has 32 bytes"))
+}
+
 /// Samples the inputs of any run of one campaign.
 #[derive(Clone, Debug)]
 pub struct Sampler {
@@ -59,6 +73,8 @@ pub struct Sampler {
     seed: u64,
     scramble: bool,
     dists: Vec<Distribution>,
+    /// [`path_key`] of each dimension's path.
+    path_keys: Vec<u64>,
     lhs_keys: Vec<u32>,
     sobol_seeds: Vec<u32>,
     grid_lens: Vec<u64>,
@@ -66,16 +82,20 @@ pub struct Sampler {
 }
 
 impl Sampler {
-    /// `dists` in dimension order. The caller has validated the combination (see `spec`).
+    /// `dims`: (dotted path, distribution) in dimension order. The caller has validated the
+    /// combination (see `spec`).
     pub fn new(
         kind: SamplerKind,
         runs: u64,
         seed: u64,
         scramble: bool,
-        dists: Vec<Distribution>,
+        dims: Vec<(String, Distribution)>,
     ) -> Sampler {
-        let n = dists.len();
+        let n = dims.len();
+        let path_keys: Vec<u64> = dims.iter().map(|(p, _)| path_key(p)).collect();
+        let dists: Vec<Distribution> = dims.into_iter().map(|(_, d)| d).collect();
         let key = |base: u64, d: usize| rng::derive_seed(seed, base + d as u64) as u32;
+        let lhs_key = |k: u64| rng::derive_seed(rng::derive_seed(seed, LHS_KEY_STREAM), k) as u32;
         // Axis lengths only: a value is computed when a run asks for it (an axis may be as
         // long as the campaign).
         let grid_lens: Vec<u64> = if kind == SamplerKind::Grid {
@@ -92,7 +112,8 @@ impl Sampler {
             runs,
             seed,
             scramble,
-            lhs_keys: (0..n).map(|d| key(LHS_KEY_STREAM, d)).collect(),
+            lhs_keys: path_keys.iter().map(|k| lhs_key(*k)).collect(),
+            path_keys,
             sobol_seeds: (0..n).map(|d| key(SOBOL_KEY_STREAM, d)).collect(),
             dists,
             grid_lens,
@@ -112,30 +133,41 @@ impl Sampler {
     /// The run's point in the unit cube (open interval per coordinate); not for `grid`.
     pub fn unit_point(&self, run_id: u64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.dists.len());
-        let mut stream = rng::xoshiro(rng::derive_seed(
-            self.run_seed(run_id),
-            rng::stream::SAMPLER,
-        ));
-        for (d, u) in out.iter_mut().enumerate() {
-            // One draw per dimension whatever the sampler, so the streams stay aligned.
-            let r = open_unit(stream.next_u64());
-            *u = match self.kind {
-                SamplerKind::Random | SamplerKind::Grid => r,
-                SamplerKind::Lhs => {
-                    let stratum = permute(run_id as u32, self.runs as u32, self.lhs_keys[d]);
-                    ((stratum as f64 + r) / self.runs as f64).min(1.0 - f64::EPSILON / 2.0)
+        let sampler_seed = rng::derive_seed(self.run_seed(run_id), rng::stream::SAMPLER);
+        match self.kind {
+            SamplerKind::Random | SamplerKind::Grid | SamplerKind::Lhs => {
+                for (d, u) in out.iter_mut().enumerate() {
+                    let r = self.path_draw(sampler_seed, d);
+                    *u = if self.kind == SamplerKind::Lhs {
+                        let stratum = permute(run_id as u32, self.runs as u32, self.lhs_keys[d]);
+                        ((stratum as f64 + r) / self.runs as f64).min(1.0 - f64::EPSILON / 2.0)
+                    } else {
+                        r
+                    };
                 }
-                SamplerKind::Sobol => {
+            }
+            SamplerKind::Sobol => {
+                let mut stream = rng::xoshiro(sampler_seed);
+                for (d, u) in out.iter_mut().enumerate() {
+                    // One draw per dimension, plain or scrambled, so the streams stay aligned.
+                    let r = open_unit(stream.next_u64());
                     let x = sobol_u32(run_id as u32, d);
-                    if self.scramble {
+                    *u = if self.scramble {
                         let x = owen_scramble(x, self.sobol_seeds[d]);
                         (x as f64 + r) * TWO_POW_M32
                     } else {
                         (x as f64 + 0.5) * TWO_POW_M32
-                    }
+                    };
                 }
-            };
+            }
         }
+    }
+
+    /// The uniform draw of dimension `d` in the run whose sampler seed is `sampler_seed`: the
+    /// first output of a stream keyed by the dimension's path, never by its position.
+    fn path_draw(&self, sampler_seed: u64, d: usize) -> f64 {
+        let mut stream = rng::xoshiro(rng::derive_seed(sampler_seed, self.path_keys[d]));
+        open_unit(stream.next_u64())
     }
 
     /// The inputs of `run_id`, in dimension order, into `out` (cleared first).

@@ -379,7 +379,7 @@ impl CampaignSpec {
     }
 
     /// The text hashed into `spec_hash`: the sampler, the run count where the design depends on
-    /// it (LHS, grid), seed, scrambling, the resolved base scenario (with `--set` applied), each
+    /// it (LHS, grid), seed, how random and LHS draws are keyed, scrambling, the resolved base scenario (with `--set` applied), each
     /// dispersion (f64 in shortest round-trip form) and the events. Comments, the name and the
     /// output options do not change results, so they are left out: resuming after editing them
     /// is allowed. A random or Sobol design's first N points do not depend on the total, so its
@@ -393,6 +393,11 @@ impl CampaignSpec {
             s.push_str(&format!("runs = {}\n", self.runs));
         }
         s.push_str(&format!("seed = {}\n", self.seed));
+        // Random and LHS draws are keyed by each input's path (common random numbers): how the
+        // rows were drawn is part of what the hash identifies.
+        if matches!(self.sampler, SamplerKind::Random | SamplerKind::Lhs) {
+            s.push_str("draws = keyed by path\n");
+        }
         if self.sampler == SamplerKind::Sobol {
             s.push_str(&format!("scramble = {}\n", self.scramble));
         }
@@ -451,7 +456,10 @@ impl CampaignSpec {
             self.runs,
             self.seed,
             self.scramble,
-            self.dims.iter().map(|d| d.dist.clone()).collect(),
+            self.dims
+                .iter()
+                .map(|d| (d.path.clone(), d.dist.clone()))
+                .collect(),
         )
     }
 
