@@ -4,6 +4,7 @@
 //! work out the missing run_ids from the parts themselves. See docs/campaigns.md.
 
 pub mod collect;
+pub mod compare;
 pub mod dirlock;
 pub mod dist;
 pub mod events;

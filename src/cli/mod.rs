@@ -2,6 +2,7 @@
 //! the value and the rule; nothing is written before the inputs are accepted.
 
 pub mod bench;
+pub mod compare;
 pub mod merge;
 pub mod plot;
 pub mod report;
@@ -40,6 +41,8 @@ pub enum Command {
     Rerun(rerun::RerunArgs),
     /// Is a campaign complete? Missing, duplicated and failed run_ids, and its summary.
     Status(status::StatusArgs),
+    /// Paired difference of every output of two campaigns whose designs pair (common random numbers).
+    Compare(compare::CompareArgs),
     /// Merge a campaign's parts into one Parquet file sorted by run_id.
     Merge(merge::MergeArgs),
     /// Throughput figures (ns per node-step, runs/s per core, parallel speedup); --check for CI.
@@ -65,6 +68,7 @@ pub fn main() -> i32 {
         Command::Run(a) => run::run(&a),
         Command::Rerun(a) => rerun::rerun(&a),
         Command::Status(a) => status::status(&a),
+        Command::Compare(a) => compare::compare(&a),
         Command::Merge(a) => merge::merge(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
         Command::Bench(a) => bench::bench(&a),

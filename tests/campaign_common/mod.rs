@@ -135,15 +135,22 @@ pub fn airdrop_ok(args: &[&str]) -> std::process::Output {
 /// Write `text` as `dir/spec.toml` and run it into `dir/out` quietly; returns the output
 /// directory.
 pub fn run_spec_text(dir: &Path, text: &str) -> PathBuf {
+    run_spec_text_with(dir, text, &[])
+}
+
+/// [`run_spec_text`] with more arguments of `airdrop run` (`--set PATH=VALUE`, `--runs N`, ...).
+pub fn run_spec_text_with(dir: &Path, text: &str, extra: &[&str]) -> PathBuf {
     let spec = dir.join("spec.toml");
     std::fs::write(&spec, text).unwrap();
     let out = dir.join("out");
-    airdrop_ok(&[
+    let mut args = vec![
         "run",
         spec.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--quiet",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    airdrop_ok(&args);
     out
 }
