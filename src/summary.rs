@@ -87,25 +87,25 @@ macro_rules! summary_fields {
 }
 
 summary_fields! {
-    status: Str, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), no_stretch (the line never stretched within the phase-2 time limit), diverged (non-finite state, a state outside the model's domain, or a step budget exhausted), failed (the run's inputs were refused; see error).";
+    status: Str, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), no_stretch (the line never stretched within the phase-2 time limit), diverged (non-finite state, a state outside the model's domain, or a step budget exhausted), failed (the run's inputs were refused; see error). Always set.";
     error: Str, "-", "Why the run did not finish ok (null when status is ok).";
-    status_sequence: Str, "-", "Phase-1 status names in order, joined by '>' (e.g. FLAT_FLOOR>TIP_BREAK>...>CLEAR).";
-    status_change_times_s: ListF64, "s", "Time at which each status of status_sequence began, from the start of extraction.";
-    departure_time_s: F64, "s", "Last contact of the payload with the aircraft, from the start of extraction.";
-    max_pitch_deg: F64, "deg", "Largest |pitch| over phase 1 (the 0.2 s after CLEAR included).";
-    pitch_at_departure_deg: F64, "deg", "Pitch angle at departure (positive: leading end up).";
-    max_pitch_rate_dps: F64, "deg/s", "Largest |pitch rate| over phase 1.";
-    exit_velocity_mps: F64, "m/s", "CG speed relative to the aircraft at CLEAR.";
-    danger_clearance_m: F64, "m", "Smallest distance of any danger point to the ceiling polyline over phase 1; negative is a strike.";
-    danger_point: Str, "-", "Name of the danger point that set danger_clearance_m.";
-    danger_time_s: F64, "s", "Time of danger_clearance_m, from the start of extraction.";
-    line_stretch_time_s: F64, "s", "Line stretch (bag stripped off the canopy), from the start of phase 2.";
-    peak_line_tension_n: F64, "N", "Peak tension at the payload attachment over phase 2 (the snatch force).";
-    tension_margin: F64, "", "Bundle breaking force over peak_line_tension_n, minus one (negative: the lines break).";
-    peak_line_overload_g: F64, "g", "Peak attachment tension over the payload's weight.";
-    peak_payload_overload_g: F64, "g", "Peak magnitude of the payload node's specific force (a - g) / g over phase 2.";
-    line_sail_index: F64, "", "Largest bow ratio of the deployed line (perpendicular distance from the payload-bag chord over the chord) up to line stretch.";
-    line_sail: Bool, "-", "The run has line sail: line_sail_index above the threshold, or a node passed the bag by more than a segment.";
+    status_sequence: Str, "-", "Phase-1 status names in order, joined by '>' (e.g. FLAT_FLOOR>TIP_BREAK>...>CLEAR), up to where phase 1 ended, whatever the status. Null when phase 1 did not run (failed, or no phase 1).";
+    status_change_times_s: ListF64, "s", "Time at which each status of status_sequence began, from the start of extraction (empty when status_sequence is null).";
+    departure_time_s: F64, "s", "Last contact of the payload with the aircraft, from the start of extraction. Null unless phase 1 ended ok (also null for no_exit, a phase-1 diverged, failed, and with no phase 1).";
+    max_pitch_deg: F64, "deg", "Largest |pitch| over phase 1 (the 0.2 s after CLEAR included). Null unless phase 1 ended ok.";
+    pitch_at_departure_deg: F64, "deg", "Pitch angle at departure (positive: leading end up). Null unless phase 1 ended ok.";
+    max_pitch_rate_dps: F64, "deg/s", "Largest |pitch rate| over phase 1. Null unless phase 1 ended ok.";
+    exit_velocity_mps: F64, "m/s", "CG speed relative to the aircraft at CLEAR. Null unless phase 1 ended ok.";
+    danger_clearance_m: F64, "m", "Smallest distance of any danger point to the ceiling polyline over phase 1; negative is a strike. Null unless phase 1 ended ok (a stuck payload's clearance is no extraction's).";
+    danger_point: Str, "-", "Name of the danger point that set danger_clearance_m (null when it is null).";
+    danger_time_s: F64, "s", "Time of danger_clearance_m, from the start of extraction (null when it is null).";
+    line_stretch_time_s: F64, "s", "Line stretch (bag stripped off the canopy), from the start of phase 2. Null unless status is ok (this and every phase-2 field below: null for no_exit, no_stretch, diverged and failed).";
+    peak_line_tension_n: F64, "N", "Peak tension at the payload attachment over phase 2 (the snatch force). Null unless status is ok.";
+    tension_margin: F64, "", "Bundle breaking force over peak_line_tension_n, minus one (negative: the lines break). Null unless status is ok.";
+    peak_line_overload_g: F64, "g", "Peak attachment tension over the payload's weight. Null unless status is ok.";
+    peak_payload_overload_g: F64, "g", "Peak magnitude of the payload node's specific force (a - g) / g over phase 2. Null unless status is ok.";
+    line_sail_index: F64, "", "Largest bow ratio of the deployed line (perpendicular distance from the payload-bag chord over the chord) up to line stretch. Null unless status is ok.";
+    line_sail: Bool, "-", "The run has line sail: line_sail_index above the threshold, or a node passed the bag by more than a segment. Null unless status is ok.";
     analytic_y: F64, "", "Value of the analytic test function of an [analytic] scenario (null for a drop).";
 }
 

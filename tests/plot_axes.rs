@@ -165,7 +165,7 @@ fn hist_danger_clearance_constant_output_gets_a_note() {
         plan.skipped
             .iter()
             .any(|s| s.starts_with("hist_danger_clearance_m")
-                && s.ends_with("all 300 runs: 1.323 m")),
+                && s.ends_with("all 298 runs: 1.323 m")),
         "{:?}",
         plan.skipped
     );

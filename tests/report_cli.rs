@@ -60,7 +60,7 @@ fn report_is_self_contained_and_holds_every_chart() {
         "<td class=\"l\">ok</td><td>298</td>",
         "line sail (line_sail)</td><td>0</td><td>298</td><td>0.0000</td><td>[0.0000, 0.0127]",
         "95 % interval of the mean",
-        "all 300 runs: 1.323 m",
+        "all 298 runs: 1.323 m",
     ] {
         assert!(html.contains(want), "missing {want}");
     }

@@ -55,10 +55,17 @@ pub struct ExtractionOutcome {
 }
 
 impl ExtractionOutcome {
-    /// Write the phase-1 fields of the summary.
+    /// Write the phase-1 fields of the summary. The status sequence and its times are what
+    /// happened, whatever the status; the other fields are extrema and values of a complete
+    /// phase 1, so a phase that did not end ok (`no_exit`, `diverged`) leaves them null rather
+    /// than a maximum over a truncated run (a stuck payload's pitch of 0 is no pitch of an
+    /// extraction).
     pub fn fill_summary(&self, s: &mut Summary) {
         s.status_sequence = Some(self.status_sequence.join(">"));
         s.status_change_times_s = self.status_change_times_s.clone();
+        if self.status != RunStatus::Ok {
+            return;
+        }
         s.departure_time_s = self.departure_time_s;
         s.max_pitch_deg = Some(self.max_pitch_deg);
         s.pitch_at_departure_deg = self.pitch_at_departure_deg;
