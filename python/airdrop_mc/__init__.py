@@ -25,7 +25,7 @@ from typing import Any, Dict, Mapping, Optional, Union
 from . import _native
 from ._native import InputError
 
-__all__ = ["InputError", "simulate", "run", "status", "read", "metadata", "__version__"]
+__all__ = ["InputError", "simulate", "run", "status", "compare", "read", "metadata", "__version__"]
 
 __version__: str = _native.engine_version()
 
@@ -149,6 +149,29 @@ def status(out: PathLike) -> Dict[str, Any]:
         percentiles of every numeric output, and the adaptive-stopping state.
     """
     return json.loads(_native.status(os.fspath(out)))
+
+
+def compare(dir_a: PathLike, dir_b: PathLike) -> Dict[str, Any]:
+    """The paired comparison of two campaigns, as ``airdrop compare DIR_A DIR_B --json``.
+
+    The campaigns pair when they have the same sampler, seed and run_ids and their runs the
+    same seeds and shared inputs (common random numbers: random and LHS draws are keyed by
+    input path, so adding, removing or editing other entries, or a ``set=`` on the base
+    scenario, keeps them). Differences are B - A.
+
+    Returns:
+        A dict: ``runs``, ``sampler``, ``seed``, ``shared_inputs``, ``inputs_only_in_a``,
+        ``inputs_only_in_b``, ``status_sequence_changed`` and ``status_changed`` (``runs``,
+        ``share`` and its 95 % Wilson ``low``, ``high``), ``status_transitions``, and
+        ``outputs``: per output ``n`` (runs where both define it), ``defined_in_a_only``,
+        ``defined_in_b_only``, ``mean_a``, ``mean_b``, ``mean_difference``, ``sd_difference``
+        and the 95 % paired-t interval ``low``, ``high``.
+
+    Raises:
+        InputError: the campaigns do not pair (the rule says why), or a directory is not a
+            complete campaign.
+    """
+    return json.loads(_native.compare(os.fspath(dir_a), os.fspath(dir_b)))
 
 
 def read(out: PathLike, polars: bool = False, sort: bool = True):

@@ -244,6 +244,20 @@ fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     Ok(j.to_string())
 }
 
+/// `airdrop compare DIR_A DIR_B --json` as JSON text: the paired difference B - A of every
+/// output with its 95 % paired-t interval, and the share of runs whose status sequence changed.
+/// Campaigns that do not pair raise InputError naming why.
+#[pyfunction]
+fn compare(py: Python<'_>, dir_a: PathBuf, dir_b: PathBuf) -> PyResult<String> {
+    let j = py
+        .allow_threads(|| airdrop_mc::cli::compare::compare_json(&dir_a, &dir_b))
+        .map_err(|e| match e {
+            CliError::Input(e) => input_error(py, &e),
+            CliError::Io(s) => PyOSError::new_err(s),
+        })?;
+    Ok(j.to_string())
+}
+
 /// The engine's version.
 #[pyfunction]
 fn engine_version() -> &'static str {
@@ -257,6 +271,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_parts, m)?)?;
     m.add_function(wrap_pyfunction!(status, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(engine_version, m)?)?;
     Ok(())
 }

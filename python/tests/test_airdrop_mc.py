@@ -278,3 +278,26 @@ def test_runs_and_set_grow_a_campaign_like_the_cli(tmp_path):
         "--set", "wind.random_knot_spacing_s=0.25", "--quiet")
     assert grown.equals(am.read(tmp_path / "cli"))
     assert "0.25" in am.metadata(out)["airdrop.overrides"]
+
+
+def test_compare_equals_the_cli_json_and_refuses_what_does_not_pair(tmp_path):
+    # Doubling the breaking force moves only tension_margin, by margin_A + 1 in every run.
+    spec = small_spec(tmp_path, 16, name="py-compare")
+    a, b = tmp_path / "a", tmp_path / "b"
+    am.run(spec, a, progress=False)
+    am.run(spec, b, set={"line.breaking_force_n": 9000}, progress=False)
+    got = am.compare(a, b)
+    assert got == json.loads(cli("compare", str(a), str(b), "--json").stdout)
+    margins = am.read(a).column("tension_margin").drop_null().to_pylist()
+    o = next(x for x in got["outputs"] if x["output"] == "tension_margin")
+    assert o["n"] == len(margins)
+    assert o["mean_difference"] == pytest.approx(sum(m + 1 for m in margins) / len(margins), rel=1e-12)
+    assert got["status_sequence_changed"]["runs"] == 0
+    other = tmp_path / "seed"
+    text = spec.read_text().replace("seed = 20231905", "seed = 1")
+    p = tmp_path / "py-compare-seed.toml"
+    p.write_text(text)
+    am.run(p, other, progress=False)
+    with pytest.raises(am.InputError) as e:
+        am.compare(a, other)
+    assert "seed 20231905 against 1" in e.value.rule
