@@ -3,6 +3,7 @@
 //! Every `airdrop run` into a directory first takes an exclusive advisory lock on the directory
 //! itself (no file is created for it), and under it decides whether it may write:
 //! - a live process holding this shard's lock (`.lock-<kind>-<hash8>-s<K>of<N>`) refuses it;
+//! - a live lock of the other kind (a dry run beside a real run) refuses it;
 //! - parts, manifests or a live shard lock with another shard count N refuse it (rows of
 //!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0);
 //! - only then, and only if it has runs to write, does it create and lock its shard's lock
@@ -122,7 +123,18 @@ pub fn check(
                     return Err(other_count(pn.shard.n, &p));
                 }
             }
-        } else if let Some((_, s)) = parse_lock_name(name) {
+        } else if let Some((k, s)) = parse_lock_name(name) {
+            // Before the running writer's first part lands, its lock is all there is to see.
+            if k != kind && held(&p) {
+                return Err(refuse(
+                    dir,
+                    format!(
+                        "another airdrop process is writing {} files here: a dry run and a \
+                         real run need separate directories",
+                        k.as_str()
+                    ),
+                ));
+            }
             if s.n != shard.n && held(&p) {
                 return Err(refuse(
                     dir,
@@ -166,5 +178,30 @@ pub fn lock_shard(
             "cannot lock {}: {e}",
             path.display()
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dry run started while a real run had written nothing but its lock went ahead and put an
+    /// inputs part beside the real run's parts, which then refused its own directory.
+    #[test]
+    fn dry_run_beside_a_real_run_before_its_first_part_is_refused() {
+        let dir = std::env::temp_dir().join(format!("airdrop-dirlock-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let spec = CampaignSpec::builtin().unwrap();
+        let real = lock_shard(&dir, &spec, Kind::Runs, Shard::WHOLE).unwrap();
+        let e = check(&dir, &spec, Kind::Inputs, Shard::WHOLE).unwrap_err();
+        assert!(e.to_string().contains("a dry run and a real run"), "{e}");
+        drop(real);
+        // And the other way round; a lock nobody holds any more refuses nothing.
+        check(&dir, &spec, Kind::Inputs, Shard::WHOLE).unwrap();
+        let dry = lock_shard(&dir, &spec, Kind::Inputs, Shard::WHOLE).unwrap();
+        assert!(check(&dir, &spec, Kind::Runs, Shard::WHOLE).is_err());
+        drop(dry);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
