@@ -348,6 +348,11 @@ pub struct Deployment {
     /// anchored set-ups such as a line hanging from a fixed point.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pinned_nodes: Vec<u32>,
+    /// Free deployment only: start with the line and canopy out of the bag, laid straight at
+    /// their rest lengths from the payload in this direction (degrees above the forward
+    /// horizontal), the bag on the apex and the bridle beyond it (line stretch at t = 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub laid_out_angle_deg: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]

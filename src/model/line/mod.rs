@@ -5,11 +5,13 @@
 //! - [`aero`]: Webster coefficients, bundle diameter, Jorgensen's slender body;
 //! - [`chain`]: structure-of-arrays state, forces and the RK4 step;
 //! - [`deploy`]: initial states, release from the bag, line stretch, bow ratio;
+//! - [`laid_out`]: a free deployment that starts with the line out of the bag and straight;
 //! - this file: the per-thread [`LineWorkspace`] (begin / step / finish) and [`simulate`].
 
 pub mod aero;
 pub mod chain;
 pub mod deploy;
+pub mod laid_out;
 pub mod params;
 
 pub use params::{LineModel, StabilityLimit};
@@ -204,7 +206,11 @@ impl LineWorkspace {
             put(i, init.bag); // stowed nodes ride in the bag
         }
         put(pilot, init.pilot);
+        if let Some(angle) = m.laid_out_angle_rad {
+            self.lay_out(m, angle);
+        }
         // Pinned nodes stay where they start, at rest in the ground frame.
+        let y = &mut self.y;
         for &i in &m.pinned_nodes {
             y[2 * n + i] = 0.0;
             y[3 * n + i] = 0.0;
@@ -232,7 +238,8 @@ impl LineWorkspace {
         self.full_length_m = m.full_length_m;
         self.bundle_breaking_force_n = m.bundle_breaking_force_n;
         self.payload_weight_n = m.payload_mass_kg * m.gravity_mps2;
-        self.t_stretch_s = None;
+        // A laid-out start is stretched from the outset.
+        self.t_stretch_s = self.p.stretched.then_some(0.0);
         self.peak_tension_n = 0.0;
         self.peak_payload_overload_g = 0.0;
         self.last_attachment_tension_n = 0.0;

@@ -119,6 +119,9 @@ pub struct LineModel {
     pub line_sail_threshold: f64,
     /// Nodes held fixed where the run starts them (`deployment.pinned_nodes`), ascending.
     pub pinned_nodes: Vec<usize>,
+    /// Free deployment laid out along this angle (`deployment.laid_out_angle_deg`), see
+    /// [`super::laid_out`].
+    pub laid_out_angle_rad: Option<f64>,
     /// The step in use (reduced to the limit when `solver.reduce_line_dt`).
     pub dt_s: f64,
     /// The step the scenario asked for.
@@ -386,14 +389,23 @@ impl LineModel {
             check::non_negative("deployment.line_sail_threshold", d.line_sail_threshold)?;
 
         let pinned_nodes = pinned_nodes(&d.pinned_nodes, ns_line + ns_canopy)?;
+        let laid_out_angle_rad = super::laid_out::laid_out_angle_rad(d)?;
 
         let start = match d.mode {
             DeploymentMode::Free => {
                 let why = "for a free deployment";
-                let v_ej = check::non_negative(
-                    "deployment.ejection_speed_mps",
-                    check::required("deployment.ejection_speed_mps", d.ejection_speed_mps, why)?,
-                )?;
+                // A laid-out line is not ejected (the speed is refused with the angle).
+                let v_ej = match laid_out_angle_rad {
+                    Some(_) => 0.0,
+                    None => check::non_negative(
+                        "deployment.ejection_speed_mps",
+                        check::required(
+                            "deployment.ejection_speed_mps",
+                            d.ejection_speed_mps,
+                            why,
+                        )?,
+                    )?,
+                };
                 let lb = check::positive(
                     "bridle.length_m",
                     check::required("bridle.length_m", b.length_m, why)?,
@@ -477,6 +489,7 @@ impl LineModel {
             after_stretch_s: after_stretch,
             line_sail_threshold: threshold,
             pinned_nodes,
+            laid_out_angle_rad,
             dt_s: requested_dt,
             requested_dt_s: requested_dt,
             reduce_dt: so.reduce_line_dt,
