@@ -292,7 +292,7 @@ fn node_force_exact(
 /// its run-time overlap checks between every output and every input (hundreds of instructions
 /// per call when the loop was written inline on slices of the structs' fields).
 #[inline(always)]
-fn segment_pass(
+pub(super) fn segment_pass(
     [px, py, vx, vy]: [&[f64]; 4],
     [l0s, il0s, eas, bs]: [&[f64]; 4],
     seg_len: &mut [f64],
@@ -386,7 +386,7 @@ fn node_pass(
 /// length `l`, separation rate `dot` = (r_j - r_i).(v_j - v_i): max(0, EA eps + B eps') while
 /// l > l0, zero (no push, no damping) while slack.
 #[inline(always)]
-fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f64 {
+pub(super) fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f64 {
     if l > l0 {
         let eps = (l - l0) * inv_l0;
         let eps_rate = dot * inv_l0 / l;

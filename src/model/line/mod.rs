@@ -6,6 +6,7 @@
 //! - [`chain`]: structure-of-arrays state, forces and the RK4 step;
 //! - [`deploy`]: initial states, release from the bag, line stretch, bow ratio;
 //! - [`laid_out`]: a free deployment that starts with the line out of the bag and straight;
+//! - [`probe`]: the derivative with and without its aerodynamics, timed by `airdrop bench`;
 //! - this file: the per-thread [`LineWorkspace`] (begin / step / finish) and [`simulate`].
 
 pub mod aero;
@@ -13,6 +14,7 @@ pub mod chain;
 pub mod deploy;
 pub mod laid_out;
 pub mod params;
+pub mod probe;
 
 pub use params::{LineModel, StabilityLimit};
 
