@@ -292,7 +292,7 @@ fn node_force_exact(
 /// its run-time overlap checks between every output and every input (hundreds of instructions
 /// per call when the loop was written inline on slices of the structs' fields).
 #[inline(always)]
-pub(super) fn segment_pass(
+fn segment_pass(
     [px, py, vx, vy]: [&[f64]; 4],
     [l0s, il0s, eas, bs]: [&[f64]; 4],
     seg_len: &mut [f64],
@@ -382,11 +382,95 @@ fn node_pass(
     power_law
 }
 
+/// The segment pass over the deployed segments 1..=nd, with no segment before node 0 and none
+/// beyond the last deployed node (the pull-out link is added apart): `s.seg_gx` and
+/// `s.seg_gy` hold each node's neighbours' pulls from index 0 to nd + 1.
+#[inline(always)]
+pub(super) fn deployed_tensions(
+    p: &ChainParams,
+    s: &mut Scratch,
+    [px, py, vx, vy]: [&[f64]; 4],
+    nd: usize,
+) {
+    let Scratch {
+        seg_len,
+        tension,
+        seg_gx,
+        seg_gy,
+        ..
+    } = s;
+    segment_pass(
+        [&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]],
+        [
+            &p.seg_l0[..=nd],
+            &p.seg_inv_l0[..=nd],
+            &p.seg_ea[..=nd],
+            &p.seg_b[..=nd],
+        ],
+        &mut seg_len[..=nd],
+        &mut tension[..=nd],
+        &mut seg_gx[..=nd],
+        &mut seg_gy[..=nd],
+    );
+    let gxs = &mut seg_gx[..nd + 2];
+    let gys = &mut seg_gy[..nd + 2];
+    gxs[0] = 0.0;
+    gys[0] = 0.0;
+    gxs[nd + 1] = 0.0;
+    gys[nd + 1] = 0.0;
+}
+
+/// The bridle between the bag and the pilot: its pull added to both ends' forces; returns its
+/// tension.
+#[inline(always)]
+pub(super) fn bridle(
+    p: &ChainParams,
+    [px, py, vx, vy]: [&[f64]; 4],
+    fx: &mut [f64],
+    fy: &mut [f64],
+) -> f64 {
+    let (bag, pilot) = (p.n_seg + 1, p.n_seg + 2);
+    let dx = px[pilot] - px[bag];
+    let dyy = py[pilot] - py[bag];
+    let l = (dx * dx + dyy * dyy).sqrt();
+    let dot = dx * (vx[pilot] - vx[bag]) + dyy * (vy[pilot] - vy[bag]);
+    let l0 = p.bridle_l0;
+    let tn = spring_tension(p.bridle_ea, p.bridle_b, l0, 1.0 / l0, l, dot);
+    if tn > 0.0 {
+        let g = tn / l;
+        fx[bag] += g * dx;
+        fy[bag] += g * dyy;
+        fx[pilot] -= g * dx;
+        fy[pilot] -= g * dyy;
+    }
+    tn
+}
+
+/// The state's blocks [x | y | vx | vy] and the derivative's [vx | vy | ax | ay], each
+/// `n` long, with the derivative's position blocks filled (the velocities).
+#[allow(clippy::type_complexity)]
+#[inline(always)]
+pub(super) fn blocks<'a>(
+    y: &'a [f64],
+    dy: &'a mut [f64],
+    n: usize,
+) -> ([&'a [f64]; 4], [&'a mut [f64]; 4]) {
+    let (px, rest) = y.split_at(n);
+    let (py, rest) = rest.split_at(n);
+    let (vx, vy) = rest.split_at(n);
+    let (dpx, rest) = dy.split_at_mut(n);
+    let (dpy, rest) = rest.split_at_mut(n);
+    let (fx, fy) = rest.split_at_mut(n);
+    dpx.copy_from_slice(vx);
+    dpy.copy_from_slice(vy);
+    ([px, py, vx, vy], [dpx, dpy, fx, fy])
+}
+
 /// Tension of a tension-only spring-damper of rest length `l0` (1/l0 = `inv_l0`), current
 /// length `l`, separation rate `dot` = (r_j - r_i).(v_j - v_i): max(0, EA eps + B eps') while
 /// l > l0, zero (no push, no damping) while slack.
 #[inline(always)]
-pub(super) fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f64 {
+fn spring_tension(ea: f64, b: f64, l0: f64, inv_l0: f64, l: f64, dot: f64) -> f64 {
     if l > l0 {
         let eps = (l - l0) * inv_l0;
         let eps_rate = dot * inv_l0 / l;
@@ -458,14 +542,7 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     assert!(y.len() == 4 * n && dy.len() == 4 * n && s.seg_len.len() == n);
     assert!(p.inv_mass.len() == n && p.seg_l0.len() == p.n_seg + 1);
     assert!(p.seg_mat.len() == p.n_seg + 1 && s.seg_gx.len() == n && s.seg_gy.len() == n);
-    let (px, rest) = y.split_at(n);
-    let (py, rest) = rest.split_at(n);
-    let (vx, vy) = rest.split_at(n);
-    let (dpx, rest) = dy.split_at_mut(n);
-    let (dpy, rest) = rest.split_at_mut(n);
-    let (fx, fy) = rest.split_at_mut(n);
-    dpx.copy_from_slice(vx);
-    dpy.copy_from_slice(vy);
+    let ([px, py, vx, vy], [dpx, dpy, fx, fy]) = blocks(y, dy, n);
     let nd = p.n_dep.min(p.n_seg);
     let bag = p.n_seg + 1;
     let pilot = p.n_seg + 2;
@@ -499,34 +576,12 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
             w.fill_velocity_x(&heights[ends.clone()], random, &mut wind_x[ends]);
         }
     }
-    let wind_x = &s.wind_x[..n];
-
     // Deployed segments k = 1..=nd between nodes k-1 and k: tension vectors first (no
     // loop-carried dependency), node sums afterwards.
-    {
-        segment_pass(
-            [&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]],
-            [
-                &p.seg_l0[..=nd],
-                &p.seg_inv_l0[..=nd],
-                &p.seg_ea[..=nd],
-                &p.seg_b[..=nd],
-            ],
-            &mut s.seg_len[..=nd],
-            &mut s.tension[..=nd],
-            &mut s.seg_gx[..=nd],
-            &mut s.seg_gy[..=nd],
-        );
-        let gxs = &mut s.seg_gx[..nd + 2];
-        let gys = &mut s.seg_gy[..nd + 2];
-        // No segment beyond the last deployed node (the pull-out link is added below).
-        gxs[0] = 0.0;
-        gys[0] = 0.0;
-        gxs[nd + 1] = 0.0;
-        gys[nd + 1] = 0.0;
-        fx[0] = gxs[1];
-        fy[0] = gys[1];
-    }
+    deployed_tensions(p, s, [px, py, vx, vy], nd);
+    let wind_x = &s.wind_x[..n];
+    fx[0] = s.seg_gx[1];
+    fy[0] = s.seg_gy[1];
 
     // Line and canopy nodes 1..=nd: segment forces plus drag from the adjacent deployed
     // half-segments, in one branch-free pass per material run (the drag model's match and the
@@ -612,22 +667,7 @@ fn derivative_body(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut
     }
 
     // Bridle: bag to pilot.
-    {
-        let dx = px[pilot] - px[bag];
-        let dyy = py[pilot] - py[bag];
-        let l = (dx * dx + dyy * dyy).sqrt();
-        let dot = dx * (vx[pilot] - vx[bag]) + dyy * (vy[pilot] - vy[bag]);
-        let l0 = p.bridle_l0;
-        let tn = spring_tension(p.bridle_ea, p.bridle_b, l0, 1.0 / l0, l, dot);
-        s.bridle_tension = tn;
-        if tn > 0.0 {
-            let g = tn / l;
-            fx[bag] += g * dx;
-            fy[bag] += g * dyy;
-            fx[pilot] -= g * dx;
-            fy[pilot] -= g * dyy;
-        }
-    }
+    s.bridle_tension = bridle(p, [px, py, vx, vy], fx, fy);
 
     // Bag drag (constant drag area) and pilot axial force (drag area ramped over the fill time).
     {

@@ -6,7 +6,7 @@
 //! forces) run in the same pass as the tensions, so they have no time of their own to clock.
 //! Nothing here is on a run's path.
 
-use super::chain::{self, segment_pass, spring_tension, ChainParams, Kernel, Scratch};
+use super::chain::{self, blocks, bridle, deployed_tensions, ChainParams, Kernel, Scratch};
 use super::LineWorkspace;
 
 impl LineWorkspace {
@@ -45,33 +45,10 @@ unsafe fn elastic_avx2(p: &ChainParams, s: &mut Scratch, y: &[f64], dy: &mut [f6
 fn elastic_body(p: &ChainParams, s: &mut Scratch, y: &[f64], dy: &mut [f64]) {
     let n = p.n_nodes;
     assert!(y.len() == 4 * n && dy.len() == 4 * n && s.seg_len.len() == n);
-    let (px, rest) = y.split_at(n);
-    let (py, rest) = rest.split_at(n);
-    let (vx, vy) = rest.split_at(n);
-    let (dpx, rest) = dy.split_at_mut(n);
-    let (dpy, rest) = rest.split_at_mut(n);
-    let (fx, fy) = rest.split_at_mut(n);
-    dpx.copy_from_slice(vx);
-    dpy.copy_from_slice(vy);
+    let ([px, py, vx, vy], [dpx, dpy, fx, fy]) = blocks(y, dy, n);
     let nd = p.n_dep.min(p.n_seg);
     let (bag, pilot, g) = (p.n_seg + 1, p.n_seg + 2, p.gravity);
-    segment_pass(
-        [&px[..=nd], &py[..=nd], &vx[..=nd], &vy[..=nd]],
-        [
-            &p.seg_l0[..=nd],
-            &p.seg_inv_l0[..=nd],
-            &p.seg_ea[..=nd],
-            &p.seg_b[..=nd],
-        ],
-        &mut s.seg_len[..=nd],
-        &mut s.tension[..=nd],
-        &mut s.seg_gx[..=nd],
-        &mut s.seg_gy[..=nd],
-    );
-    s.seg_gx[0] = 0.0;
-    s.seg_gy[0] = 0.0;
-    s.seg_gx[nd + 1] = 0.0;
-    s.seg_gy[nd + 1] = 0.0;
+    deployed_tensions(p, s, [px, py, vx, vy], nd);
     for i in 0..=nd {
         fx[i] = s.seg_gx[i + 1] - s.seg_gx[i];
         fy[i] = s.seg_gy[i + 1] - s.seg_gy[i];
@@ -80,19 +57,7 @@ fn elastic_body(p: &ChainParams, s: &mut Scratch, y: &[f64], dy: &mut [f64]) {
     fy[bag] = 0.0;
     fx[pilot] = 0.0;
     fy[pilot] = 0.0;
-    let dx = px[pilot] - px[bag];
-    let dyy = py[pilot] - py[bag];
-    let l = (dx * dx + dyy * dyy).sqrt();
-    let dot = dx * (vx[pilot] - vx[bag]) + dyy * (vy[pilot] - vy[bag]);
-    let l0 = p.bridle_l0;
-    let tn = spring_tension(p.bridle_ea, p.bridle_b, l0, 1.0 / l0, l, dot);
-    if tn > 0.0 {
-        let k = tn / l;
-        fx[bag] += k * dx;
-        fy[bag] += k * dyy;
-        fx[pilot] -= k * dx;
-        fy[pilot] -= k * dyy;
-    }
+    s.bridle_tension = bridle(p, [px, py, vx, vy], fx, fy);
     if p.stretched {
         let a = p.n_seg;
         let (sx, sy) = (fx[a] + fx[bag], fy[a] + fy[bag]);
