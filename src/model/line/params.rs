@@ -130,6 +130,120 @@ pub struct LineModel {
     pub stability: StabilityLimit,
 }
 
+/// The payload's aerodynamics (`payload.aero_model`) at the angle of attack `alpha` (rad).
+fn payload_aero(s: &Scenario, alpha: f64) -> Result<PayloadAero, InputError> {
+    let p = &s.payload;
+    Ok(match p.aero_model {
+        PayloadAeroModel::DragArea => {
+            let a = check::required(
+                "payload.drag_area_m2",
+                p.drag_area_m2,
+                "with payload.aero_model = \"drag_area\"",
+            )?;
+            PayloadAero::DragArea {
+                drag_area_m2: check::non_negative("payload.drag_area_m2", a)?,
+            }
+        }
+        PayloadAeroModel::SlenderBody => {
+            let why = "with payload.aero_model = \"slender_body\"";
+            let d = check::positive(
+                "payload.diameter_m",
+                check::required("payload.diameter_m", p.diameter_m, why)?,
+            )?;
+            let len = check::positive("payload.length_m", p.length_m)?;
+            let eta = check::non_negative(
+                "payload.crossflow_efficiency",
+                check::required("payload.crossflow_efficiency", p.crossflow_efficiency, why)?,
+            )?;
+            let cdc = check::non_negative(
+                "payload.crossflow_drag_coefficient",
+                check::required(
+                    "payload.crossflow_drag_coefficient",
+                    p.crossflow_drag_coefficient,
+                    why,
+                )?,
+            )?;
+            let ca = check::non_negative(
+                "payload.axial_force_coefficient",
+                check::required(
+                    "payload.axial_force_coefficient",
+                    p.axial_force_coefficient,
+                    why,
+                )?,
+            )?;
+            let s_ref = std::f64::consts::PI * d * d / 4.0;
+            PayloadAero::SlenderBody {
+                s_ref_m2: s_ref,
+                normal_coefficient: aero::jorgensen_normal_coefficient(alpha, eta, cdc, d, len),
+                axial_coefficient: ca,
+            }
+        }
+    })
+}
+
+/// How phase 2 starts (`deployment.mode`): a free deployment with its ejection, or the
+/// hand-over from phase 1, whose own inputs must then be absent here.
+fn start(s: &Scenario) -> Result<Start, InputError> {
+    let (d, b, pl) = (&s.deployment, &s.bridle, &s.pilot);
+    Ok(match d.mode {
+        DeploymentMode::Free => {
+            let why = "for a free deployment";
+            let v_ej = check::non_negative(
+                "deployment.ejection_speed_mps",
+                check::required("deployment.ejection_speed_mps", d.ejection_speed_mps, why)?,
+            )?;
+            let lb = check::positive(
+                "bridle.length_m",
+                check::required("bridle.length_m", b.length_m, why)?,
+            )?;
+            let ca = check::non_negative(
+                "pilot.axial_coefficient",
+                check::required("pilot.axial_coefficient", pl.axial_coefficient, why)?,
+            )?;
+            let dp = check::positive(
+                "pilot.diameter_m",
+                check::required("pilot.diameter_m", pl.diameter_m, why)?,
+            )?;
+            Start::Free {
+                ejection_speed_mps: v_ej,
+                bridle_length_m: lb,
+                pilot_drag_area_m2: ca * std::f64::consts::PI * dp * dp / 4.0,
+            }
+        }
+        DeploymentMode::AfterExtraction => {
+            let rule = "must be absent after extraction (it comes from the hand-over)";
+            if let Some(v) = b.length_m {
+                return Err(InputError::new("bridle.length_m", v, rule));
+            }
+            if let Some(v) = pl.axial_coefficient {
+                return Err(InputError::new(
+                    "pilot.axial_coefficient",
+                    v,
+                    "must be absent after extraction (the pilot's drag area is the one that set K)",
+                ));
+            }
+            if let Some(v) = pl.diameter_m {
+                return Err(InputError::new(
+                    "pilot.diameter_m",
+                    v,
+                    "must be absent after extraction (the pilot's drag area is the one that set K)",
+                ));
+            }
+            let ex = s.extraction.as_ref().ok_or_else(|| {
+                InputError::new(
+                    "extraction",
+                    "(missing)",
+                    "is required for deployment.mode = after_extraction",
+                )
+            })?;
+            let nominal = check::positive("extraction.line_length_m", ex.line_length_m)?;
+            Start::AfterExtraction {
+                nominal_bridle_length_m: nominal,
+            }
+        }
+    })
+}
+
 /// `deployment.pinned_nodes` checked against a chain of `n_seg` segments (nodes 0..=N + 2):
 /// each a node of the chain, none twice.
 fn pinned_nodes(nodes: &[u32], n_seg: usize) -> Result<Vec<usize>, InputError> {
@@ -181,52 +295,7 @@ impl LineModel {
             90.0,
         )?;
         let alpha = alpha_deg.to_radians();
-        let payload_aero = match p.aero_model {
-            PayloadAeroModel::DragArea => {
-                let a = check::required(
-                    "payload.drag_area_m2",
-                    p.drag_area_m2,
-                    "with payload.aero_model = \"drag_area\"",
-                )?;
-                PayloadAero::DragArea {
-                    drag_area_m2: check::non_negative("payload.drag_area_m2", a)?,
-                }
-            }
-            PayloadAeroModel::SlenderBody => {
-                let why = "with payload.aero_model = \"slender_body\"";
-                let d = check::positive(
-                    "payload.diameter_m",
-                    check::required("payload.diameter_m", p.diameter_m, why)?,
-                )?;
-                let len = check::positive("payload.length_m", p.length_m)?;
-                let eta = check::non_negative(
-                    "payload.crossflow_efficiency",
-                    check::required("payload.crossflow_efficiency", p.crossflow_efficiency, why)?,
-                )?;
-                let cdc = check::non_negative(
-                    "payload.crossflow_drag_coefficient",
-                    check::required(
-                        "payload.crossflow_drag_coefficient",
-                        p.crossflow_drag_coefficient,
-                        why,
-                    )?,
-                )?;
-                let ca = check::non_negative(
-                    "payload.axial_force_coefficient",
-                    check::required(
-                        "payload.axial_force_coefficient",
-                        p.axial_force_coefficient,
-                        why,
-                    )?,
-                )?;
-                let s_ref = std::f64::consts::PI * d * d / 4.0;
-                PayloadAero::SlenderBody {
-                    s_ref_m2: s_ref,
-                    normal_coefficient: aero::jorgensen_normal_coefficient(alpha, eta, cdc, d, len),
-                    axial_coefficient: ca,
-                }
-            }
-        };
+        let payload_aero = payload_aero(s, alpha)?;
 
         // Lines.
         let l = &s.line;
@@ -387,63 +456,7 @@ impl LineModel {
 
         let pinned_nodes = pinned_nodes(&d.pinned_nodes, ns_line + ns_canopy)?;
 
-        let start = match d.mode {
-            DeploymentMode::Free => {
-                let why = "for a free deployment";
-                let v_ej = check::non_negative(
-                    "deployment.ejection_speed_mps",
-                    check::required("deployment.ejection_speed_mps", d.ejection_speed_mps, why)?,
-                )?;
-                let lb = check::positive(
-                    "bridle.length_m",
-                    check::required("bridle.length_m", b.length_m, why)?,
-                )?;
-                let ca = check::non_negative(
-                    "pilot.axial_coefficient",
-                    check::required("pilot.axial_coefficient", pl.axial_coefficient, why)?,
-                )?;
-                let dp = check::positive(
-                    "pilot.diameter_m",
-                    check::required("pilot.diameter_m", pl.diameter_m, why)?,
-                )?;
-                Start::Free {
-                    ejection_speed_mps: v_ej,
-                    bridle_length_m: lb,
-                    pilot_drag_area_m2: ca * std::f64::consts::PI * dp * dp / 4.0,
-                }
-            }
-            DeploymentMode::AfterExtraction => {
-                let rule = "must be absent after extraction (it comes from the hand-over)";
-                if let Some(v) = b.length_m {
-                    return Err(InputError::new("bridle.length_m", v, rule));
-                }
-                if let Some(v) = pl.axial_coefficient {
-                    return Err(InputError::new(
-                        "pilot.axial_coefficient",
-                        v,
-                        "must be absent after extraction (the pilot's drag area is the one that set K)",
-                    ));
-                }
-                if let Some(v) = pl.diameter_m {
-                    return Err(InputError::new(
-                        "pilot.diameter_m",
-                        v,
-                        "must be absent after extraction (the pilot's drag area is the one that set K)",
-                    ));
-                }
-                let ex = s.extraction.as_ref().ok_or_else(|| {
-                    InputError::new(
-                        "extraction",
-                        "(missing)",
-                        "is required for deployment.mode = after_extraction",
-                    )
-                })?;
-                let nominal = check::positive("extraction.line_length_m", ex.line_length_m)?;
-                Start::AfterExtraction {
-                    nominal_bridle_length_m: nominal,
-                }
-            }
-        };
+        let start = start(s)?;
 
         let so = &s.solver;
         let requested_dt = check::positive("solver.line_dt_s", so.line_dt_s)?;
