@@ -22,6 +22,7 @@ pub mod plot;
 pub mod rng;
 pub mod run;
 pub mod scenario;
+pub mod sensitivity;
 pub mod solver;
 pub mod summary;
 pub mod surrogate;

@@ -9,6 +9,7 @@ pub mod dist;
 pub mod events;
 pub mod output;
 pub mod runner;
+pub mod saltelli;
 pub mod sampling;
 pub mod spec;
 pub mod stats;
