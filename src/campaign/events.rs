@@ -76,6 +76,19 @@ enum Expr {
 }
 
 impl Expr {
+    fn fields(&self, out: &mut Vec<usize>) {
+        match self {
+            Expr::Num { field, .. } | Expr::Bool { field, .. } | Expr::Status { field, .. } => {
+                out.push(*field)
+            }
+            Expr::And(a, b) | Expr::Or(a, b) => {
+                a.fields(out);
+                b.fields(out);
+            }
+            Expr::Not(a) => a.fields(out),
+        }
+    }
+
     fn eval(&self, values: &[FieldValue<'_>]) -> Option<bool> {
         match self {
             Expr::Num { field, op, value } => match values[*field] {
@@ -150,6 +163,15 @@ impl Event {
     /// The value on a row of borrowed field values in `SUMMARY_FIELDS` order.
     pub fn eval_values(&self, values: &[FieldValue<'_>]) -> Option<bool> {
         self.expr.eval(values)
+    }
+
+    /// The summary fields the expression reads (indices into `SUMMARY_FIELDS`, sorted, once).
+    pub fn fields(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.expr.fields(&mut out);
+        out.sort_unstable();
+        out.dedup();
+        out
     }
 }
 

@@ -326,7 +326,7 @@ pub fn file_metadata(spec: &CampaignSpec, kind: Kind, shard: Shard) -> Vec<(Stri
             })
         })
         .collect();
-    vec![
+    let mut md: Vec<(String, String)> = vec![
         ("airdrop.schema_version".into(), SCHEMA_VERSION.to_string()),
         ("airdrop.kind".into(), kind.as_str().into()),
         ("airdrop.campaign_name".into(), spec.name.clone()),
@@ -348,7 +348,15 @@ pub fn file_metadata(spec: &CampaignSpec, kind: Kind, shard: Shard) -> Vec<(Stri
         ("airdrop.shard".into(), shard.to_string()),
         ("airdrop.engine_version".into(), ENGINE_VERSION.into()),
         ("airdrop.git_revision".into(), GIT_REVISION.into()),
-    ]
+    ];
+    // The Saltelli design's structure: the analysis refuses anything but the complete design.
+    if let Some(design) = spec.sampler().saltelli() {
+        md.push((
+            "airdrop.saltelli".into(),
+            design.metadata_json().to_string(),
+        ));
+    }
+    md
 }
 
 /// Write one part (rows sorted by run_id) atomically and make the rename durable.

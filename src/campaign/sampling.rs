@@ -12,13 +12,16 @@
 //!   plain (cell centre at 2^-33) or Owen-scrambled by a seeded hash per dimension (Burley 2020,
 //!   Laine-Karras hash) with the digits below 2^-32 filled from the run's stream.
 //! - `grid`: the full factorial of the axes, first dispersed path varying slowest.
+//! - `saltelli`: the A, B and AB_i matrices of a Sobol'-index design (`crate::campaign::saltelli`).
 
 use std::sync::OnceLock;
 
 use rand::RngCore;
 
 use crate::campaign::dist::Distribution;
+use crate::campaign::saltelli::Design;
 use crate::rng;
+use crate::sensitivity::sobol::Layout;
 
 /// The sampler of a campaign (`sampler = "..."`).
 #[derive(serde::Deserialize, serde::Serialize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +31,7 @@ pub enum SamplerKind {
     Lhs,
     Sobol,
     Grid,
+    Saltelli,
 }
 
 impl SamplerKind {
@@ -37,6 +41,7 @@ impl SamplerKind {
             SamplerKind::Lhs => "lhs",
             SamplerKind::Sobol => "sobol",
             SamplerKind::Grid => "grid",
+            SamplerKind::Saltelli => "saltelli",
         }
     }
 }
@@ -63,6 +68,7 @@ pub struct Sampler {
     sobol_seeds: Vec<u32>,
     grid_lens: Vec<u64>,
     grid_strides: Vec<u64>,
+    saltelli: Option<Design>,
 }
 
 impl Sampler {
@@ -97,7 +103,24 @@ impl Sampler {
             dists,
             grid_lens,
             grid_strides,
+            saltelli: None,
         }
+    }
+
+    /// A `saltelli` sampler of `runs / layout.stride()` base points.
+    pub fn with_saltelli(mut self, second_order: bool) -> Sampler {
+        let layout = Layout {
+            d: self.dists.len(),
+            second_order,
+        };
+        let base_points = self.runs / layout.stride() as u64;
+        self.saltelli = Some(Design::new(layout, base_points, self.seed));
+        self
+    }
+
+    /// The Saltelli design (sampler = "saltelli").
+    pub fn saltelli(&self) -> Option<&Design> {
+        self.saltelli.as_ref()
     }
 
     pub fn kind(&self) -> SamplerKind {
@@ -112,6 +135,10 @@ impl Sampler {
     /// The run's point in the unit cube (open interval per coordinate); not for `grid`.
     pub fn unit_point(&self, run_id: u64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.dists.len());
+        if let Some(design) = &self.saltelli {
+            design.unit_point(run_id, out);
+            return;
+        }
         let mut stream = rng::xoshiro(rng::derive_seed(
             self.run_seed(run_id),
             rng::stream::SAMPLER,
@@ -120,7 +147,7 @@ impl Sampler {
             // One draw per dimension whatever the sampler, so the streams stay aligned.
             let r = open_unit(stream.next_u64());
             *u = match self.kind {
-                SamplerKind::Random | SamplerKind::Grid => r,
+                SamplerKind::Random | SamplerKind::Grid | SamplerKind::Saltelli => r,
                 SamplerKind::Lhs => {
                     let stratum = permute(run_id as u32, self.runs as u32, self.lhs_keys[d]);
                     ((stratum as f64 + r) / self.runs as f64).min(1.0 - f64::EPSILON / 2.0)

@@ -103,6 +103,8 @@ pub struct CampaignSpec {
     pub sampler: SamplerKind,
     /// Sobol only: Owen scrambling (default true).
     pub scramble: bool,
+    /// Saltelli only: the BA_i matrices for second-order indices (default false).
+    pub second_order: bool,
     /// The base scenario, resolved (a file or the inline `[scenario]`).
     pub base: Scenario,
     /// Dispersed inputs, sorted by path (this order is the dimension order).
@@ -153,6 +155,10 @@ struct RawCampaign {
     sampler: SamplerKind,
     scramble: Option<bool>,
     scenario: Option<String>,
+    /// Saltelli only: N, the number of base points.
+    base_points: Option<u64>,
+    /// Saltelli only.
+    second_order: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -299,6 +305,23 @@ impl CampaignSpec {
                 "applies to sampler = \"sobol\" only",
             ));
         }
+        if c.sampler != SamplerKind::Saltelli {
+            for (key, given) in [
+                ("campaign.base_points", c.base_points.map(|n| n.to_string())),
+                (
+                    "campaign.second_order",
+                    c.second_order.map(|b| b.to_string()),
+                ),
+            ] {
+                if let Some(v) = given {
+                    return Err(InputError::new(
+                        key,
+                        v,
+                        "applies to sampler = \"saltelli\" only",
+                    ));
+                }
+            }
+        }
         let mut base = resolve_base(&raw, origin, base_dir)?;
         for (path, value) in &scenario_sets {
             base = paths::set_from_str(&base, path, value)?;
@@ -358,6 +381,7 @@ impl CampaignSpec {
             seed: c.seed,
             sampler: c.sampler,
             scramble: c.scramble.unwrap_or(true),
+            second_order: c.second_order.unwrap_or(false),
             base,
             dims,
             output: OutputOptions {
@@ -396,6 +420,9 @@ impl CampaignSpec {
         if self.sampler == SamplerKind::Sobol {
             s.push_str(&format!("scramble = {}\n", self.scramble));
         }
+        if self.sampler == SamplerKind::Saltelli {
+            s.push_str(&format!("second_order = {}\n", self.second_order));
+        }
         for d in &self.dims {
             s.push_str(&format!("dim {} = {:?}\n", d.path, d.dist));
         }
@@ -427,6 +454,9 @@ impl CampaignSpec {
                 "a Latin hypercube's strata are 1/runs wide, so every draw depends on the run count: \
                  an LHS campaign cannot grow (run the larger one in another directory, or use sampler = \"random\" or \"sobol\")",
             ),
+            SamplerKind::Saltelli => Some(
+                "a Saltelli design's run count is base_points times (inputs + 2), or (2 inputs + 2) with second_order: it cannot grow (run one with more base_points in another directory)",
+            ),
             SamplerKind::Grid => Some(
                 "a grid's run count is the product of its axis lengths: it cannot grow (change the axes and run it in another directory)",
             ),
@@ -446,13 +476,26 @@ impl CampaignSpec {
     }
 
     pub fn sampler(&self) -> Sampler {
-        Sampler::new(
+        let s = Sampler::new(
             self.sampler,
             self.runs,
             self.seed,
             self.scramble,
             self.dims.iter().map(|d| d.dist.clone()).collect(),
-        )
+        );
+        if self.sampler == SamplerKind::Saltelli {
+            s.with_saltelli(self.second_order)
+        } else {
+            s
+        }
+    }
+
+    /// The Saltelli design's layout (sampler = "saltelli").
+    pub fn saltelli_layout(&self) -> Option<crate::sensitivity::sobol::Layout> {
+        (self.sampler == SamplerKind::Saltelli).then_some(crate::sensitivity::sobol::Layout {
+            d: self.dims.len(),
+            second_order: self.second_order,
+        })
     }
 
     /// The default output directory: `[output] dir`, else `out/<name>`.
@@ -716,6 +759,9 @@ fn check_runs(c: &RawCampaign, dims: &[Dim]) -> Result<u64, InputError> {
         }
         return Ok(size);
     }
+    if c.sampler == SamplerKind::Saltelli {
+        return saltelli_runs(c, dims);
+    }
     let runs = c.runs.ok_or_else(|| {
         InputError::new("campaign.runs", "(missing)", "is required for this sampler")
     })?;
@@ -724,6 +770,59 @@ fn check_runs(c: &RawCampaign, dims: &[Dim]) -> Result<u64, InputError> {
             "campaign.runs",
             runs,
             format!("must lie in [1, {MAX_DESIGN_RUNS}]"),
+        ));
+    }
+    Ok(runs)
+}
+
+/// The run count of a Saltelli design: base_points (N) times the runs per base point.
+fn saltelli_runs(c: &RawCampaign, dims: &[Dim]) -> Result<u64, InputError> {
+    use crate::campaign::saltelli::{Design, MAX_INPUTS};
+    if dims.is_empty() || dims.len() > MAX_INPUTS {
+        return Err(InputError::new(
+            "dispersion",
+            dims.len(),
+            format!("sampler = \"saltelli\" takes 1 to {MAX_INPUTS} dispersed inputs (2 per Sobol' dimension of 256)"),
+        ));
+    }
+    let n = c.base_points.ok_or_else(|| {
+        InputError::new(
+            "campaign.base_points",
+            "(missing)",
+            "is required for sampler = \"saltelli\" (the number N of base points; the campaign has N (d + 2) runs)",
+        )
+    })?;
+    if !(2..=u32::MAX as u64).contains(&n) {
+        return Err(InputError::new(
+            "campaign.base_points",
+            n,
+            format!("must lie in [2, {}]", u32::MAX),
+        ));
+    }
+    let layout = crate::sensitivity::sobol::Layout {
+        d: dims.len(),
+        second_order: c.second_order.unwrap_or(false),
+    };
+    let runs = Design::runs_for(layout, n).filter(|r| *r <= MAX_DESIGN_RUNS);
+    let Some(runs) = runs else {
+        return Err(InputError::new(
+            "campaign.base_points",
+            n,
+            format!(
+                "gives more than {MAX_DESIGN_RUNS} runs ({} per base point)",
+                layout.stride()
+            ),
+        ));
+    };
+    if let Some(r) = c.runs.filter(|r| *r != runs) {
+        return Err(InputError::new(
+            "campaign.runs",
+            r,
+            format!(
+                "a Saltelli design of {n} base points and {} inputs has exactly {runs} runs ({} per base point; or omit runs)",
+                dims.len(),
+                layout.stride()
+            ),
         ));
     }
     Ok(runs)

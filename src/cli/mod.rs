@@ -7,6 +7,7 @@ pub mod plot;
 pub mod report;
 pub mod rerun;
 pub mod run;
+pub mod sensitivity;
 pub mod simulate;
 pub mod status;
 pub mod surrogate;
@@ -40,6 +41,8 @@ pub enum Command {
     Rerun(rerun::RerunArgs),
     /// Is a campaign complete? Missing, duplicated and failed run_ids, and its summary.
     Status(status::StatusArgs),
+    /// Which inputs drive each output (rank correlations, PRCC, SRRC, Sobol' indices) and an event (KS).
+    Sensitivity(sensitivity::SensitivityArgs),
     /// Merge a campaign's parts into one Parquet file sorted by run_id.
     Merge(merge::MergeArgs),
     /// Throughput figures (ns per node-step, runs/s per core, parallel speedup); --check for CI.
@@ -66,6 +69,7 @@ pub fn main() -> i32 {
         Command::Rerun(a) => rerun::rerun(&a),
         Command::Status(a) => status::status(&a),
         Command::Merge(a) => merge::merge(&a),
+        Command::Sensitivity(a) => sensitivity::sensitivity(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
         Command::Bench(a) => bench::bench(&a),
     };

@@ -10,6 +10,7 @@
 //! A run whose output is undefined (null) is excluded and counted, never filled in; a constant
 //! input or output gives a row with a note and no value, never a NaN.
 
+pub mod analysis;
 pub mod bootstrap;
 pub mod data;
 pub mod ks;
