@@ -2,6 +2,8 @@
 //! G-function, linear) run by `airdrop run` with the saltelli and random samplers, analysed by
 //! the same code as `airdrop sensitivity`, against their indices known in closed form.
 
+#![allow(clippy::needless_range_loop)]
+
 mod campaign_common;
 
 use std::path::{Path, PathBuf};

@@ -187,7 +187,7 @@ pub fn correlations(
         regression::linear(&ranked.correlation(None)),
         regression::linear(&raw.correlation(None)),
     );
-    let reps = bootstrap::replicates(keep.len(), opts.replicates, opts.seed, |c| {
+    let reps = bootstrap::replicates(ranked.units(), opts.replicates, opts.seed, |c| {
         (
             regression::linear(&ranked.correlation(Some(c))),
             regression::linear(&raw.correlation(Some(c))),

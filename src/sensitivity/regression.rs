@@ -7,17 +7,27 @@
 //!   coefficients of the standardised output on the standardised inputs, C_xx beta = c_xy, with
 //!   the model's R2 = c_xy . beta.
 //!
-//! The moments are weighted sums (bootstrap counts) over a row-major matrix of standardised
-//! columns, so a replicate costs one pass over the rows and no copy of the data.
+//! The moments are weighted sums (bootstrap counts) of per-unit sums and cross products of the
+//! standardised columns, so a replicate costs one pass over the units and no copy of the data.
 
 use nalgebra::{DMatrix, DVector};
 
-/// Columns standardised to mean 0 and population standard deviation 1, stored row by row.
+/// Most bootstrap units of a correlation analysis. Up to this many runs, each run is a unit;
+/// beyond, consecutive runs (in run_id order) are summed into this many blocks of equal size and
+/// the bootstrap resamples blocks. The runs of a random design are independent, so its blocks
+/// are too, and a block's sums are the sums of its runs: the resampled moments have the
+/// variance of a run-level bootstrap while a replicate costs a pass over 20,000 blocks instead
+/// of every run (a million-run campaign: 300 replicates in a fraction of a second).
+pub const MAX_BOOTSTRAP_UNITS: usize = 20_000;
+
+/// Columns standardised to mean 0 and population standard deviation 1, as the sums and cross
+/// products of each bootstrap unit.
 #[derive(Clone, Debug)]
 pub struct Standardised {
     /// Number of columns (inputs, then the output).
     pub p: usize,
-    pub rows: Vec<f64>,
+    /// Per unit: the count of runs, the p sums, the p (p + 1) / 2 cross products (upper triangle).
+    units: Vec<f64>,
 }
 
 impl Standardised {
@@ -25,50 +35,66 @@ impl Standardised {
     pub fn new(columns: &[&[f64]]) -> Standardised {
         let p = columns.len();
         let n = columns.first().map_or(0, |c| c.len());
-        let mut rows = vec![0.0; n * p];
-        for (j, c) in columns.iter().enumerate() {
-            let mean = c.iter().sum::<f64>() / n as f64;
-            let var = c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-            let sd = var.sqrt();
-            for (i, x) in c.iter().enumerate() {
-                rows[i * p + j] = (x - mean) / sd;
+        let stats: Vec<(f64, f64)> = columns
+            .iter()
+            .map(|c| {
+                let mean = c.iter().sum::<f64>() / n as f64;
+                let var = c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+                (mean, var.sqrt())
+            })
+            .collect();
+        let per_unit = n.div_ceil(MAX_BOOTSTRAP_UNITS).max(1);
+        let width = 1 + p + p * (p + 1) / 2;
+        let mut units = vec![0.0; n.div_ceil(per_unit) * width];
+        let mut z = vec![0.0; p];
+        for i in 0..n {
+            for (j, c) in columns.iter().enumerate() {
+                z[j] = (c[i] - stats[j].0) / stats[j].1;
+            }
+            let u = &mut units[(i / per_unit) * width..][..width];
+            u[0] += 1.0;
+            let mut k = 1 + p;
+            for a in 0..p {
+                u[1 + a] += z[a];
+                for b in a..p {
+                    u[k] += z[a] * z[b];
+                    k += 1;
+                }
             }
         }
-        Standardised { p, rows }
+        Standardised { p, units }
     }
 
-    pub fn n(&self) -> usize {
-        self.rows.len().checked_div(self.p).unwrap_or(0)
+    /// Number of bootstrap units (runs, or blocks of runs).
+    pub fn units(&self) -> usize {
+        self.units.len() / (1 + self.p + self.p * (self.p + 1) / 2)
     }
 
-    /// The correlation matrix of the rows weighted by `weights` (None: every row once).
+    /// The correlation matrix with each unit weighted by `weights` (None: once).
     pub fn correlation(&self, weights: Option<&[u32]>) -> DMatrix<f64> {
         let p = self.p;
-        let mut sum = vec![0.0; p];
-        let mut cross = vec![0.0; p * p];
-        let mut total = 0.0;
-        for (i, row) in self.rows.chunks_exact(p).enumerate() {
+        let width = 1 + p + p * (p + 1) / 2;
+        let mut acc = vec![0.0; width];
+        for (i, u) in self.units.chunks_exact(width).enumerate() {
             let w = match weights {
                 Some(w) if w[i] == 0 => continue,
                 Some(w) => w[i] as f64,
                 None => 1.0,
             };
-            total += w;
-            for a in 0..p {
-                let wa = w * row[a];
-                sum[a] += wa;
-                for b in a..p {
-                    cross[a * p + b] += wa * row[b];
-                }
+            for (a, x) in acc.iter_mut().zip(u) {
+                *a += w * x;
             }
         }
-        let mean: Vec<f64> = sum.iter().map(|s| s / total).collect();
+        let total = acc[0];
+        let mean: Vec<f64> = acc[1..=p].iter().map(|s| s / total).collect();
         let mut cov = DMatrix::zeros(p, p);
+        let mut k = 1 + p;
         for a in 0..p {
             for b in a..p {
-                let c = cross[a * p + b] / total - mean[a] * mean[b];
+                let c = acc[k] / total - mean[a] * mean[b];
                 cov[(a, b)] = c;
                 cov[(b, a)] = c;
+                k += 1;
             }
         }
         let sd: Vec<f64> = (0..p).map(|a| cov[(a, a)].max(0.0).sqrt()).collect();
@@ -197,6 +223,29 @@ mod tests {
             let pc = rx.dot(&ry) / (rx.norm() * ry.norm());
             assert!((m.partial[j].unwrap() - pc).abs() < 1e-12, "prcc {j}");
         }
+    }
+
+    /// Blocks of runs give the same point estimate as the runs themselves.
+    #[test]
+    fn blocks_of_runs_keep_the_correlation() {
+        let n = 3 * MAX_BOOTSTRAP_UNITS + 7;
+        let a = lcg_uniforms(n, 1);
+        let b: Vec<f64> = lcg_uniforms(n, 2)
+            .iter()
+            .zip(&a)
+            .map(|(e, x)| x + e)
+            .collect();
+        let s = Standardised::new(&[&a, &b]);
+        // Blocks of 4 runs (the last one of 3).
+        assert_eq!(s.units(), n.div_ceil(4));
+        let c = s.correlation(None)[(0, 1)];
+        // Pearson's r computed directly.
+        let m = |v: &[f64]| v.iter().sum::<f64>() / n as f64;
+        let (ma, mb) = (m(&a), m(&b));
+        let sab: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+        let saa: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+        let sbb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+        assert!((c - sab / (saa * sbb).sqrt()).abs() < 1e-12);
     }
 
     #[test]
