@@ -365,3 +365,44 @@ fn the_parquet_table_holds_every_row() {
         assert_eq!(value[i], r["value"].as_f64());
     }
 }
+
+/// In a Saltelli design of the drop, the runs of one base point share the random wind: the AB_i
+/// run of a fixed input repeats the A run bit for bit (outputs and all), so a fixed input's
+/// indices are exactly zero and the other inputs' differences are theirs alone.
+#[test]
+fn runs_of_a_base_point_share_the_random_wind() {
+    let dir = fresh_dir("sens-shared-wind");
+    let scenario = campaign_common::campaigns_dir().join("heavy-cargo.toml");
+    let text = format!(
+        "[campaign]\nname = \"shared-wind\"\nseed = 3\nsampler = \"saltelli\"\nbase_points = 4\nscenario = {:?}\n\n\
+         [dispersion]\n\"extraction.traction_ratio\" = {{ dist = \"uniform\", low = 0.3, high = 1.0 }}\n\
+         \"wind.gust_band_top_m\" = {{ dist = \"fixed\", value = 1200.0 }}\n\
+         \"wind.random_max_mps\" = {{ dist = \"uniform\", low = 0.5, high = 1.0 }}\n",
+        scenario.display().to_string()
+    );
+    let out = run_spec_text(&dir, &text);
+    let (names, rows) = campaign_common::read_dir_table(&out);
+    let id = names.iter().position(|n| n == "run_id").unwrap();
+    let mut rows = rows;
+    rows.sort_by_key(|r| match r[id] {
+        airdrop_mc::campaign::output::Cell::I64(v) => v,
+        _ => unreachable!(),
+    });
+    // 3 inputs: stride 5 (A, AB_traction, AB_gust_band_top, AB_random_max, B); the fixed input
+    // sorts second by path (wind.gust_band_top_m after extraction.traction_ratio).
+    assert_eq!(rows.len(), 20);
+    for k in 0..4 {
+        let without_id = |r: &Vec<airdrop_mc::campaign::output::Cell>| {
+            let mut r = r.clone();
+            r.remove(id);
+            r
+        };
+        let a = without_id(&rows[5 * k]);
+        assert_eq!(
+            a,
+            without_id(&rows[5 * k + 2]),
+            "base point {k}: A and AB of the fixed input differ"
+        );
+        assert_ne!(a, without_id(&rows[5 * k + 1]));
+    }
+}

@@ -127,9 +127,17 @@ impl Sampler {
         self.kind
     }
 
-    /// The run seed (both phases and the sampler stream derive from it).
+    /// The run seed (both phases and the sampler stream derive from it). In a Saltelli design
+    /// every run of a base point has the seed of its A run, so the random wind's realisation is
+    /// the same in A, B and every AB_i: their outputs differ by the inputs alone.
     pub fn run_seed(&self, run_id: u64) -> u64 {
-        rng::run_seed(self.seed, run_id)
+        match &self.saltelli {
+            Some(d) => {
+                let s = d.layout.stride() as u64;
+                rng::run_seed(self.seed, run_id - run_id % s)
+            }
+            None => rng::run_seed(self.seed, run_id),
+        }
     }
 
     /// The run's point in the unit cube (open interval per coordinate); not for `grid`.

@@ -350,6 +350,18 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
         }
     }
 
+    // Tornado charts of the Sobol' indices: a Saltelli design only (its metadata says so).
+    if !parts.is_empty() {
+        if table.metadata.contains_key("airdrop.saltelli") {
+            match super::tornado::plan(dir) {
+                Ok(t) => charts.extend(t.into_iter().map(|c| Box::new(c) as Box<dyn Chart>)),
+                Err(why) => skipped.push(format!("tornado_*: {why}")),
+            }
+        } else {
+            skipped.push("tornado_*: not a Saltelli design (no Sobol' indices)".into());
+        }
+    }
+
     if traces.is_empty() {
         skipped.push("sweep_*: no _traces/run-*.parquet in the campaign directory".into());
     } else {

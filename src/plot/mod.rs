@@ -22,6 +22,7 @@ pub mod single;
 pub mod stats;
 pub mod style;
 pub mod sweep;
+pub mod tornado;
 pub mod trace_data;
 
 use std::path::{Path, PathBuf};
