@@ -25,7 +25,16 @@ from typing import Any, Dict, Mapping, Optional, Union
 from . import _native
 from ._native import InputError
 
-__all__ = ["InputError", "simulate", "run", "status", "read", "metadata", "__version__"]
+__all__ = [
+    "InputError",
+    "simulate",
+    "run",
+    "status",
+    "sensitivity",
+    "read",
+    "metadata",
+    "__version__",
+]
 
 __version__: str = _native.engine_version()
 
@@ -149,6 +158,37 @@ def status(out: PathLike) -> Dict[str, Any]:
         percentiles of every numeric output, and the adaptive-stopping state.
     """
     return json.loads(_native.status(os.fspath(out)))
+
+
+SENSITIVITY_COLUMNS = ("input", "output", "measure", "value", "low", "high", "n", "excluded", "note")
+
+
+def sensitivity(out: PathLike, outputs: Optional[list] = None, event: Optional[str] = None):
+    """Which inputs drive each output, as ``airdrop sensitivity DIR --json`` (docs/sensitivity.md).
+
+    Args:
+        out: the campaign directory.
+        outputs: output columns to analyse (default: the main metrics the campaign defines).
+        event: a boolean column, a name of the campaign's ``[events]``, or an expression
+            such as ``"danger_clearance_m < 0.2"``: adds its regional sensitivity (KS).
+
+    Returns:
+        A ``pyarrow.Table`` with one row per (input, output, measure): ``value`` and its
+        95 % bootstrap interval ``low``, ``high`` (null with a ``note`` where undefined),
+        ``n`` runs used and ``excluded`` runs whose output is undefined. Measures:
+        spearman, prcc, srrc, srrc_r2, src, src_r2, and from a complete Saltelli design
+        sobol_first, sobol_total (and sobol_second); with an event ks_distance, ks_p_value.
+    """
+    import pyarrow as pa
+
+    analysis = json.loads(
+        _native.sensitivity(os.fspath(out), None if outputs is None else list(outputs), event)
+    )
+    rows = analysis["rows"]
+    types = {"value": pa.float64(), "low": pa.float64(), "high": pa.float64(), "n": pa.int64(), "excluded": pa.int64()}
+    return pa.table(
+        {c: pa.array([r[c] for r in rows], type=types.get(c, pa.string())) for c in SENSITIVITY_COLUMNS}
+    )
 
 
 def read(out: PathLike, polars: bool = False, sort: bool = True):

@@ -244,6 +244,32 @@ fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     Ok(j.to_string())
 }
 
+/// `airdrop sensitivity DIR --json` as JSON text (default bootstrap replicates and seed).
+#[pyfunction]
+#[pyo3(signature = (dir, outputs=None, event=None))]
+fn sensitivity(
+    py: Python<'_>,
+    dir: PathBuf,
+    outputs: Option<Vec<String>>,
+    event: Option<String>,
+) -> PyResult<String> {
+    let a = py
+        .allow_threads(|| {
+            airdrop_mc::cli::sensitivity::sensitivity_of(
+                &dir,
+                outputs.as_deref(),
+                event.as_deref(),
+                false,
+                airdrop_mc::sensitivity::Options::default(),
+            )
+        })
+        .map_err(|e| match e {
+            CliError::Input(e) => input_error(py, &e),
+            CliError::Io(s) => PyOSError::new_err(s),
+        })?;
+    serde_json::to_string(&a).map_err(|e| PyOSError::new_err(e.to_string()))
+}
+
 /// The engine's version.
 #[pyfunction]
 fn engine_version() -> &'static str {
@@ -257,6 +283,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_parts, m)?)?;
     m.add_function(wrap_pyfunction!(status, m)?)?;
+    m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(engine_version, m)?)?;
     Ok(())
 }

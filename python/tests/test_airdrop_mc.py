@@ -278,3 +278,30 @@ def test_runs_and_set_grow_a_campaign_like_the_cli(tmp_path):
         "--set", "wind.random_knot_spacing_s=0.25", "--quiet")
     assert grown.equals(am.read(tmp_path / "cli"))
     assert "0.25" in am.metadata(out)["airdrop.overrides"]
+
+
+def test_sensitivity_equals_the_cli_parquet_table(tmp_path):
+    spec = tmp_path / "ishigami.toml"
+    dispersion = "".join(
+        f'"analytic.x.{i}" = {{ dist = "uniform", low = -3.141592653589793, high = 3.141592653589793 }}\n'
+        for i in range(3)
+    )
+    spec.write_text(
+        '[campaign]\nname = "py-sens"\nseed = 2\nsampler = "saltelli"\nbase_points = 128\n\n'
+        '[scenario]\nname = "ishigami"\n[scenario.analytic]\nfunction = "ishigami"\nx = [0.0, 0.0, 0.0]\n\n'
+        f"[dispersion]\n{dispersion}"
+    )
+    out = tmp_path / "sens"
+    am.run(spec, out, progress=False)
+    got = am.sensitivity(out, event="analytic_y < 0")
+    table = tmp_path / "sens.parquet"
+    cli("sensitivity", str(out), "--event", "analytic_y < 0", "--out", str(table))
+    want = pq.read_table(table)
+    assert got.column_names == ["input", "output", "measure", "value", "low", "high", "n", "excluded", "note"]
+    assert got.to_pylist() == want.to_pylist()
+    measures = set(got.column("measure").to_pylist())
+    assert {"spearman", "prcc", "srrc", "sobol_first", "sobol_total", "ks_distance"} <= measures
+    only = am.sensitivity(out, outputs=["analytic_y"])
+    assert set(only.column("output").to_pylist()) == {"analytic_y"}
+    with pytest.raises(am.InputError):
+        am.sensitivity(out, outputs=["no_such_column"])
