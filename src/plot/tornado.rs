@@ -113,7 +113,8 @@ impl Tornado {
             .axis_desc_style((FAMILY, f.label))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(200, 200, 200))
-            .x_label_formatter(&|v| num(*v))
+            // A tick at zero computed as -5.6e-17 reads 0.
+            .x_label_formatter(&|v| num(if v.abs() < 1e-9 * span { 0.0 } else { *v }))
             .draw()
             .map_err(draw_err)?;
         let mut x = x;
