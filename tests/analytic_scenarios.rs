@@ -5,7 +5,7 @@
 mod campaign_common;
 
 use airdrop_mc::campaign::output::Cell;
-use campaign_common::{airdrop_ok, fresh_dir, read_dir_table, run_spec_text};
+use campaign_common::{airdrop_ok, fresh_dir, read_dir_table, run_spec_text, uniform_inputs};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -35,16 +35,6 @@ fn spec(name: &str, analytic: &str, dispersion: &str, runs: u64) -> String {
         "[campaign]\nname = \"{name}\"\nseed = 11\nsampler = \"random\"\nruns = {runs}\n\n\
          [scenario]\nname = \"{name}\"\n[scenario.analytic]\n{analytic}\n\n[dispersion]\n{dispersion}"
     )
-}
-
-fn uniform_inputs(d: usize, low: f64, high: f64) -> String {
-    (0..d)
-        .map(|i| {
-            format!(
-                "\"analytic.x.{i}\" = {{ dist = \"uniform\", low = {low:?}, high = {high:?} }}\n"
-            )
-        })
-        .collect()
 }
 
 #[test]

@@ -12,19 +12,9 @@ use airdrop_mc::cli::sensitivity::sensitivity_of;
 use airdrop_mc::sensitivity::analysis::Analysis;
 use airdrop_mc::sensitivity::sobol::analytic::{g_function_indices, ishigami_indices};
 use airdrop_mc::sensitivity::{Measure, Options, Row};
-use campaign_common::{airdrop_ok, fresh_dir, run_spec_text};
+use campaign_common::{airdrop_ok, fresh_dir, run_spec_text, uniform_inputs};
 
 const PI: f64 = std::f64::consts::PI;
-
-fn uniform_inputs(d: usize, low: f64, high: f64) -> String {
-    (0..d)
-        .map(|i| {
-            format!(
-                "\"analytic.x.{i}\" = {{ dist = \"uniform\", low = {low:?}, high = {high:?} }}\n"
-            )
-        })
-        .collect()
-}
 
 fn saltelli_spec(
     name: &str,

@@ -7,9 +7,9 @@ use plotters::prelude::*;
 
 use super::campaign::{outcome_colour, outcome_order, strongest_input};
 use super::data::Table;
-use super::frame::{self, Axis, Panel};
+use super::frame::Axis;
 use super::geometry::{self, Z_95};
-use super::style::{self, axis, draw_err, num, pretty, Fonts, Glyph, FAMILY};
+use super::style::{self, axis, draw_err, pretty, Fonts, Glyph, FAMILY};
 use super::{impl_chart, PlotError};
 
 /// Row-aligned values of a column (`None` where null or not finite).
@@ -177,31 +177,7 @@ impl StatusSequences {
             k, self.rows
         );
         let x = Axis::new("runs", (0.0, top * 1.08), (0.0, top));
-        let y = Axis::categories("", k);
-        let mut ctx = style::build(area, f, &title, x.range, y.range)?;
-        let (nx, _) = style::label_counts(ctx.plotting_area().dim_in_pixel(), f);
-        let nx = style::enough_labels(x.range, nx);
-        ctx.configure_mesh()
-            .x_labels(nx)
-            .y_labels(0)
-            .disable_y_mesh()
-            .x_desc("runs")
-            .label_style((FAMILY, f.tick))
-            .axis_desc_style((FAMILY, f.label))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(200, 200, 200))
-            .x_label_formatter(&|v| num(*v))
-            .draw()
-            .map_err(draw_err)?;
-        let mut x = x;
-        x.ticks = frame::tick_labels(x.range, nx);
-        frame::record(&Panel {
-            caption: title.clone(),
-            pixels: ctx.plotting_area().dim_in_pixel(),
-            origin: ctx.plotting_area().get_base_pixel(),
-            x,
-            y,
-        });
+        let mut ctx = style::category_panel(area, f, &title, x, k)?;
         // Row i from the top: a bar in its lower half, the sequence and count above it.
         let c = style::SERIES[0];
         let kf = k as f64;

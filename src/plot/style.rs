@@ -290,6 +290,44 @@ pub fn panel<'a, DB: DrawingBackend>(
     Ok(ctx)
 }
 
+/// A panel of `k` category rows (no y ticks, drawn by the caller) over the numeric axis `x`,
+/// recorded for the axis checks.
+pub fn category_panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    f: Fonts,
+    title: &str,
+    mut x: Axis,
+    k: usize,
+) -> Result<Ctx<'a, DB>, PlotError> {
+    let y = Axis::categories("", k);
+    let mut ctx = build(area, f, title, x.range, y.range)?;
+    let (nx, _) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
+    let nx = enough_labels(x.range, nx);
+    let span = x.range.1 - x.range.0;
+    ctx.configure_mesh()
+        .x_labels(nx)
+        .y_labels(0)
+        .disable_y_mesh()
+        .x_desc(x.label.as_str())
+        .label_style((FAMILY, f.tick))
+        .axis_desc_style((FAMILY, f.label))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        // A tick at zero computed as -5.6e-17 reads 0.
+        .x_label_formatter(&|v| num(if v.abs() < 1e-9 * span { 0.0 } else { *v }))
+        .draw()
+        .map_err(draw_err)?;
+    x.ticks = frame::tick_labels(x.range, nx);
+    frame::record(&Panel {
+        caption: title.to_string(),
+        pixels: ctx.plotting_area().dim_in_pixel(),
+        origin: ctx.plotting_area().get_base_pixel(),
+        x,
+        y,
+    });
+    Ok(ctx)
+}
+
 /// The legend box.
 pub fn legend<'a, DB: DrawingBackend + 'a>(
     ctx: &mut Ctx<'a, DB>,

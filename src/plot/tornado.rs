@@ -7,8 +7,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::frame::{self, Axis, Panel};
-use super::style::{self, draw_err, num, pretty, Fonts, FAMILY};
+use super::frame::Axis;
+use super::style::{self, draw_err, pretty, Fonts};
 use super::{impl_chart, PlotError};
 use crate::sensitivity::{analysis, data, Measure, Options};
 
@@ -99,33 +99,12 @@ impl Tornado {
             style::capital(&pretty(&self.output)),
             self.base_points
         );
-        let x = Axis::new("Sobol' index", x_range, (lo, hi));
-        let y = Axis::categories("", k);
-        let mut ctx = style::build(area, f, &title, x.range, y.range)?;
-        let (nx, _) = style::label_counts(ctx.plotting_area().dim_in_pixel(), f);
-        let nx = style::enough_labels(x.range, nx);
-        ctx.configure_mesh()
-            .x_labels(nx)
-            .y_labels(0)
-            .disable_y_mesh()
-            .x_desc("Sobol' index (bar: estimate, whisker: 95 % bootstrap interval)")
-            .label_style((FAMILY, f.tick))
-            .axis_desc_style((FAMILY, f.label))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(200, 200, 200))
-            // A tick at zero computed as -5.6e-17 reads 0.
-            .x_label_formatter(&|v| num(if v.abs() < 1e-9 * span { 0.0 } else { *v }))
-            .draw()
-            .map_err(draw_err)?;
-        let mut x = x;
-        x.ticks = frame::tick_labels(x.range, nx);
-        frame::record(&Panel {
-            caption: title.clone(),
-            pixels: ctx.plotting_area().dim_in_pixel(),
-            origin: ctx.plotting_area().get_base_pixel(),
-            x,
-            y,
-        });
+        let x = Axis::new(
+            "Sobol' index (bar: estimate, whisker: 95 % bootstrap interval)",
+            x_range,
+            (lo, hi),
+        );
+        let mut ctx = style::category_panel(area, f, &title, x, k)?;
         let kf = k as f64;
         let first = style::SERIES[0];
         let total = style::SERIES[1];

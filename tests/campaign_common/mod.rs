@@ -147,3 +147,14 @@ pub fn run_spec_text(dir: &Path, text: &str) -> PathBuf {
     ]);
     out
 }
+
+/// `[dispersion]` lines making `analytic.x.0` .. `analytic.x.{d-1}` uniform on [low, high].
+pub fn uniform_inputs(d: usize, low: f64, high: f64) -> String {
+    (0..d)
+        .map(|i| {
+            format!(
+                "\"analytic.x.{i}\" = {{ dist = \"uniform\", low = {low:?}, high = {high:?} }}\n"
+            )
+        })
+        .collect()
+}
