@@ -18,13 +18,16 @@
 //!   before it (the first dimensions are the best-distributed ones; a path-keyed dimension
 //!   would waste them).
 //! - `grid`: the full factorial of the axes, first dispersed path varying slowest.
+//! - `saltelli`: the A, B and AB_i matrices of a Sobol'-index design (`crate::campaign::saltelli`).
 
 use std::sync::OnceLock;
 
 use rand::RngCore;
 
 use crate::campaign::dist::Distribution;
+use crate::campaign::saltelli::Design;
 use crate::rng;
+use crate::sensitivity::sobol::Layout;
 
 /// The sampler of a campaign (`sampler = "..."`).
 #[derive(serde::Deserialize, serde::Serialize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,6 +37,7 @@ pub enum SamplerKind {
     Lhs,
     Sobol,
     Grid,
+    Saltelli,
 }
 
 impl SamplerKind {
@@ -43,6 +47,7 @@ impl SamplerKind {
             SamplerKind::Lhs => "lhs",
             SamplerKind::Sobol => "sobol",
             SamplerKind::Grid => "grid",
+            SamplerKind::Saltelli => "saltelli",
         }
     }
 }
@@ -79,6 +84,7 @@ pub struct Sampler {
     sobol_seeds: Vec<u32>,
     grid_lens: Vec<u64>,
     grid_strides: Vec<u64>,
+    saltelli: Option<Design>,
 }
 
 impl Sampler {
@@ -118,24 +124,53 @@ impl Sampler {
             dists,
             grid_lens,
             grid_strides,
+            saltelli: None,
         }
+    }
+
+    /// A `saltelli` sampler of `runs / layout.stride()` base points.
+    pub fn with_saltelli(mut self, second_order: bool) -> Sampler {
+        let layout = Layout {
+            d: self.dists.len(),
+            second_order,
+        };
+        let base_points = self.runs / layout.stride() as u64;
+        self.saltelli = Some(Design::new(layout, base_points, self.seed));
+        self
+    }
+
+    /// The Saltelli design (sampler = "saltelli").
+    pub fn saltelli(&self) -> Option<&Design> {
+        self.saltelli.as_ref()
     }
 
     pub fn kind(&self) -> SamplerKind {
         self.kind
     }
 
-    /// The run seed (both phases and the sampler stream derive from it).
+    /// The run seed (both phases and the sampler stream derive from it). In a Saltelli design
+    /// every run of a base point has the seed of its A run, so the random wind's realisation is
+    /// the same in A, B and every AB_i: their outputs differ by the inputs alone.
     pub fn run_seed(&self, run_id: u64) -> u64 {
-        rng::run_seed(self.seed, run_id)
+        match &self.saltelli {
+            Some(d) => {
+                let s = d.layout.stride() as u64;
+                rng::run_seed(self.seed, run_id - run_id % s)
+            }
+            None => rng::run_seed(self.seed, run_id),
+        }
     }
 
     /// The run's point in the unit cube (open interval per coordinate); not for `grid`.
     pub fn unit_point(&self, run_id: u64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.dists.len());
+        if let Some(design) = &self.saltelli {
+            design.unit_point(run_id, out);
+            return;
+        }
         let sampler_seed = rng::derive_seed(self.run_seed(run_id), rng::stream::SAMPLER);
         match self.kind {
-            SamplerKind::Random | SamplerKind::Grid | SamplerKind::Lhs => {
+            SamplerKind::Random | SamplerKind::Grid | SamplerKind::Lhs | SamplerKind::Saltelli => {
                 for (d, u) in out.iter_mut().enumerate() {
                     let r = self.path_draw(sampler_seed, d);
                     *u = if self.kind == SamplerKind::Lhs {

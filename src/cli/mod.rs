@@ -8,6 +8,7 @@ pub mod plot;
 pub mod report;
 pub mod rerun;
 pub mod run;
+pub mod sensitivity;
 pub mod simulate;
 pub mod status;
 pub mod surrogate;
@@ -43,6 +44,8 @@ pub enum Command {
     Status(status::StatusArgs),
     /// Paired difference of every output of two campaigns whose designs pair (common random numbers).
     Compare(compare::CompareArgs),
+    /// Which inputs drive each output (rank correlations, PRCC, SRRC, Sobol' indices) and an event (KS).
+    Sensitivity(sensitivity::SensitivityArgs),
     /// Merge a campaign's parts into one Parquet file sorted by run_id.
     Merge(merge::MergeArgs),
     /// Throughput figures (ns per node-step, runs/s per core, parallel speedup); --check for CI.
@@ -70,6 +73,7 @@ pub fn main() -> i32 {
         Command::Status(a) => status::status(&a),
         Command::Compare(a) => compare::compare(&a),
         Command::Merge(a) => merge::merge(&a),
+        Command::Sensitivity(a) => sensitivity::sensitivity(&a),
         Command::Surrogate(a) => surrogate::surrogate(&a),
         Command::Bench(a) => bench::bench(&a),
     };
