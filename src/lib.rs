@@ -19,6 +19,7 @@ pub mod outcome;
 pub mod output;
 pub mod pitch_history;
 pub mod plot;
+pub mod rare;
 pub mod rng;
 pub mod run;
 pub mod scenario;

@@ -1,0 +1,1 @@
+//! The level loop of a `sampler = "subset"` campaign (see [`crate::rare::subset`]).
