@@ -12,9 +12,12 @@ use rand::RngCore;
 
 use crate::campaign::sampling::open_unit;
 
-/// Default width `w` of the uniform component proposal (the one-sigma scale of the marginals;
-/// OpenTURNS' SubsetSampling uses the same default proposal range of 2).
-pub const DEFAULT_PROPOSAL_WIDTH: f64 = 2.0;
+/// Default width `w` of the uniform component proposal: `2 sqrt 3`, a unit standard deviation,
+/// the spread of the marginals (Au and Beck's advice). OpenTURNS' SubsetSampling defaults to a
+/// width of 2 (standard deviation 0.58): in two dimensions its chains move less, and over 50
+/// replications of the linear limit state at P = 1e-5 the CoV they show exceeds Au and Beck's
+/// (which neglects the correlation between levels) by a factor 1.6 instead of 1.1.
+pub const DEFAULT_PROPOSAL_WIDTH: f64 = 3.464_101_615_137_754_4;
 
 /// The candidate of one modified Metropolis step from `current`, into `out`. Two draws per
 /// component, always, so a step consumes the same numbers whatever is accepted.
