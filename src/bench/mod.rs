@@ -716,6 +716,7 @@ fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, crate::campaign::C
             inputs: vec![0.5; spec.dims.len()],
             summary: row.clone(),
             pitch_history_deg: Vec::new(),
+            rare: None,
         })
         .collect();
     let mut best = Duration::MAX;

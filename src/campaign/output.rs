@@ -162,6 +162,8 @@ pub struct Row {
     /// Phase 1's pitch on the campaign's tau grid (`[surrogate] pitch_history_points`); empty
     /// when the run has no phase 1 (refused inputs, a scenario without extraction).
     pub pitch_history_deg: Vec<f64>,
+    /// A rare-event campaign's columns (`sampler = "subset"` or `"importance"`).
+    pub rare: Option<crate::rare::columns::RareCells>,
 }
 
 /// The columns of a part: run_id, seed, status, error, the dispersed inputs, then (runs only)
@@ -187,6 +189,7 @@ pub fn columns(
             "output"
         });
     }
+    crate::rare::columns::append(dims, rows, &mut cols);
     cols
 }
 
@@ -589,6 +592,9 @@ pub struct Manifest {
     /// With `[stop]`: the rule's state on the directory when the manifest was written.
     #[serde(default, skip_deserializing)]
     pub stop: Option<crate::campaign::stop::StopState>,
+    /// A rare-event campaign's estimate (subset: once finished; importance: over this shard).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rare: Option<crate::rare::campaign::RareResult>,
 }
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]

@@ -207,6 +207,22 @@ pub fn evaluate_row_keeping(
     let seed = sampler.run_seed(run_id);
     let mut inputs = Vec::with_capacity(spec.dims.len());
     sampler.inputs(run_id, &mut inputs);
+    let mut row = evaluate_inputs_keeping(spec, engine, run_id, seed, inputs, kind, trace_dir)?;
+    row.rare = crate::rare::campaign::importance_cells(spec, sampler, run_id, &row.summary);
+    Ok(row)
+}
+
+/// The row of one run from its seed and inputs (the samplers' and the subset chains' common
+/// end): the engine (or, for a dry run, the model builder's verdict), the trace if kept.
+pub fn evaluate_inputs_keeping(
+    spec: &CampaignSpec,
+    engine: &dyn Engine,
+    run_id: u64,
+    seed: u64,
+    inputs: Vec<f64>,
+    kind: Kind,
+    trace_dir: Option<&Path>,
+) -> Result<Row, String> {
     let scenario = spec.scenario_for(&inputs);
     let summary = match (kind, scenario) {
         (_, Err(e)) => failed_summary(e.to_string()),
@@ -247,6 +263,7 @@ pub fn evaluate_row_keeping(
                     inputs,
                     summary,
                     pitch_history_deg,
+                    rare: None,
                 })
             });
         }
@@ -257,6 +274,7 @@ pub fn evaluate_row_keeping(
         inputs,
         summary,
         pitch_history_deg: Vec::new(),
+        rare: None,
     })
 }
 
@@ -332,6 +350,8 @@ pub struct Report {
     pub warnings: Vec<String>,
     /// With `[stop]`: where the rule stands on the directory's complete prefix.
     pub stop: Option<StopState>,
+    /// A rare-event campaign's estimate (subset: once its levels have finished).
+    pub rare: Option<crate::rare::campaign::RareResult>,
 }
 
 impl Report {
@@ -384,6 +404,9 @@ impl Report {
         let mut out = self.stats.render(&title);
         if let Some(st) = &self.stop {
             out.push_str(&render_stop(st));
+        }
+        if let Some(r) = &self.rare {
+            out.push_str(&r.render());
         }
         out
     }
@@ -670,6 +693,7 @@ fn manifest(
         events: stats.events.iter().cloned().collect(),
         dispersed: spec.dims.iter().map(|d| d.path.clone()).collect(),
         stop: stop.cloned(),
+        rare: None,
     }
 }
 
@@ -715,6 +739,8 @@ pub fn run_campaign(
         Kind::Runs
     };
     let shard = opts.shard;
+    crate::rare::campaign::check_options(spec, shard, opts.dry_run)?;
+    let subset = matches!(spec.rare, Some(crate::rare::spec::RareSpec::Subset { .. }));
     std::fs::create_dir_all(dir).map_err(|e| {
         CampaignError::Io(format!(
             "cannot create the output directory {}: {e}",
@@ -738,7 +764,12 @@ pub fn run_campaign(
         Some(r) if already_done > 0 => dir_stop_state(dir, spec, r, &mut reader)?.stop_at.is_some(),
         _ => false,
     };
-    if stopped_before {
+    // A finished subset simulation replays to its outcome from the rows alone.
+    let mut rare = match subset && already_done > 0 {
+        true => crate::rare::campaign::execute_subset(spec, opts, engine, true)?.result,
+        false => None,
+    };
+    if stopped_before || rare.is_some() {
         was_complete = true;
     } else if already_done > 0 && !opts.resume {
         if already_done == shard_total {
@@ -780,6 +811,11 @@ pub fn run_campaign(
         )
         .map_err(io_err(format!("cannot write {}", mpath.display())))?;
         ran = match rule {
+            None if subset => {
+                let r = crate::rare::campaign::execute_subset(spec, opts, engine, false)?;
+                rare = r.result;
+                r.ran
+            }
             None => execute(spec, opts, engine, kind, &done, 0..shard_total)?,
             Some(r) => execute_blocks(spec, r, opts, engine, &mut reader, &mut warnings)?,
         };
@@ -807,7 +843,15 @@ pub fn run_campaign(
         }
         None => shard_stats(&mine, kind)?,
     };
-    let m = manifest(spec, kind, shard, &done, &mine, &stats, stop_state.as_ref());
+    let mut m = manifest(spec, kind, shard, &done, &mine, &stats, stop_state.as_ref());
+    if kind == Kind::Runs && !subset {
+        let parts: Vec<PathBuf> = mine.iter().map(|(p, _)| p.clone()).collect();
+        rare = crate::rare::campaign::importance_result(spec, &parts)?;
+    }
+    if subset {
+        m.complete = rare.is_some();
+    }
+    m.rare = rare.clone();
     if !was_complete {
         write_manifest(&mpath, &m).map_err(io_err(format!("cannot write {}", mpath.display())))?;
     }
@@ -824,6 +868,7 @@ pub fn run_campaign(
         elapsed: start.elapsed(),
         warnings,
         stop: stop_state,
+        rare,
     })
 }
 

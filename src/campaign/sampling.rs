@@ -34,6 +34,10 @@ pub enum SamplerKind {
     Lhs,
     Sobol,
     Grid,
+    /// Subset simulation (`[subset]`, see `crate::rare`): chains in standard normal space.
+    Subset,
+    /// Importance sampling (`[importance]`): a shifted, scaled normal proposal.
+    Importance,
 }
 
 impl SamplerKind {
@@ -43,6 +47,8 @@ impl SamplerKind {
             SamplerKind::Lhs => "lhs",
             SamplerKind::Sobol => "sobol",
             SamplerKind::Grid => "grid",
+            SamplerKind::Subset => "subset",
+            SamplerKind::Importance => "importance",
         }
     }
 }
@@ -79,6 +85,8 @@ pub struct Sampler {
     sobol_seeds: Vec<u32>,
     grid_lens: Vec<u64>,
     grid_strides: Vec<u64>,
+    /// Importance sampling's proposal in standard normal space.
+    proposal: Option<crate::rare::importance::Proposal>,
 }
 
 impl Sampler {
@@ -118,6 +126,31 @@ impl Sampler {
             dists,
             grid_lens,
             grid_strides,
+            proposal: None,
+        }
+    }
+
+    /// Importance sampling: draw each run's standard normal point from `proposal`.
+    pub fn with_proposal(mut self, proposal: crate::rare::importance::Proposal) -> Sampler {
+        self.proposal = Some(proposal);
+        self
+    }
+
+    /// The run's point in standard normal space (subset: its level-0 draw; importance: its
+    /// proposal's draw), from the run's sampler stream.
+    pub fn normal_point(&self, run_id: u64, out: &mut Vec<f64>) {
+        let mut stream = rng::xoshiro(rng::derive_seed(
+            self.run_seed(run_id),
+            rng::stream::SAMPLER,
+        ));
+        match &self.proposal {
+            Some(p) => p.draw(&mut stream, out),
+            None => {
+                out.clear();
+                for _ in &self.dists {
+                    out.push(crate::rare::normal_space::standard_normal(&mut stream));
+                }
+            }
         }
     }
 
@@ -135,7 +168,11 @@ impl Sampler {
         debug_assert_eq!(out.len(), self.dists.len());
         let sampler_seed = rng::derive_seed(self.run_seed(run_id), rng::stream::SAMPLER);
         match self.kind {
-            SamplerKind::Random | SamplerKind::Grid | SamplerKind::Lhs => {
+            SamplerKind::Random
+            | SamplerKind::Grid
+            | SamplerKind::Lhs
+            | SamplerKind::Subset
+            | SamplerKind::Importance => {
                 for (d, u) in out.iter_mut().enumerate() {
                     let r = self.path_draw(sampler_seed, d);
                     *u = if self.kind == SamplerKind::Lhs {
@@ -178,6 +215,12 @@ impl Sampler {
                 let i = (run_id / self.grid_strides[d]) % self.grid_lens[d];
                 out.push(dist.grid_value(i));
             }
+            return;
+        }
+        if matches!(self.kind, SamplerKind::Subset | SamplerKind::Importance) {
+            let mut u = Vec::with_capacity(self.dists.len());
+            self.normal_point(run_id, &mut u);
+            crate::rare::normal_space::map_point(&self.dists, &u, out);
             return;
         }
         out.resize(self.dists.len(), 0.0);

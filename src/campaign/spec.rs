@@ -14,6 +14,7 @@ use crate::campaign::sampling::{Sampler, SamplerKind, MAX_DESIGN_RUNS, SOBOL_MAX
 use crate::campaign::stop::StopRule;
 use crate::error::InputError;
 use crate::model::Model;
+use crate::rare::spec::RareSpec;
 use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
 use crate::summary::SUMMARY_FIELDS;
 use crate::surrogate::spec::SurrogateSpec;
@@ -115,6 +116,9 @@ pub struct CampaignSpec {
     pub events: Vec<Event>,
     /// `[stop]`: adaptive stopping (then `runs` is its `max_runs`).
     pub stop: Option<StopRule>,
+    /// `[subset]` or `[importance]`: a rare-event campaign (then, for subset, `runs` is the most
+    /// runs its levels can take).
+    pub rare: Option<RareSpec>,
     /// The campaign file exactly as given.
     pub text: String,
     /// Where it came from (file path or "built-in ...").
@@ -139,6 +143,10 @@ struct RawSpec {
     events: Option<toml::Table>,
     #[serde(default)]
     stop: Option<toml::Value>,
+    #[serde(default)]
+    subset: Option<toml::Value>,
+    #[serde(default)]
+    importance: Option<toml::Value>,
     /// Read by [`SurrogateSpec::from_campaign_toml`] (its own refusals name `surrogate.KEY`).
     #[serde(default, rename = "surrogate")]
     _surrogate: Option<toml::Value>,
@@ -314,7 +322,25 @@ impl CampaignSpec {
                 "is dispersed by this campaign (its sampler sets it in every run): --set changes the base scenario's undispersed values",
             ));
         }
-        let runs = check_runs(c, &dims)?;
+        let rare = crate::rare::spec::parse(
+            c.sampler.as_str(),
+            raw.subset.as_ref(),
+            raw.importance.as_ref(),
+            &dims,
+        )?;
+        let runs = match &rare {
+            Some(RareSpec::Subset { config, .. }) => match c.runs {
+                Some(r) => {
+                    return Err(InputError::new(
+                        "campaign.runs",
+                        r,
+                        "with sampler = \"subset\" the run count is set by [subset]: runs_per_level per level, up to max_levels levels",
+                    ))
+                }
+                None => config.max_runs(),
+            },
+            _ => check_runs(c, &dims)?,
+        };
 
         let out = raw.output.as_ref();
         let rows_per_part = out
@@ -369,6 +395,7 @@ impl CampaignSpec {
             surrogate,
             events,
             stop,
+            rare,
             text: text.to_string(),
             origin: origin.to_string(),
             overrides: ov,
@@ -413,6 +440,9 @@ impl CampaignSpec {
         for e in &self.events {
             s.push_str(&format!("event {} = {}\n", e.name, e.text));
         }
+        if let Some(r) = &self.rare {
+            s.push_str(&r.canonical());
+        }
         s.push_str("[base scenario]\n");
         s.push_str(&self.base.to_toml_string());
         s
@@ -421,13 +451,19 @@ impl CampaignSpec {
     /// Whether the design's first N points are independent of the total (random, Sobol), so a
     /// complete campaign can be extended.
     pub fn can_grow(&self) -> bool {
-        matches!(self.sampler, SamplerKind::Random | SamplerKind::Sobol)
+        matches!(
+            self.sampler,
+            SamplerKind::Random | SamplerKind::Sobol | SamplerKind::Importance
+        )
     }
 
     /// Why this campaign cannot grow (None when it can).
     pub fn why_not_grow(&self) -> Option<&'static str> {
         match self.sampler {
-            SamplerKind::Random | SamplerKind::Sobol => None,
+            SamplerKind::Random | SamplerKind::Sobol | SamplerKind::Importance => None,
+            SamplerKind::Subset => Some(
+                "a subset simulation's run count is set by [subset] (runs_per_level, max_levels): change them and run it in another directory",
+            ),
             SamplerKind::Lhs => Some(
                 "a Latin hypercube's strata are 1/runs wide, so every draw depends on the run count: \
                  an LHS campaign cannot grow (run the larger one in another directory, or use sampler = \"random\" or \"sobol\")",
@@ -451,7 +487,7 @@ impl CampaignSpec {
     }
 
     pub fn sampler(&self) -> Sampler {
-        Sampler::new(
+        let s = Sampler::new(
             self.sampler,
             self.runs,
             self.seed,
@@ -460,7 +496,11 @@ impl CampaignSpec {
                 .iter()
                 .map(|d| (d.path.clone(), d.dist.clone()))
                 .collect(),
-        )
+        );
+        match &self.rare {
+            Some(RareSpec::Importance { proposal, .. }) => s.with_proposal(proposal.clone()),
+            _ => s,
+        }
     }
 
     /// The default output directory: `[output] dir`, else `out/<name>`.

@@ -138,6 +138,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         inputs,
         summary: summary.clone(),
         pitch_history_deg,
+        rare: None,
     };
     let events = match md.get(SPEC_METADATA_KEY) {
         Some(text) => crate::campaign::events::from_campaign_toml(text, SPEC_METADATA_KEY)?,

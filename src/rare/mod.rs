@@ -14,9 +14,11 @@
 //! - [`campaign`]: the level loop of a `sampler = "subset"` campaign, rows on disk and resume.
 
 pub mod campaign;
+pub mod columns;
 pub mod estimate;
 pub mod importance;
 pub mod limit;
 pub mod metropolis;
 pub mod normal_space;
+pub mod spec;
 pub mod subset;
