@@ -8,10 +8,12 @@
 //! O(1/N) bias, bounded by 10 % at N = 1000 in Au and Beck's study) and the reported CoV within
 //! a factor 1.5 of the CoV observed across replications.
 
+use airdrop_mc::analytic::AnalyticModel;
 use airdrop_mc::campaign::dist::{normal_pdf, normal_sf};
 use airdrop_mc::rare::importance::{IsAccumulator, Proposal};
 use airdrop_mc::rare::metropolis::DEFAULT_PROPOSAL_WIDTH;
 use airdrop_mc::rare::subset::{self, Config, Place};
+use airdrop_mc::scenario::{Analytic, AnalyticFunction};
 
 fn config() -> Config {
     Config {
@@ -22,26 +24,34 @@ fn config() -> Config {
     }
 }
 
-fn linear(beta: f64) -> impl Fn(&Place<'_>) -> Result<Option<f64>, String> + Sync {
+/// An analytic scenario's function as the limit state of the point `u` (its inputs are unit
+/// normals, so u is x).
+fn analytic(
+    function: AnalyticFunction,
+    beta: Option<f64>,
+    k: Option<f64>,
+) -> impl Fn(&Place<'_>) -> Result<Option<f64>, String> + Sync {
     move |p: &Place<'_>| {
-        let d = p.u.len() as f64;
-        Ok(Some(beta - p.u.iter().sum::<f64>() / d.sqrt()))
+        let m = AnalyticModel::build(&Analytic {
+            function,
+            x: p.u.to_vec(),
+            a: None,
+            b: None,
+            coefficients: Vec::new(),
+            beta,
+            k,
+        })
+        .map_err(|e| e.to_string())?;
+        Ok(Some(m.evaluate()))
     }
 }
 
-/// The four-branch series system (Waarts 2000; k = 7 in Echard et al. 2011).
+fn linear(beta: f64) -> impl Fn(&Place<'_>) -> Result<Option<f64>, String> + Sync {
+    analytic(AnalyticFunction::LimitLinear, Some(beta), None)
+}
+
 fn four_branch(k: f64) -> impl Fn(&Place<'_>) -> Result<Option<f64>, String> + Sync {
-    move |p: &Place<'_>| {
-        let (x1, x2) = (p.u[0], p.u[1]);
-        let s = std::f64::consts::FRAC_1_SQRT_2;
-        let q = 0.1 * (x1 - x2).powi(2);
-        Ok(Some(
-            (3.0 + q - (x1 + x2) * s)
-                .min(3.0 + q + (x1 + x2) * s)
-                .min((x1 - x2) + k * s)
-                .min((x2 - x1) + k * s),
-        ))
-    }
+    analytic(AnalyticFunction::FourBranch, None, Some(k))
 }
 
 /// The four-branch probability by quadrature: with `a = (x1 + x2)/sqrt 2` and
