@@ -69,7 +69,7 @@ fn design_factor(kind: SamplerKind, scramble: bool) -> f64 {
         (SamplerKind::Random, _) => 1.0,
         (SamplerKind::Lhs, _) => (N as f64 / (N as f64 - 1.0)).sqrt(),
         (SamplerKind::Sobol, _) => 3f64.sqrt(),
-        (SamplerKind::Grid, _) => unreachable!(),
+        (SamplerKind::Grid | SamplerKind::Subset | SamplerKind::Importance, _) => unreachable!(),
     }
 }
 

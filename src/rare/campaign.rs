@@ -84,6 +84,15 @@ impl RareResult {
                         .collect();
                     s.push_str(&format!("  design point (failing run nearest the origin): {}\n", dp.join(", ")));
                 }
+                if let Some(u) = &o.design_point {
+                    // The [importance] shift that centres a proposal on it.
+                    let shift: Vec<String> = design_point_inputs
+                        .iter()
+                        .zip(u)
+                        .map(|((p, _), x)| format!("\"{p}\" = {x:.4}"))
+                        .collect();
+                    s.push_str(&format!("  in standard normal space: shift = {{ {} }}\n", shift.join(", ")));
+                }
                 s
             }
             RareResult::Importance { limit, estimate: e } => format!(
