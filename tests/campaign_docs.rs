@@ -101,6 +101,10 @@ fn every_campaign_key_distribution_and_sampler_is_documented() {
         "lhs",
         "sobol",
         "grid",
+        "subset",
+        "importance",
+        "subset.limit",
+        "importance.limit",
     ] {
         assert!(d.contains(&format!("`{k}`")), "{k} is not documented");
     }
