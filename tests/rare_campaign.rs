@@ -131,6 +131,10 @@ fn subset_campaign_estimates_the_linear_limit_state_with_its_rows() {
     let again = run(&spec, &out, &[]);
     assert!(String::from_utf8_lossy(&again.stdout).contains("already complete"));
 
+    // `airdrop status` counts the finished levels' runs as the result.
+    let st = airdrop_ok(&["status", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&st.stdout).contains("complete: yes"));
+
     // `airdrop rerun` reproduces a row of the last level's chains.
     let last = (outcome.runs - 3).to_string();
     let o = airdrop_ok(&["rerun", out.to_str().unwrap(), &last]);
@@ -194,6 +198,12 @@ fn subset_kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
         rows_killed > 200,
         "the second kill landed past level 0: {rows_killed}"
     );
+    // Unfinished: `airdrop status` says so (exit 1).
+    let st = Command::new(BIN)
+        .args(["status", killed.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(1));
     // Without --resume: refused (exit 2).
     let o = Command::new(BIN)
         .args([

@@ -217,7 +217,13 @@ pub fn completeness_exact(
 ) -> Result<(Completeness, CampaignStats, ExactValues), CollectError> {
     let stop = stop_state(parts)?;
     let limit = stop.as_ref().and_then(|s| s.stop_at);
-    let runs = limit.unwrap_or(parts.runs);
+    // A finished subset simulation's result is the runs of its levels, not max_levels'.
+    let subset_runs = match parts.metadata.get("airdrop.campaign_spec") {
+        Some(text) => crate::rare::campaign::finished_subset_runs(text, &parts.files)
+            .map_err(|e| CollectError::Refused(e.to_string()))?,
+        None => None,
+    };
+    let runs = limit.or(subset_runs).unwrap_or(parts.runs);
     let mut outside = 0u64;
     let mut exact = ExactValues::new();
     // The run_ids found, one entry per row on disk (never one per run of the spec: its

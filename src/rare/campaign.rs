@@ -230,6 +230,71 @@ pub fn check_options(
     Ok(())
 }
 
+/// The rows on disk: run_id -> (g, the bits of the point's `std_normal_columns`).
+type Done = HashMap<u64, (Option<f64>, Vec<u64>)>;
+
+fn read_done(
+    parts: &[std::path::PathBuf],
+    std_normal_columns: &[String],
+) -> Result<Done, CampaignError> {
+    let mut done = Done::new();
+    let mut cols = vec!["run_id".to_string(), "limit_g".to_string()];
+    cols.extend(std_normal_columns.iter().cloned());
+    read_columns(parts, &cols, |c| {
+        let id = match c[0] {
+            Cell::I64(i) => *i as u64,
+            _ => return Err(CampaignError::Io("a row without run_id".into())),
+        };
+        let bits = c[2..]
+            .iter()
+            .map(|x| x.f64().unwrap_or(f64::NAN).to_bits())
+            .collect();
+        done.insert(id, (c[1].f64(), bits));
+        Ok(())
+    })?;
+    Ok(done)
+}
+
+/// The runs of a finished subset simulation from its parts alone (`status`, `merge`): the
+/// recorded spec's `[subset]` and seed, the rows replayed. `None`: not a subset campaign, or
+/// not finished (its result is then every run up to `max_levels`).
+pub fn finished_subset_runs(
+    spec_text: &str,
+    files: &[std::path::PathBuf],
+) -> Result<Option<u64>, CampaignError> {
+    let Ok(t) = toml::from_str::<toml::Table>(spec_text) else {
+        return Ok(None);
+    };
+    let c = t.get("campaign");
+    let sampler = c.and_then(|c| c.get("sampler")).and_then(|s| s.as_str());
+    let seed = c.and_then(|c| c.get("seed")).and_then(|s| s.as_integer());
+    let (Some("subset"), Some(seed)) = (sampler, seed) else {
+        return Ok(None);
+    };
+    let Ok(Some(RareSpec::Subset { config, .. })) =
+        crate::rare::spec::parse("subset", t.get("subset"), None, &[])
+    else {
+        return Ok(None);
+    };
+    let Some(first) = files.first() else {
+        return Ok(None);
+    };
+    let (names, _) = output::read_cells(first)
+        .map_err(|e| CampaignError::Io(format!("reading {}: {e}", first.display())))?;
+    let columns: Vec<String> = names
+        .into_iter()
+        .filter(|n| n.starts_with(STD_NORMAL_PREFIX))
+        .collect();
+    let done = read_done(files, &columns)?;
+    let eval = |p: &Place<'_>| match done.get(&p.run_id) {
+        Some((g, bits)) if bits.iter().zip(p.u).all(|(b, u)| *b == u.to_bits()) => Ok(*g),
+        _ => Err(NOT_ON_DISK.to_string()),
+    };
+    Ok(subset::run(&config, columns.len(), seed as u64, &eval)
+        .ok()
+        .map(|o| o.runs))
+}
+
 /// What [`execute_subset`] did.
 pub struct SubsetRun {
     /// `None`: the simulation has not finished (replay only, or cancelled).
@@ -255,27 +320,12 @@ pub fn execute_subset(
     };
     let dir = &opts.out_dir;
     let dim = spec.dims.len();
-    // The rows on disk: run_id -> (g, the point's bits).
-    let mut done: HashMap<u64, (Option<f64>, Vec<u64>)> = HashMap::new();
-    let mut cols = vec!["run_id".to_string(), "limit_g".to_string()];
-    cols.extend(
-        spec.dims
-            .iter()
-            .map(|d| format!("{STD_NORMAL_PREFIX}{}", d.column)),
-    );
-    read_columns(&own_parts(dir, spec)?, &cols, |c| {
-        let id = match c[0] {
-            Cell::I64(i) => *i as u64,
-            _ => return Err(CampaignError::Io("a row without run_id".into())),
-        };
-        let bits = c[2..]
-            .iter()
-            .map(|x| x.f64().unwrap_or(f64::NAN).to_bits())
-            .collect();
-        done.insert(id, (c[1].f64(), bits));
-        Ok(())
-    })?;
-
+    let columns: Vec<String> = spec
+        .dims
+        .iter()
+        .map(|d| format!("{STD_NORMAL_PREFIX}{}", d.column))
+        .collect();
+    let done = read_done(&own_parts(dir, spec)?, &columns)?;
     let dists: Vec<_> = spec.dims.iter().map(|d| d.dist.clone()).collect();
     let rows_per_part = spec.output.rows_per_part as usize;
     let buf: Mutex<(Vec<Row>, u64)> = Mutex::new((Vec::new(), 0));
