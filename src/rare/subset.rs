@@ -58,7 +58,7 @@ impl Config {
                 format!("p0 * runs_per_level must be a whole number >= 1 (the chains of a level; p0 = {})", self.p0),
             ));
         }
-        if self.runs_per_level % self.chains() != 0 {
+        if !self.runs_per_level.is_multiple_of(self.chains()) {
             return Err((
                 "runs_per_level",
                 format!(
