@@ -5,15 +5,15 @@
 
 mod campaign_common;
 
-use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 use airdrop_mc::campaign::dist::normal_sf;
 use airdrop_mc::campaign::output::Cell;
 use airdrop_mc::rare::campaign::RareResult;
-use campaign_common::{airdrop_ok, fresh_dir, parquet_files, read_dir_table, table_hash};
+use campaign_common::{
+    airdrop_ok, fresh_dir, kill_once_parts_appear, read_dir_table, read_manifest, table_hash,
+};
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
 
@@ -55,17 +55,7 @@ fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 
 /// The rare-event result recorded in the directory's manifest.
 fn manifest_result(out: &Path) -> RareResult {
-    let m = std::fs::read_dir(out)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("_manifest-part")
-        })
-        .expect("a manifest");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(m).unwrap()).unwrap();
+    let v = read_manifest(out);
     assert_eq!(v["complete"], true);
     serde_json::from_value(v["rare"].clone()).unwrap()
 }
@@ -181,17 +171,7 @@ fn subset_kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let t0 = Instant::now();
-        while parquet_files(&killed).len() < min_parts {
-            assert!(t0.elapsed() < Duration::from_secs(120), "no parts appeared");
-            assert!(
-                child.try_wait().unwrap().is_none(),
-                "finished before the kill"
-            );
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        child.kill().unwrap();
-        assert_eq!(child.wait().unwrap().signal(), Some(9));
+        kill_once_parts_appear(&mut child, &killed, min_parts);
     }
     let (rows_killed, _) = table_hash(&killed);
     assert!(

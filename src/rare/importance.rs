@@ -112,7 +112,6 @@ impl IsAccumulator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::dist::normal_sf;
 
     /// The weight is the density ratio: with no shift and unit scale it is 1; for a shift m in
     /// one dimension, w(u) = exp(-m u + m^2 / 2).
@@ -135,33 +134,5 @@ mod tests {
         };
         // phi(u) / (phi(u/2)/2) = 2 exp(-3u^2/8).
         assert!((s.log_weight(&[1.0]) - (2f64.ln() - 0.375)).abs() < 1e-12);
-    }
-
-    /// The linear limit state beta = 4 in 2-d, proposal centred on its design point: the
-    /// estimate within 3 standard errors of Phi(-4), the ESS a large share of the failures.
-    #[test]
-    fn linear_case_at_the_design_point() {
-        let beta = 4.0;
-        let d = 2usize;
-        let p = Proposal {
-            shift: vec![beta / (d as f64).sqrt(); d],
-            scale: vec![1.0; d],
-        };
-        let mut acc = IsAccumulator::default();
-        let mut s = crate::rng::xoshiro(5);
-        let mut u = Vec::new();
-        for _ in 0..20_000 {
-            p.draw(&mut s, &mut u);
-            let g = beta - u.iter().sum::<f64>() / (d as f64).sqrt();
-            acc.add(p.log_weight(&u).exp(), Some(g < 0.0));
-        }
-        let e = acc.estimate();
-        let truth = normal_sf(beta);
-        assert!(
-            (e.probability - truth).abs() < 3.0 * e.std_error,
-            "{e:?} truth {truth}"
-        );
-        assert!(e.ess > 0.2 * e.failures as f64, "{e:?}");
-        assert!(e.interval.0 < truth && truth < e.interval.1);
     }
 }

@@ -154,3 +154,38 @@ pub fn run_spec_text_with(dir: &Path, text: &str, extra: &[&str]) -> PathBuf {
     airdrop_ok(&args);
     out
 }
+
+/// SIGKILL `child` (a running campaign into `dir`) once `dir` holds at least `min_parts` parts;
+/// panics if it finishes first or no parts appear within two minutes.
+pub fn kill_once_parts_appear(child: &mut std::process::Child, dir: &Path, min_parts: usize) {
+    use std::os::unix::process::ExitStatusExt;
+    let t0 = std::time::Instant::now();
+    while parquet_files(dir).len() < min_parts {
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(120),
+            "no parts appeared"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    assert_eq!(child.wait().unwrap().signal(), Some(9), "killed by SIGKILL");
+}
+
+/// The (first) manifest of `dir`, parsed.
+pub fn read_manifest(dir: &Path) -> serde_json::Value {
+    let m = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with(airdrop_mc::campaign::output::MANIFEST_PREFIX)
+        })
+        .expect("a manifest");
+    serde_json::from_str(&std::fs::read_to_string(m).unwrap()).unwrap()
+}
