@@ -191,10 +191,54 @@ fn parts_carry_units_and_campaign_metadata() {
     assert_eq!(unit("wind_gust_max_mps"), "m/s");
     assert_eq!(unit("departure_time_s"), "s");
     assert_eq!(unit("peak_line_tension_n"), "N");
+    // Identity columns every reader maps: run_id Int64, seed UInt64 (Spark 3.2 and later read
+    // it as decimal(20, 0)), neither nullable.
+    for (name, ty) in [
+        ("run_id", arrow_schema::DataType::Int64),
+        ("seed", arrow_schema::DataType::UInt64),
+    ] {
+        let f = schema.field_with_name(name).unwrap();
+        assert_eq!((f.data_type(), f.is_nullable()), (&ty, false), "{name}");
+    }
     let md = airdrop_mc::campaign::output::read_metadata(&part).unwrap();
     assert_eq!(md["airdrop.campaign_spec"], s.text);
     assert_eq!(md["airdrop.spec_hash"], s.hash);
     assert_eq!(md["airdrop.schema_version"], "1");
     assert_eq!(md["airdrop.engine_version"], env!("CARGO_PKG_VERSION"));
     assert!(!md["airdrop.git_revision"].is_empty());
+}
+
+/// A part closes at `rows_per_part` rows or when its first row is `part_max_age_s` old: parts
+/// closed by age (slow runs), by count, or the whole campaign in one part hold the same table.
+#[test]
+fn parts_closed_by_age_or_count_hold_the_same_table() {
+    let text = heavy_spec_text("det-age", 24, "random", 1000);
+    let by_age = spec(&text.replace(
+        "rows_per_part = 1000",
+        "rows_per_part = 1000\npart_max_age_s = 0.05",
+    ));
+    let dir = fresh_dir("det-age-slow");
+    let mut o = Options::new(&dir);
+    o.threads = Some(2);
+    o.run_delay = std::time::Duration::from_millis(30);
+    let r = run_campaign(&by_age, &o, &Synthetic).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.manifest.complete);
+    let parts = r.manifest.parts.len();
+    // 24 runs of at least 30 ms on two threads take at least 360 ms: parts of 50 ms hold a few
+    // rows each, so there are several, none with every row.
+    assert!(parts >= 3, "{parts} parts: {:?}", r.manifest.parts);
+    assert!(r.manifest.parts.iter().all(|p| p.rows < 24));
+    let aged = table_hash(&dir);
+    let one_part = run_dir(&spec(&text), "det-age-one", 2, 1, &Synthetic);
+    let one_dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("det-age-one");
+    assert_eq!(parquet_files(&one_dir).len(), 1);
+    let by_count = run_dir(
+        &spec(&text.replace("rows_per_part = 1000", "rows_per_part = 5")),
+        "det-age-count",
+        2,
+        1,
+        &Synthetic,
+    );
+    assert_eq!(aged, one_part, "closed by age vs one part");
+    assert_eq!(aged, by_count, "closed by age vs closed by count");
 }

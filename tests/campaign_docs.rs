@@ -84,6 +84,7 @@ fn every_campaign_key_distribution_and_sampler_is_documented() {
         "campaign.scenario",
         "output.dir",
         "output.rows_per_part",
+        "output.part_max_age_s",
         "output.keep_traces",
         "output.trace_every_steps",
         "[surrogate]",

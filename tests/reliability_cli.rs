@@ -692,3 +692,125 @@ fn shard_lock_another_count_seen_from_its_manifest_alone() {
     assert_exit(&o, 2, "shard");
     assert_eq!(listing(&out), vec!["_manifest-part-0123abcd-s1of2.json"]);
 }
+
+/// `status --json`'s content hash of a complete campaign.
+fn content_sha256(cwd: &Path, dir: &str) -> String {
+    let o = airdrop(&["status", dir, "--json"], cwd);
+    assert_exit(&o, 0, "content_sha256");
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    j["content_sha256"].as_str().unwrap().to_string()
+}
+
+/// Every row of a Parquet file as the plain arrow reader decodes it (no checksum), or the
+/// reader's error.
+fn decode_plain(path: &Path) -> Result<Vec<arrow_array::RecordBatch>, String> {
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+        .map_err(|e| e.to_string())?;
+    b.build()
+        .map_err(|e| e.to_string())?
+        .map(|r| r.map_err(|e| e.to_string()))
+        .collect()
+}
+
+/// Flip one bit inside a double column's data page such that the file still decodes, to other
+/// values: the damage only a checksum can see. Returns the column's name.
+fn flip_a_bit_that_still_decodes(part: &Path) -> String {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let good = std::fs::read(part).unwrap();
+    let want = decode_plain(part).unwrap();
+    let meta = SerializedFileReader::new(std::fs::File::open(part).unwrap())
+        .unwrap()
+        .metadata()
+        .clone();
+    let trial = part.with_extension("trial");
+    for rg in meta.row_groups() {
+        for c in rg.columns() {
+            if c.column_type() != parquet::basic::Type::DOUBLE {
+                continue;
+            }
+            // The data page comes after the dictionary page: its values end the chunk.
+            let (start, len) = c.byte_range();
+            let data_start = c.data_page_offset() as u64;
+            for back in 1..=16u64 {
+                let at = (start + len - back) as usize;
+                if (at as u64) < data_start + 16 {
+                    break;
+                }
+                let mut bad = good.clone();
+                bad[at] ^= 0x01;
+                std::fs::write(&trial, &bad).unwrap();
+                if decode_plain(&trial).is_ok_and(|got| got != want) {
+                    std::fs::rename(&trial, part).unwrap();
+                    return c.column_path().string();
+                }
+            }
+        }
+    }
+    panic!("no bit of a double column's data page decodes to other values");
+}
+
+#[test]
+fn bit_flip_inside_a_data_page_is_caught_by_status_merge_and_resume() {
+    let d = fresh_dir("rel-bitflip");
+    let spec = missile_spec(&d, "f", 16, "");
+    let text_spec = std::fs::read_to_string(&spec).unwrap().replace(
+        "rows_per_part = 8",
+        "rows_per_part = 8\ncompression = \"none\"",
+    );
+    std::fs::write(&spec, text_spec).unwrap();
+    let s = spec.to_str().unwrap();
+    assert_exit(&airdrop(&["run", s, "--out", "f"], &d), 0, "runs");
+    let hash_before = content_sha256(&d, "f");
+    let part = listing(&d.join("f"))
+        .into_iter()
+        .filter(|n| n.starts_with("part-"))
+        .nth(1)
+        .unwrap();
+    let column = flip_a_bit_that_still_decodes(&d.join("f").join(&part));
+    // The plain reader sees nothing wrong: the checksum is what tells.
+    assert!(decode_plain(&d.join("f").join(&part)).is_ok(), "{column}");
+    let before = listing(&d.join("f"));
+    let o = airdrop(&["status", "f"], &d);
+    assert_exit(&o, 1, &part);
+    assert!(text(&o).contains("damaged"), "{}", text(&o));
+    let o = airdrop(&["merge", "f", "--out", "m.parquet"], &d);
+    assert_exit(&o, 2, &part);
+    assert!(!d.join("m.parquet").exists());
+    let o = airdrop(&["run", s, "--out", "f", "--resume"], &d);
+    assert_exit(&o, 2, &part);
+    assert!(text(&o).contains("damaged"), "{}", text(&o));
+    assert_eq!(listing(&d.join("f")), before, "a refusal writes nothing");
+    // The recovery the message gives: delete the part, resume; its runs come back bit for bit.
+    std::fs::remove_file(d.join("f").join(&part)).unwrap();
+    assert_exit(
+        &airdrop(&["run", s, "--out", "f", "--resume"], &d),
+        0,
+        "runs",
+    );
+    assert_eq!(content_sha256(&d, "f"), hash_before);
+    // A merged file carries a checksum of its own.
+    assert_exit(
+        &airdrop(&["merge", "f", "--out", "m.parquet"], &d),
+        0,
+        "16 rows",
+    );
+    assert_exit(&airdrop(&["status", "m.parquet"], &d), 0, "complete: yes");
+}
+
+#[test]
+fn plot_of_parts_with_a_foreign_schema_exits_2() {
+    use airdrop_mc::output::table::{write_parquet, Column, ColumnData};
+    let d = fresh_dir("rel-plot-foreign");
+    std::fs::create_dir_all(d.join("x")).unwrap();
+    let cols = vec![
+        Column::new("a", "", ColumnData::F64(vec![Some(1.0), Some(2.0)])),
+        Column::new("b", "-", ColumnData::Str(vec![Some("u".into()), None])),
+    ];
+    write_parquet(&d.join("x").join("part-1.parquet"), &cols, &[]).unwrap();
+    let o = airdrop(&["plot", "x", "--out", "charts"], &d);
+    assert_exit(&o, 2, "x/part-1.parquet is not a part of a campaign");
+    assert!(text(&o).contains("columns: a, b"), "{}", text(&o));
+    let drawn = std::fs::read_dir(d.join("charts")).map_or(0, |r| r.count());
+    assert_eq!(drawn, 0, "no chart is drawn");
+}

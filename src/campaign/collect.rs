@@ -14,6 +14,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
 use sha2::{Digest, Sha256};
 
+use crate::campaign::checksum::{self, RowsHasher};
 use crate::campaign::output::{self, read_metadata, Cell, Kind};
 use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
@@ -28,6 +29,18 @@ pub enum CollectError {
     Refused(String),
     /// Reading or writing failed: exit code 1.
     Io(String),
+    /// A part's rows do not match its checksum (`status`: exit code 1, the campaign is not
+    /// whole; `merge`: exit code 2, the input is refused).
+    Damaged(String),
+}
+
+/// A read error of `path`, told apart when it is a checksum refusal.
+fn read_err(path: &Path, e: std::io::Error) -> CollectError {
+    if checksum::is_damage(&e) {
+        CollectError::Damaged(e.to_string())
+    } else {
+        io_err(path, e)
+    }
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> CollectError {
@@ -231,7 +244,7 @@ pub fn completeness_exact(
     let mut table: Vec<(u64, Vec<(String, Cell)>)> = Vec::new();
     for f in &parts.files {
         output::accumulate_stats_below(f, &mut stats, limit).map_err(|e| io_err(f, e))?;
-        let (names, cells) = output::read_cells(f).map_err(|e| io_err(f, e))?;
+        let (names, cells) = output::read_cells(f).map_err(|e| read_err(f, e))?;
         let col = |n: &str| names.iter().position(|x| x == n);
         let (Some(id_col), Some(status_col)) = (col("run_id"), col("status")) else {
             return Err(CollectError::Refused(format!(
@@ -379,9 +392,14 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
                 }
             }
         }
+        let footer = read_metadata(f).map_err(|e| io_err(f, e))?;
+        let mut hasher = RowsHasher::new(&s);
         for batch in b.build().map_err(|e| io_err(f, e))? {
-            batches.push(batch.map_err(|e| io_err(f, e))?);
+            let batch = batch.map_err(|e| io_err(f, e))?;
+            hasher.update(&batch).map_err(|e| io_err(f, e))?;
+            batches.push(batch);
         }
+        checksum::check(f, &footer, hasher.finish()).map_err(|e| read_err(f, e))?;
     }
     let schema = schema.expect("find_parts returns at least one file");
     let all = arrow_select::concat::concat_batches(&schema, &batches)
@@ -440,6 +458,11 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
         }
     }
     md.push(("airdrop.merged_parts".into(), parts.files.len().to_string()));
+    md.retain(|(k, _)| k != checksum::KEY);
+    md.push((
+        checksum::KEY.into(),
+        checksum::of_batch(&sorted).map_err(|e| CollectError::Io(e.to_string()))?,
+    ));
     let tmp = tmp_path(out);
     let result = (|| -> Result<(), CollectError> {
         let file = File::create(&tmp).map_err(|e| io_err(&tmp, e))?;

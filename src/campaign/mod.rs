@@ -3,6 +3,7 @@
 //! evaluates runs in parallel and streams one row per run into Parquet parts; resume and shards
 //! work out the missing run_ids from the parts themselves. See docs/campaigns.md.
 
+pub mod checksum;
 pub mod collect;
 pub mod compare;
 pub mod dirlock;

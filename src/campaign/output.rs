@@ -17,9 +17,10 @@ use arrow_array::{
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
+use crate::campaign::checksum::{self, RowsHasher};
 use crate::campaign::events::Event;
 use crate::campaign::spec::{CampaignSpec, Compression, Dim, SCHEMA_VERSION};
-use crate::output::table::{write_parquet_compressed, Column, ColumnData};
+use crate::output::table::{self, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
 /// The engine version written into every file.
@@ -373,7 +374,10 @@ pub fn write_part(
         Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
         Compression::None => parquet::basic::Compression::UNCOMPRESSED,
     };
-    write_parquet_compressed(&path, &cols, &file_metadata(spec, kind, shard), codec)?;
+    let mut md = file_metadata(spec, kind, shard);
+    let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
+    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    table::write_batch(&path, &batch, &md, codec)?;
     sync_dir(dir);
     Ok(path)
 }
@@ -389,13 +393,36 @@ pub fn sync_dir(dir: &Path) {
 pub fn read_metadata(path: &Path) -> io::Result<HashMap<String, String>> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    Ok(footer_kv(&b))
+}
+
+fn footer_kv(b: &ParquetRecordBatchReaderBuilder<File>) -> HashMap<String, String> {
     let mut out = HashMap::new();
     if let Some(kv) = b.metadata().file_metadata().key_value_metadata() {
         for e in kv {
             out.insert(e.key.clone(), e.value.clone().unwrap_or_default());
         }
     }
-    Ok(out)
+    out
+}
+
+/// The run_ids of a part after checking every row against the part's checksum (`--resume`
+/// trusts what it keeps); a damaged part is an `InvalidData` error.
+pub fn read_run_ids_verified(path: &Path) -> io::Result<Vec<u64>> {
+    let (names, rows) = read_cells(path)?;
+    let idx = names
+        .iter()
+        .position(|n| n == "run_id")
+        .ok_or_else(|| io::Error::other(format!("{} has no run_id column", path.display())))?;
+    rows.iter()
+        .map(|r| match r[idx] {
+            Cell::I64(v) if v >= 0 => Ok(v as u64),
+            ref other => Err(io::Error::other(format!(
+                "{}: run_id {other} is not a run id",
+                path.display()
+            ))),
+        })
+        .collect()
 }
 
 /// The run_id column of a part (only that column is decoded).
@@ -465,7 +492,8 @@ impl Cell {
     }
 }
 
-/// All rows of a part: column names and cells.
+/// All rows of a part: column names and cells, checked against the part's checksum (see
+/// [`checksum`]; a damaged part is an `InvalidData` error naming it).
 pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
@@ -475,12 +503,16 @@ pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
         .iter()
         .map(|f| f.name().clone())
         .collect();
+    let footer = footer_kv(&b);
+    let mut hasher = RowsHasher::new(b.schema());
     let reader = b.build().map_err(io::Error::other)?;
     let mut rows = Vec::new();
     for batch in reader {
         let batch = batch.map_err(io::Error::other)?;
+        hasher.update(&batch)?;
         append_cells(&batch, &mut rows)?;
     }
+    checksum::check(path, &footer, hasher.finish())?;
     Ok((names, rows))
 }
 

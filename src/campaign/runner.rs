@@ -12,13 +12,14 @@ use std::fs::File;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::sync_channel;
+use std::sync::mpsc::{sync_channel, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::campaign::checksum;
 use crate::campaign::dirlock;
 use crate::campaign::output::{
     self, list_dir, manifest_path, read_metadata, read_run_ids, write_manifest, Kind, Manifest,
@@ -480,13 +481,15 @@ fn refuse(dir: &Path, rule: String) -> CampaignError {
 }
 
 /// Scan the directory: refuse foreign files and other campaigns, collect this shard's done
-/// run_ids and its part files.
+/// run_ids and its part files. With `verify`, every part's rows are checked against its
+/// checksum (the scan before running: a damaged part is refused, never counted as done).
 fn scan(
     dir: &Path,
     spec: &CampaignSpec,
     kind: Kind,
     shard: Shard,
     warnings: &mut Vec<String>,
+    verify: bool,
 ) -> Result<(DoneSet, Vec<(PathBuf, u64)>), CampaignError> {
     let io = |e: std::io::Error| CampaignError::Io(format!("reading {}: {e}", dir.display()));
     let listing = list_dir(dir).map_err(io)?;
@@ -572,8 +575,15 @@ fn scan(
                 warnings.push(w);
             }
         }
-        let ids = read_run_ids(path)
-            .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
+        let ids = if verify {
+            output::read_run_ids_verified(path)
+        } else {
+            read_run_ids(path)
+        };
+        let ids = ids.map_err(|e| match checksum::is_damage(&e) {
+            true => refuse(dir, e.to_string()),
+            false => CampaignError::Io(format!("reading {}: {e}", path.display())),
+        })?;
         for id in &ids {
             if *id >= spec.runs {
                 return Err(refuse(
@@ -727,7 +737,7 @@ pub fn run_campaign(
     dirlock::check(dir, spec, kind, shard)?;
 
     let mut warnings = Vec::new();
-    let (done, _) = scan(dir, spec, kind, shard, &mut warnings)?;
+    let (done, _) = scan(dir, spec, kind, shard, &mut warnings, true)?;
     let shard_total = shard.len(spec.runs);
     let already_done = done.count;
     let mut was_complete = false;
@@ -785,7 +795,7 @@ pub fn run_campaign(
         };
     }
 
-    let (done, mine) = scan(dir, spec, kind, shard, &mut warnings)?;
+    let (done, mine) = scan(dir, spec, kind, shard, &mut warnings, false)?;
     let stop_state = match rule {
         Some(r) => Some(dir_stop_state(dir, spec, r, &mut reader)?),
         None => None,
@@ -882,7 +892,7 @@ fn execute_blocks(
             break;
         }
         let end = (start + rule.check_every).min(spec.runs);
-        let (done, _) = scan(&opts.out_dir, spec, Kind::Runs, shard, warnings)?;
+        let (done, _) = scan(&opts.out_dir, spec, Kind::Runs, shard, warnings, false)?;
         let range = j_at(start)..j_at(end).min(shard.len(spec.runs));
         ran += execute(spec, opts, engine, Kind::Runs, &done, range)?;
         start = end;
@@ -955,7 +965,7 @@ fn execute(
 
     std::thread::scope(|scope| {
         let writer = scope.spawn(|| {
-            let mut buf: Vec<Row> = Vec::with_capacity(rows_per_part);
+            let mut buf: Vec<Row> = Vec::with_capacity(rows_per_part.min(1024));
             let mut parts = 0u64;
             let mut failed_once = false;
             let flush = |buf: &mut Vec<Row>, parts: &mut u64| -> Result<(), String> {
@@ -986,12 +996,30 @@ fn execute(
                     )),
                 }
             };
-            for row in rx {
-                if failed_once {
-                    continue; // drain, so no worker blocks on a full channel
+            // A part closes at rows_per_part rows or when its first row is part_max_age old,
+            // whichever comes first (the rows, sorted by run_id in the table, do not depend on
+            // where parts close).
+            let rx = rx; // owned by this thread
+            let max_age = spec.output.part_max_age;
+            let mut opened: Option<Instant> = None;
+            loop {
+                let next = match opened {
+                    None => rx.recv().map_err(|_| RecvTimeoutError::Disconnected),
+                    Some(t) => rx.recv_timeout(max_age.saturating_sub(t.elapsed())),
+                };
+                match next {
+                    Ok(_) if failed_once => continue, // drain: no worker blocks on a full channel
+                    Ok(row) => {
+                        opened.get_or_insert_with(Instant::now);
+                        buf.push(row);
+                    }
+                    Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => break,
                 }
-                buf.push(row);
-                if buf.len() >= rows_per_part {
+                let due = buf.len() >= rows_per_part
+                    || opened.is_some_and(|t| t.elapsed() >= max_age);
+                if due && !failed_once {
+                    opened = None;
                     if let Err(e) = flush(&mut buf, &mut parts) {
                         *write_error.lock().unwrap() = Some(e);
                         abort.store(true, Ordering::SeqCst);

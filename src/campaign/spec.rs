@@ -38,8 +38,13 @@ pub const DEFAULT_TRACE_EVERY_STEPS: u64 = 10;
 /// The longest campaign name (ASCII): `out/<name>-dry-run` stays inside a 255-byte file name.
 pub const MAX_NAME_CHARS: usize = 200;
 
-/// Default number of rows per Parquet part.
-pub const DEFAULT_ROWS_PER_PART: u64 = 256;
+/// Default number of rows per Parquet part: a 10^7-run campaign is about 300 files.
+pub const DEFAULT_ROWS_PER_PART: u64 = 32_768;
+/// Default and bounds of `[output] part_max_age_s`: a part is written at the latest this long
+/// after its first row finished (five minutes: what a crash may cost).
+pub const DEFAULT_PART_MAX_AGE_S: f64 = 300.0;
+pub const MIN_PART_MAX_AGE_S: f64 = 0.001;
+pub const MAX_PART_MAX_AGE_S: f64 = 86_400.0;
 
 /// One dispersed input.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,6 +64,9 @@ pub struct OutputOptions {
     /// Default output directory (relative to the working directory); `out/<name>` if absent.
     pub dir: Option<PathBuf>,
     pub rows_per_part: u64,
+    /// A part is also written once its first row is this old, so a crash loses at most this
+    /// much work however slow the runs are.
+    pub part_max_age: std::time::Duration,
     /// The parts' compression codec.
     pub compression: Compression,
     /// Write each run's trace to `DIR/_traces/run-<run_id>.parquet` (`simulate --trace` format),
@@ -160,6 +168,7 @@ struct RawCampaign {
 struct RawOutput {
     dir: Option<String>,
     rows_per_part: Option<u64>,
+    part_max_age_s: Option<f64>,
     compression: Option<Compression>,
     keep_traces: Option<bool>,
     trace_every_steps: Option<u64>,
@@ -327,6 +336,19 @@ impl CampaignSpec {
                 "must lie in [1, 65536] (a part's rows are held in memory)",
             ));
         }
+        let part_max_age_s = out
+            .and_then(|o| o.part_max_age_s)
+            .unwrap_or(DEFAULT_PART_MAX_AGE_S);
+        if !(MIN_PART_MAX_AGE_S..=MAX_PART_MAX_AGE_S).contains(&part_max_age_s) {
+            return Err(InputError::new(
+                "output.part_max_age_s",
+                part_max_age_s,
+                format!(
+                    "must lie in [{MIN_PART_MAX_AGE_S}, {MAX_PART_MAX_AGE_S}] seconds (the \
+                     longest a finished row waits in memory before its part is written)"
+                ),
+            ));
+        }
         let dir = out.and_then(|o| o.dir.as_ref()).map(PathBuf::from);
         let keep_traces = out.and_then(|o| o.keep_traces).unwrap_or(false);
         let trace_every = out.and_then(|o| o.trace_every_steps);
@@ -363,6 +385,7 @@ impl CampaignSpec {
             output: OutputOptions {
                 dir,
                 rows_per_part,
+                part_max_age: std::time::Duration::from_secs_f64(part_max_age_s),
                 compression: out.and_then(|o| o.compression).unwrap_or_default(),
                 trace_every_steps,
             },

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::status::collect_error;
+use super::status::{collect_error, collect_error_refusing_damage};
 use super::CliError;
 use crate::campaign::collect::{completeness, find_parts, merge as merge_parts};
 use crate::error::InputError;
@@ -53,8 +53,8 @@ fn refuse_out_inside(dir: &Path, out: &Path) -> Result<(), CliError> {
 pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
     refuse_out_inside(&a.dir, &a.out)?;
     let parts = find_parts(&a.dir).map_err(collect_error)?;
-    let (c, _) = completeness(&parts).map_err(collect_error)?;
-    let n = merge_parts(&parts, &a.out).map_err(collect_error)?;
+    let (c, _) = completeness(&parts).map_err(collect_error_refusing_damage)?;
+    let n = merge_parts(&parts, &a.out).map_err(collect_error_refusing_damage)?;
     println!(
         "merged {} part file(s) of campaign {} into {} ({} rows sorted by run_id)",
         parts.files.len(),

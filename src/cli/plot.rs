@@ -111,14 +111,50 @@ pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
     }
     if report.written.is_empty() {
         // Nothing drawable (parts of a foreign schema, say): not a success.
+        let rule = match foreign_part(&a.input) {
+            Some(why) => format!("holds nothing any chart can be drawn from: {why}"),
+            None => "holds nothing any chart can be drawn from (see the notes above)".into(),
+        };
         return Err(CliError::Input(InputError::new(
             "INPUT",
             a.input.display(),
-            "holds nothing any chart can be drawn from (see the notes above)",
+            rule,
         )));
     }
     for p in &report.written {
         println!("{}", p.display());
     }
     Ok(())
+}
+
+/// The first `*.parquet` of a directory that is not a campaign part (no `run_id` or `status`
+/// column), described with its columns.
+fn foreign_part(dir: &std::path::Path) -> Option<String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    files.sort();
+    files.into_iter().find_map(|p| {
+        let f = std::fs::File::open(&p).ok()?;
+        let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).ok()?;
+        let names: Vec<String> = b
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        let has = |n: &str| names.iter().any(|x| x == n);
+        (!(has("run_id") && has("status"))).then(|| {
+            let shown: Vec<&str> = names.iter().take(8).map(String::as_str).collect();
+            format!(
+                "{} is not a part of a campaign (it has no run_id and status columns; its \
+                 columns: {}{})",
+                p.display(),
+                shown.join(", "),
+                if names.len() > 8 { ", ..." } else { "" }
+            )
+        })
+    })
 }

@@ -1,7 +1,8 @@
 //! `airdrop status DIR`: is the campaign complete (every run_id exactly once)? Which run_ids are
 //! missing, duplicated or failed; and the campaign summary. Works on any directory of parts
 //! (one process, shards, or parts gathered from several machines) and on a merged file.
-//! Exit code 0 when complete, 1 when not, 2 when DIR is not a campaign.
+//! Exit code 0 when complete, 1 when not (or a part is damaged: its rows do not match its
+//! checksum), 2 when DIR is not a campaign.
 
 use std::path::PathBuf;
 
@@ -24,7 +25,16 @@ pub struct StatusArgs {
 pub(crate) fn collect_error(e: CollectError) -> CliError {
     match e {
         CollectError::Refused(s) => CliError::Input(crate::error::InputError::new("DIR", "", s)),
-        CollectError::Io(s) => CliError::Io(s),
+        CollectError::Io(s) | CollectError::Damaged(s) => CliError::Io(s),
+    }
+}
+
+/// [`collect_error`] for commands that write from the parts (`merge`): a damaged part is
+/// refused input (exit code 2), not a read failure.
+pub(crate) fn collect_error_refusing_damage(e: CollectError) -> CliError {
+    match e {
+        CollectError::Damaged(s) => collect_error(CollectError::Refused(s)),
+        other => collect_error(other),
     }
 }
 

@@ -161,14 +161,25 @@ pub fn write_parquet_compressed(
     compression: Compression,
 ) -> std::io::Result<()> {
     let schema = schema(columns, metadata);
-    let batch = record_batch(columns, schema.clone())?;
+    let batch = record_batch(columns, schema)?;
+    write_batch(path, &batch, metadata, compression)
+}
+
+/// Write one record batch as a Parquet file at `path`, atomically (temporary file, then
+/// rename), with `metadata` as the footer's key-value metadata.
+pub fn write_batch(
+    path: &Path,
+    batch: &RecordBatch,
+    metadata: &[(String, String)],
+    compression: Compression,
+) -> std::io::Result<()> {
     let tmp = tmp_path(path);
     let result = (|| {
         let file = File::create(&tmp)?;
         let props = writer_properties_compressed(metadata, compression);
-        let mut w =
-            ArrowWriter::try_new(file, schema, Some(props)).map_err(std::io::Error::other)?;
-        w.write(&batch).map_err(std::io::Error::other)?;
+        let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props))
+            .map_err(std::io::Error::other)?;
+        w.write(batch).map_err(std::io::Error::other)?;
         let file = w.into_inner().map_err(std::io::Error::other)?;
         file.sync_all()?;
         std::fs::rename(&tmp, path)
