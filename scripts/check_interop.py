@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
-"""Interop check of campaign output with real clients (DuckDB and polars).
+"""Interop check of campaign output with real clients (DuckDB, polars, pyarrow, pandas).
+
+A campaign directory is read as DIR by pyarrow.dataset, pyarrow.parquet, pandas and polars
+(read_parquet and scan_parquet), and as DIR/*.parquet by DuckDB, each seeing exactly the runs.
 
 Runs a small campaign with the engine, then checks that
   SELECT count(*), avg(line_sail::INT) FROM 'DIR/*.parquet'
@@ -53,23 +56,66 @@ def same(a, b):
     return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
 
 
+def manifest(out):
+    """The one manifest of a campaign directory: the JSON in the footer of its zero-row Parquet
+    file `_manifest-*.parquet`."""
+    manifests = glob.glob(os.path.join(out, "_manifest-*.parquet"))
+    if len(manifests) != 1:
+        fail(f"expected one manifest, found {manifests}")
+    kv = duckdb.connect().execute(
+        f"SELECT decode(key), decode(value) FROM parquet_kv_metadata('{manifests[0]}')").fetchall()
+    return json.loads(dict(kv)["airdrop.manifest"])
+
+
+def check_dataset_readers(bin_path, out):
+    """A campaign directory (without kept traces) is a dataset every reader opens as DIR:
+    pyarrow.dataset, pyarrow.parquet, pandas, polars (read and scan) and DuckDB's glob, each
+    seeing exactly the runs, though the manifest and the lock are there too."""
+    import pandas as pd
+    import pyarrow.dataset as ds
+    import pyarrow.parquet as pq
+
+    shutil.rmtree(out, ignore_errors=True)
+    r = subprocess.run([bin_path, "run", "--runs", "40", "--out", out, "--quiet"],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        fail(f"engine exited {r.returncode}: {r.stderr}")
+    names = sorted(os.listdir(out))
+    if not any(n.startswith("_manifest-") for n in names) or not any(n.startswith(".lock-") for n in names):
+        fail(f"expected a manifest and a lock file in {names}")
+    want = manifest(out)["rows"]
+    readers = {
+        "pyarrow.dataset": lambda: ds.dataset(out, format="parquet").to_table().num_rows,
+        "pyarrow.parquet.read_table": lambda: pq.read_table(out).num_rows,
+        "pandas.read_parquet": lambda: len(pd.read_parquet(out)),
+        "polars.read_parquet": lambda: pl.read_parquet(out).height,
+        "polars.scan_parquet": lambda: pl.scan_parquet(out).select(pl.len()).collect().item(),
+        "duckdb DIR/*.parquet": lambda: duckdb.connect().execute(
+            f"SELECT count(*) FROM '{out}/*.parquet'").fetchone()[0],
+    }
+    for who, count in readers.items():
+        try:
+            n = count()
+        except Exception as e:  # noqa: BLE001 (report any client error)
+            fail(f"{who} cannot read the campaign directory {out}: {e}")
+        if n != want:
+            fail(f"{who} reads {n} rows of {out}, the engine wrote {want}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "airdrop"))
     ap.add_argument("--campaign", default=os.path.join(ROOT, "campaigns", "traction-sweep.toml"))
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "interop-out"))
     args = ap.parse_args()
+    check_dataset_readers(args.bin, args.out + "-dataset")
 
     shutil.rmtree(args.out, ignore_errors=True)
     r = subprocess.run([args.bin, "run", args.campaign, "--out", args.out, "--quiet"],
                        capture_output=True, text=True)
     if r.returncode != 0:
         fail(f"engine exited {r.returncode}: {r.stderr}")
-    manifests = glob.glob(os.path.join(args.out, "_manifest-*.json"))
-    if len(manifests) != 1:
-        fail(f"expected one manifest, found {manifests}")
-    with open(manifests[0]) as f:
-        m = json.load(f)
+    m = manifest(args.out)
     if not m["complete"]:
         fail("the campaign is not complete")
     engine_count = m["rows"]
@@ -175,5 +221,5 @@ def main():
 
 if __name__ == "__main__":
     main()
-    print("interop check ok: DuckDB and polars agree with the engine's summary, events and exact "
+    print("interop check ok: pyarrow, pandas, polars and DuckDB read the campaign directory; DuckDB and polars agree with the engine's summary, events and exact "
           "percentiles; column types are natural")

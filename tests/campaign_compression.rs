@@ -91,3 +91,52 @@ fn an_unknown_codec_is_refused_naming_the_key() {
         "a refused run wrote its directory"
     );
 }
+
+/// The figures of docs/performance.md: wall time of the writer per row (one part of 512 real
+/// rows of the built-in campaign, written by `write_part`: columns, checksum, Parquet encoding,
+/// fsync and rename; best of 7) and bytes per row, for each codec. Run by hand:
+/// `cargo test --release --test campaign_compression -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn writer_cost_and_bytes_per_row_of_real_rows() {
+    use airdrop_mc::campaign::checksum;
+    use airdrop_mc::campaign::output::{self, columns};
+    use airdrop_mc::campaign::runner::evaluate_row;
+    use airdrop_mc::campaign::spec::Compression as Codec;
+    use airdrop_mc::campaign::{CampaignSpec, Kind, Physics, Shard};
+    use airdrop_mc::output::table;
+    let mut spec = CampaignSpec::builtin().unwrap();
+    let sampler = spec.sampler();
+    let mut rows: Vec<_> = (0..512)
+        .map(|id| evaluate_row(&spec, &sampler, &Physics, id, Kind::Runs))
+        .collect();
+    let dir = fresh_dir("writer-cost");
+    for codec in [Codec::Zstd, Codec::None] {
+        spec.output.compression = codec;
+        let mut best = std::time::Duration::MAX;
+        let mut bytes = 0;
+        for _ in 0..7 {
+            let t = std::time::Instant::now();
+            let p = output::write_part(&dir, &spec, Kind::Runs, Shard::WHOLE, &mut rows).unwrap();
+            best = best.min(t.elapsed());
+            bytes = std::fs::metadata(&p).unwrap().len();
+        }
+        println!(
+            "{codec:?}: {:.1} us/row, {:.0} bytes/row",
+            best.as_secs_f64() * 1e6 / rows.len() as f64,
+            bytes as f64 / rows.len() as f64
+        );
+    }
+    let cols = columns(&spec.dims, &spec.events, &rows, Kind::Runs, false);
+    let batch = table::record_batch(&cols, table::schema(&cols, &[])).unwrap();
+    let mut best = std::time::Duration::MAX;
+    for _ in 0..7 {
+        let t = std::time::Instant::now();
+        checksum::of_batch(&batch).unwrap();
+        best = best.min(t.elapsed());
+    }
+    println!(
+        "checksum: {:.2} us/row",
+        best.as_secs_f64() * 1e6 / rows.len() as f64
+    );
+}

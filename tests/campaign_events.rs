@@ -160,20 +160,17 @@ fn event_columns_match_the_expressions_on_each_row() {
         "{line}"
     );
     // The manifest carries the counts too.
-    let m: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(
-            std::fs::read_dir(&out_dir)
-                .unwrap()
-                .map(|e| e.unwrap().path())
-                .find(|p| {
-                    p.file_name()
-                        .unwrap()
-                        .to_string_lossy()
-                        .starts_with("_manifest-")
-                })
-                .unwrap(),
-        )
-        .unwrap(),
+    let m = airdrop_mc::campaign::output::read_manifest(
+        &std::fs::read_dir(&out_dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| {
+                p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .starts_with("_manifest-")
+            })
+            .unwrap(),
     )
     .unwrap();
     assert_eq!(m["events"]["event_near"]["hits"], near_hits);

@@ -679,7 +679,7 @@ fn shard_lock_another_count_seen_from_its_manifest_alone() {
     let spec = missile_spec(&base, "shard-count-manifest", 4, "");
     let out = base.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("_manifest-part-0123abcd-s1of2.json"), "{}").unwrap();
+    std::fs::write(out.join("_manifest-part-0123abcd-s1of2.parquet"), "{}").unwrap();
     let o = airdrop(
         &[
             "run",
@@ -690,7 +690,7 @@ fn shard_lock_another_count_seen_from_its_manifest_alone() {
         &base,
     );
     assert_exit(&o, 2, "shard");
-    assert_eq!(listing(&out), vec!["_manifest-part-0123abcd-s1of2.json"]);
+    assert_eq!(listing(&out), vec!["_manifest-part-0123abcd-s1of2.parquet"]);
 }
 
 /// `status --json`'s content hash of a complete campaign.

@@ -216,8 +216,9 @@ def test_campaign_directory_is_a_dataset_for_every_reader(tmp_path):
 
     same(ds.dataset(out, format="parquet").to_table(), "pyarrow.dataset")
     same(pq.read_table(out), "pyarrow.parquet.read_table")
-    # polars (2.x) reads every non-empty file below a directory, hidden or not, so it takes the
-    # glob of the parts (docs/campaigns.md).
+    # polars (2.x) reads every non-empty file below a directory, hidden or not: with kept traces
+    # (and a killed writer's leftover) below DIR it takes the glob of the parts
+    # (docs/campaigns.md); scripts/check_interop.py reads a directory without traces as DIR.
     same(pl.read_parquet(f"{out}/*.parquet").to_arrow(), "polars.read_parquet")
     same(pl.scan_parquet(f"{out}/*.parquet").collect().to_arrow(), "polars.scan_parquet")
     same(pa.Table.from_pandas(pd.read_parquet(out), preserve_index=False), "pandas")

@@ -21,7 +21,7 @@ use crate::error::InputError;
 
 /// How to recover a directory that already mixes shard counts (also in docs/campaigns.md).
 pub const MIXED_RECOVERY: &str = "a directory holds one shard count; to recover, move the \
-     files of one count (part-*-s*of<N>-*.parquet, _manifest-*-s*of<N>.json) into a directory of \
+     files of one count (part-*-s*of<N>-*.parquet, _manifest-*-s*of<N>.parquet) into a directory of \
      their own and resume each, or `airdrop merge DIR --out FILE` (outside DIR): a run's row \
      depends only on the seed and its run_id, so overlapping rows are identical and merge keeps \
      one of each";
@@ -115,7 +115,7 @@ pub fn check(
         let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
         if let Some(tag) = name
             .strip_prefix(crate::campaign::output::MANIFEST_PREFIX)
-            .and_then(|r| r.strip_suffix(".json"))
+            .and_then(|r| r.strip_suffix(".parquet"))
         {
             if let Some(pn) = PartName::parse(&format!("{tag}-0.parquet")) {
                 if pn.shard.n != shard.n {

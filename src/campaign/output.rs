@@ -370,16 +370,20 @@ pub fn write_part(
     let path = dir.join(name.file_name());
     let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
     let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
-    let codec = match spec.output.compression {
-        Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
-        Compression::None => parquet::basic::Compression::UNCOMPRESSED,
-    };
     let mut md = file_metadata(spec, kind, shard);
     let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
     md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
-    table::write_batch(&path, &batch, &md, codec)?;
+    table::write_batch(&path, &batch, &md, codec(spec))?;
     sync_dir(dir);
     Ok(path)
+}
+
+/// The Parquet codec of `[output] compression`.
+fn codec(spec: &CampaignSpec) -> parquet::basic::Compression {
+    match spec.output.compression {
+        Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
+        Compression::None => parquet::basic::Compression::UNCOMPRESSED,
+    }
 }
 
 /// fsync a directory so a rename survives a power cut (best effort: not every OS allows it).
@@ -580,6 +584,8 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
             .to_string();
         if name.contains(".tmp-") {
             out.tmp.push(p);
+        } else if name.starts_with('_') {
+            // Hidden by the dataset convention: manifests (zero-row Parquet), `_traces/`.
         } else if name.ends_with(".parquet") {
             match PartName::parse(&name) {
                 Some(pn) => out.parts.push((p, pn)),
@@ -629,32 +635,51 @@ pub struct ManifestPart {
     pub rows: u64,
 }
 
-/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.json`: the leading `_` hides them
-/// from dataset readers.
+/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.parquet`: the leading `_` hides them
+/// from the dataset readers that honour it (pyarrow, pandas, Spark), and they are Parquet files
+/// with the parts' schema and no rows, so the readers that take every file below a directory
+/// (polars) or the `DIR/*.parquet` glob (DuckDB) read them as zero rows. The manifest itself is
+/// the footer's `airdrop.manifest` (JSON).
 pub const MANIFEST_PREFIX: &str = "_manifest-";
+/// The footer key of a manifest's JSON.
+pub const MANIFEST_KEY: &str = "airdrop.manifest";
 
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
     dir.join(format!(
-        "{MANIFEST_PREFIX}{}-{}-{}.json",
+        "{MANIFEST_PREFIX}{}-{}-{}.parquet",
         kind.prefix(),
         spec.hash8(),
         shard.tag()
     ))
 }
 
-/// Write the manifest atomically (temporary file, then rename).
-pub fn write_manifest(path: &Path, m: &Manifest) -> io::Result<()> {
-    let tmp = crate::output::table::tmp_path(path);
-    let text = serde_json::to_string_pretty(m).map_err(io::Error::other)? + "\n";
-    let r = (|| {
-        std::fs::write(&tmp, text)?;
-        File::open(&tmp)?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r
+/// Write the manifest atomically (temporary file, then rename) as a zero-row part.
+pub fn write_manifest(
+    path: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+    m: &Manifest,
+) -> io::Result<()> {
+    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
+    let cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
+    let mut md = file_metadata(spec, kind, shard);
+    let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
+    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    md.push((
+        MANIFEST_KEY.into(),
+        serde_json::to_string_pretty(m).map_err(io::Error::other)?,
+    ));
+    table::write_batch(path, &batch, &md, codec(spec))
+}
+
+/// The JSON of a manifest file.
+pub fn read_manifest(path: &Path) -> io::Result<serde_json::Value> {
+    let md = read_metadata(path)?;
+    let text = md
+        .get(MANIFEST_KEY)
+        .ok_or_else(|| io::Error::other(format!("{} has no {MANIFEST_KEY}", path.display())))?;
+    serde_json::from_str(text).map_err(io::Error::other)
 }
 
 /// Feed every row of a part into the statistics (only the needed columns are decoded).

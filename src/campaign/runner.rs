@@ -778,6 +778,9 @@ pub fn run_campaign(
     if !was_complete && already_done < shard_total {
         write_manifest(
             &mpath,
+            spec,
+            kind,
+            shard,
             &manifest(
                 spec,
                 kind,
@@ -819,7 +822,8 @@ pub fn run_campaign(
     };
     let m = manifest(spec, kind, shard, &done, &mine, &stats, stop_state.as_ref());
     if !was_complete {
-        write_manifest(&mpath, &m).map_err(io_err(format!("cannot write {}", mpath.display())))?;
+        write_manifest(&mpath, spec, kind, shard, &m)
+            .map_err(io_err(format!("cannot write {}", mpath.display())))?;
     }
     drop(lock);
     Ok(Report {

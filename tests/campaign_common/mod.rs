@@ -61,6 +61,7 @@ pub fn read_dir_table(dir: &Path) -> (Vec<String>, Vec<Vec<Cell>>) {
         .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
         .collect();
     files.sort();
+    // Every file is read, the zero-row manifests too: they must have the parts' schema.
     let mut names: Option<Vec<String>> = None;
     let mut rows = Vec::new();
     for f in files {
@@ -104,14 +105,15 @@ pub fn run_ids(dir: &Path) -> Vec<i64> {
         .collect()
 }
 
-/// Names of the `*.parquet` files in `dir` (none if it does not exist yet).
+/// Names of the data files in `dir`: `*.parquet` but not the zero-row manifests
+/// `_manifest-*.parquet` (none if `dir` does not exist yet).
 pub fn parquet_files(dir: &Path) -> Vec<String> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
     let mut v: Vec<String> = entries
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-        .filter(|n| n.ends_with(".parquet"))
+        .filter(|n| n.ends_with(".parquet") && !n.starts_with('_'))
         .collect();
     v.sort();
     v
