@@ -4,7 +4,8 @@
 //! itself (no file is created for it), and under it decides whether it may write:
 //! - a live process holding this shard's lock (`.lock-<kind>-<hash8>-s<K>of<N>`) refuses it;
 //! - parts, manifests or a live shard lock with another shard count N refuse it (rows of
-//!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0);
+//!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0), and so does a live
+//!   shard lock of the other kind (a dry run beside a real run);
 //! - only then, and only if it has runs to write, does it create and lock its shard's lock
 //!   file, and release the directory. A refused run leaves nothing behind.
 //!
@@ -122,7 +123,19 @@ pub fn check(
                     return Err(other_count(pn.shard.n, &p));
                 }
             }
-        } else if let Some((_, s)) = parse_lock_name(name) {
+        } else if let Some((k, s)) = parse_lock_name(name) {
+            // Before its first part, a live writer of the other kind shows only its lock.
+            if k != kind && held(&p) {
+                return Err(refuse(
+                    dir,
+                    format!(
+                        "another airdrop process is writing {} here, and this run writes {}: \
+                         a dry run and a real run need separate directories",
+                        k.as_str(),
+                        kind.as_str()
+                    ),
+                ));
+            }
             if s.n != shard.n && held(&p) {
                 return Err(refuse(
                     dir,

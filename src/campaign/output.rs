@@ -496,17 +496,27 @@ impl Cell {
     }
 }
 
+fn field_names(b: &ParquetRecordBatchReaderBuilder<File>) -> Vec<String> {
+    b.schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect()
+}
+
+/// The column names of a Parquet file (only its footer is read).
+pub fn column_names(path: &Path) -> io::Result<Vec<String>> {
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    Ok(field_names(&b))
+}
+
 /// All rows of a part: column names and cells, checked against the part's checksum (see
 /// [`checksum`]; a damaged part is an `InvalidData` error naming it).
 pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
-    let names: Vec<String> = b
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.name().clone())
-        .collect();
+    let names = field_names(&b);
     let footer = footer_kv(&b);
     let mut hasher = RowsHasher::new(b.schema());
     let reader = b.build().map_err(io::Error::other)?;

@@ -137,14 +137,7 @@ fn foreign_part(dir: &std::path::Path) -> Option<String> {
         .collect();
     files.sort();
     files.into_iter().find_map(|p| {
-        let f = std::fs::File::open(&p).ok()?;
-        let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).ok()?;
-        let names: Vec<String> = b
-            .schema()
-            .fields()
-            .iter()
-            .map(|f| f.name().clone())
-            .collect();
+        let names = crate::campaign::output::column_names(&p).ok()?;
         let has = |n: &str| names.iter().any(|x| x == n);
         (!(has("run_id") && has("status"))).then(|| {
             let shown: Vec<&str> = names.iter().take(8).map(String::as_str).collect();
