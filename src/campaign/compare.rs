@@ -40,7 +40,7 @@ pub enum CompareError {
 impl From<CollectError> for CompareError {
     fn from(e: CollectError) -> Self {
         match e {
-            CollectError::Refused(s) => CompareError::Refused(s),
+            CollectError::Refused(s) | CollectError::Damaged(s) => CompareError::Refused(s),
             CollectError::Io(s) => CompareError::Io(s),
         }
     }
