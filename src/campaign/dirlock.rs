@@ -5,7 +5,8 @@
 //! - a live process holding this shard's lock (`.lock-<kind>-<hash8>-s<K>of<N>`) refuses it;
 //! - a live lock of the other kind (a dry run beside a real run) refuses it;
 //! - parts, manifests or a live shard lock with another shard count N refuse it (rows of
-//!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0);
+//!   `--shard 1/2` and `--shard 1/3` overlap: both would write run_id 0), and so does a live
+//!   shard lock of the other kind (a dry run beside a real run);
 //! - only then, and only if it has runs to write, does it create and lock its shard's lock
 //!   file, and release the directory. A refused run leaves nothing behind.
 //!
@@ -22,7 +23,7 @@ use crate::error::InputError;
 
 /// How to recover a directory that already mixes shard counts (also in docs/campaigns.md).
 pub const MIXED_RECOVERY: &str = "a directory holds one shard count; to recover, move the \
-     files of one count (part-*-s*of<N>-*.parquet, _manifest-*-s*of<N>.json) into a directory of \
+     files of one count (part-*-s*of<N>-*.parquet, _manifest-*-s*of<N>.parquet) into a directory of \
      their own and resume each, or `airdrop merge DIR --out FILE` (outside DIR): a run's row \
      depends only on the seed and its run_id, so overlapping rows are identical and merge keeps \
      one of each";
@@ -116,7 +117,7 @@ pub fn check(
         let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
         if let Some(tag) = name
             .strip_prefix(crate::campaign::output::MANIFEST_PREFIX)
-            .and_then(|r| r.strip_suffix(".json"))
+            .and_then(|r| r.strip_suffix(".parquet"))
         {
             if let Some(pn) = PartName::parse(&format!("{tag}-0.parquet")) {
                 if pn.shard.n != shard.n {
@@ -124,14 +125,15 @@ pub fn check(
                 }
             }
         } else if let Some((k, s)) = parse_lock_name(name) {
-            // Before the running writer's first part lands, its lock is all there is to see.
+            // Before its first part, a live writer of the other kind shows only its lock.
             if k != kind && held(&p) {
                 return Err(refuse(
                     dir,
                     format!(
-                        "another airdrop process is writing {} files here: a dry run and a \
-                         real run need separate directories",
-                        k.as_str()
+                        "another airdrop process is writing {} here, and this run writes {}: \
+                         a dry run and a real run need separate directories",
+                        k.as_str(),
+                        kind.as_str()
                     ),
                 ));
             }

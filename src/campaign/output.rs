@@ -17,9 +17,10 @@ use arrow_array::{
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
+use crate::campaign::checksum::{self, RowsHasher};
 use crate::campaign::events::Event;
 use crate::campaign::spec::{CampaignSpec, Compression, Dim, SCHEMA_VERSION};
-use crate::output::table::{write_parquet_compressed, Column, ColumnData};
+use crate::output::table::{self, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
 /// The engine version written into every file.
@@ -380,13 +381,20 @@ pub fn write_part(
     let path = dir.join(name.file_name());
     let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
     let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
-    let codec = match spec.output.compression {
-        Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
-        Compression::None => parquet::basic::Compression::UNCOMPRESSED,
-    };
-    write_parquet_compressed(&path, &cols, &file_metadata(spec, kind, shard), codec)?;
+    let mut md = file_metadata(spec, kind, shard);
+    let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
+    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    table::write_batch(&path, &batch, &md, codec(spec))?;
     sync_dir(dir);
     Ok(path)
+}
+
+/// The Parquet codec of `[output] compression`.
+fn codec(spec: &CampaignSpec) -> parquet::basic::Compression {
+    match spec.output.compression {
+        Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
+        Compression::None => parquet::basic::Compression::UNCOMPRESSED,
+    }
 }
 
 /// fsync a directory so a rename survives a power cut (best effort: not every OS allows it).
@@ -400,13 +408,36 @@ pub fn sync_dir(dir: &Path) {
 pub fn read_metadata(path: &Path) -> io::Result<HashMap<String, String>> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    Ok(footer_kv(&b))
+}
+
+fn footer_kv(b: &ParquetRecordBatchReaderBuilder<File>) -> HashMap<String, String> {
     let mut out = HashMap::new();
     if let Some(kv) = b.metadata().file_metadata().key_value_metadata() {
         for e in kv {
             out.insert(e.key.clone(), e.value.clone().unwrap_or_default());
         }
     }
-    Ok(out)
+    out
+}
+
+/// The run_ids of a part after checking every row against the part's checksum (`--resume`
+/// trusts what it keeps); a damaged part is an `InvalidData` error.
+pub fn read_run_ids_verified(path: &Path) -> io::Result<Vec<u64>> {
+    let (names, rows) = read_cells(path)?;
+    let idx = names
+        .iter()
+        .position(|n| n == "run_id")
+        .ok_or_else(|| io::Error::other(format!("{} has no run_id column", path.display())))?;
+    rows.iter()
+        .map(|r| match r[idx] {
+            Cell::I64(v) if v >= 0 => Ok(v as u64),
+            ref other => Err(io::Error::other(format!(
+                "{}: run_id {other} is not a run id",
+                path.display()
+            ))),
+        })
+        .collect()
 }
 
 /// The run_id column of a part (only that column is decoded).
@@ -476,22 +507,37 @@ impl Cell {
     }
 }
 
-/// All rows of a part: column names and cells.
-pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
-    let b =
-        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
-    let names: Vec<String> = b
-        .schema()
+fn field_names(b: &ParquetRecordBatchReaderBuilder<File>) -> Vec<String> {
+    b.schema()
         .fields()
         .iter()
         .map(|f| f.name().clone())
-        .collect();
+        .collect()
+}
+
+/// The column names of a Parquet file (only its footer is read).
+pub fn column_names(path: &Path) -> io::Result<Vec<String>> {
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    Ok(field_names(&b))
+}
+
+/// All rows of a part: column names and cells, checked against the part's checksum (see
+/// [`checksum`]; a damaged part is an `InvalidData` error naming it).
+pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<Cell>>)> {
+    let b =
+        ParquetRecordBatchReaderBuilder::try_new(File::open(path)?).map_err(io::Error::other)?;
+    let names = field_names(&b);
+    let footer = footer_kv(&b);
+    let mut hasher = RowsHasher::new(b.schema());
     let reader = b.build().map_err(io::Error::other)?;
     let mut rows = Vec::new();
     for batch in reader {
         let batch = batch.map_err(io::Error::other)?;
+        hasher.update(&batch)?;
         append_cells(&batch, &mut rows)?;
     }
+    checksum::check(path, &footer, hasher.finish())?;
     Ok((names, rows))
 }
 
@@ -559,6 +605,8 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
             .to_string();
         if name.contains(".tmp-") {
             out.tmp.push(p);
+        } else if name.starts_with('_') {
+            // Hidden by the dataset convention: manifests (zero-row Parquet), `_traces/`.
         } else if name.ends_with(".parquet") {
             match PartName::parse(&name) {
                 Some(pn) => out.parts.push((p, pn)),
@@ -611,32 +659,51 @@ pub struct ManifestPart {
     pub rows: u64,
 }
 
-/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.json`: the leading `_` hides them
-/// from dataset readers.
+/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.parquet`: the leading `_` hides them
+/// from the dataset readers that honour it (pyarrow, pandas, Spark), and they are Parquet files
+/// with the parts' schema and no rows, so the readers that take every file below a directory
+/// (polars) or the `DIR/*.parquet` glob (DuckDB) read them as zero rows. The manifest itself is
+/// the footer's `airdrop.manifest` (JSON).
 pub const MANIFEST_PREFIX: &str = "_manifest-";
+/// The footer key of a manifest's JSON.
+pub const MANIFEST_KEY: &str = "airdrop.manifest";
 
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
     dir.join(format!(
-        "{MANIFEST_PREFIX}{}-{}-{}.json",
+        "{MANIFEST_PREFIX}{}-{}-{}.parquet",
         kind.prefix(),
         spec.hash8(),
         shard.tag()
     ))
 }
 
-/// Write the manifest atomically (temporary file, then rename).
-pub fn write_manifest(path: &Path, m: &Manifest) -> io::Result<()> {
-    let tmp = crate::output::table::tmp_path(path);
-    let text = serde_json::to_string_pretty(m).map_err(io::Error::other)? + "\n";
-    let r = (|| {
-        std::fs::write(&tmp, text)?;
-        File::open(&tmp)?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r
+/// Write the manifest atomically (temporary file, then rename) as a zero-row part.
+pub fn write_manifest(
+    path: &Path,
+    spec: &CampaignSpec,
+    kind: Kind,
+    shard: Shard,
+    m: &Manifest,
+) -> io::Result<()> {
+    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
+    let cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
+    let mut md = file_metadata(spec, kind, shard);
+    let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
+    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    md.push((
+        MANIFEST_KEY.into(),
+        serde_json::to_string_pretty(m).map_err(io::Error::other)?,
+    ));
+    table::write_batch(path, &batch, &md, codec(spec))
+}
+
+/// The JSON of a manifest file.
+pub fn read_manifest(path: &Path) -> io::Result<serde_json::Value> {
+    let md = read_metadata(path)?;
+    let text = md
+        .get(MANIFEST_KEY)
+        .ok_or_else(|| io::Error::other(format!("{} has no {MANIFEST_KEY}", path.display())))?;
+    serde_json::from_str(text).map_err(io::Error::other)
 }
 
 /// Feed every row of a part into the statistics (only the needed columns are decoded).

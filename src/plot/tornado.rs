@@ -27,6 +27,7 @@ pub struct Tornado {
 pub fn plan(dir: &Path) -> Result<Vec<Tornado>, String> {
     let d = data::read(dir, None, None).map_err(|e| match e {
         crate::campaign::collect::CollectError::Refused(s)
+        | crate::campaign::collect::CollectError::Damaged(s)
         | crate::campaign::collect::CollectError::Io(s) => s,
     })?;
     if d.saltelli.is_none() {
