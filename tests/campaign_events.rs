@@ -160,19 +160,7 @@ fn event_columns_match_the_expressions_on_each_row() {
         "{line}"
     );
     // The manifest carries the counts too.
-    let m = airdrop_mc::campaign::output::read_manifest(
-        &std::fs::read_dir(&out_dir)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .find(|p| {
-                p.file_name()
-                    .unwrap()
-                    .to_string_lossy()
-                    .starts_with("_manifest-")
-            })
-            .unwrap(),
-    )
-    .unwrap();
+    let m = read_manifest(&out_dir);
     assert_eq!(m["events"]["event_near"]["hits"], near_hits);
     assert_eq!(m["events"]["event_near"]["known"], near_known);
     // rerun reproduces the event columns too.

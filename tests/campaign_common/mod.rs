@@ -200,5 +200,5 @@ pub fn read_manifest(dir: &Path) -> serde_json::Value {
                 .starts_with(airdrop_mc::campaign::output::MANIFEST_PREFIX)
         })
         .expect("a manifest");
-    serde_json::from_str(&std::fs::read_to_string(m).unwrap()).unwrap()
+    airdrop_mc::campaign::output::read_manifest(&m).unwrap()
 }
