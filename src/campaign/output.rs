@@ -686,7 +686,16 @@ pub fn write_manifest(
     m: &Manifest,
 ) -> io::Result<()> {
     let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
-    let cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
+    let mut cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
+    if let Some(rare) = &spec.rare {
+        let method = match rare {
+            crate::rare::spec::RareSpec::Subset { .. } => crate::rare::columns::Method::Subset,
+            crate::rare::spec::RareSpec::Importance { .. } => {
+                crate::rare::columns::Method::Importance
+            }
+        };
+        crate::rare::columns::append_empty(&spec.dims, method, &mut cols);
+    }
     let mut md = file_metadata(spec, kind, shard);
     let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
     md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));

@@ -55,12 +55,22 @@ pub fn append(dims: &[Dim], rows: &[crate::campaign::output::Row], cols: &mut Ve
                 .expect("every row of a rare-event part has its cells")
         })
         .collect();
+    push_columns(dims, first.method, &cells, cols);
+}
+
+/// The rare-event columns of a zero-row file of `method`'s campaign (the manifest, whose
+/// schema is the parts' so that dataset readers take the directory as one table).
+pub fn append_empty(dims: &[Dim], method: Method, cols: &mut Vec<Column>) {
+    push_columns(dims, method, &[], cols);
+}
+
+fn push_columns(dims: &[Dim], method: Method, cells: &[&RareCells], cols: &mut Vec<Column>) {
     let mut push = |name: &str, unit: &str, role: &'static str, data: ColumnData| {
         let mut c = Column::new(name, unit, data);
         c.role = Some(role);
         cols.push(c);
     };
-    if first.method == Method::Subset {
+    if method == Method::Subset {
         push(
             "level",
             "",
@@ -98,7 +108,7 @@ pub fn append(dims: &[Dim], rows: &[crate::campaign::output::Row], cols: &mut Ve
         "output",
         ColumnData::Bool(cells.iter().map(|c| c.in_failure_domain()).collect()),
     );
-    if first.method == Method::Importance {
+    if method == Method::Importance {
         push(
             "importance_weight",
             "",
