@@ -23,6 +23,7 @@ import subprocess
 import sys
 
 import openturns as ot
+import pyarrow.parquet as pq
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 N = 1000
@@ -77,9 +78,9 @@ def engine(bin_, out, name, d, analytic, seed):
     with open(path, "w") as f:
         f.write(spec)
     subprocess.run([bin_, "run", path, "--out", os.path.join(d_, "out"), "--quiet"], check=True)
-    (manifest,) = glob.glob(os.path.join(d_, "out", "_manifest-part-*.json"))
-    with open(manifest) as f:
-        r = json.load(f)["rare"]["outcome"]
+    # The manifest is a zero-row Parquet file; its JSON is in the footer key airdrop.manifest.
+    (manifest,) = glob.glob(os.path.join(d_, "out", "_manifest-part-*.parquet"))
+    r = json.loads(pq.read_metadata(manifest).metadata[b"airdrop.manifest"])["rare"]["outcome"]
     e = r["estimate"]
     return e["probability"], e["cov"], tuple(e["interval"]), r["runs"]
 
