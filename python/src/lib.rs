@@ -43,6 +43,14 @@ fn input_error(py: Python<'_>, e: &EngineInputError) -> PyErr {
     err
 }
 
+/// A command's error as the Python exception the CLI's exit code stands for.
+fn cli_error(py: Python<'_>, e: CliError) -> PyErr {
+    match e {
+        CliError::Input(e) => input_error(py, &e),
+        CliError::Io(s) => PyOSError::new_err(s),
+    }
+}
+
 fn campaign_error(py: Python<'_>, e: CampaignError) -> PyErr {
     match e {
         CampaignError::Refused(e) => input_error(py, &e),
@@ -237,10 +245,7 @@ fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
 fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     let j = py
         .allow_threads(|| airdrop_mc::cli::status::status_json(&dir))
-        .map_err(|e| match e {
-            CliError::Input(e) => input_error(py, &e),
-            CliError::Io(s) => PyOSError::new_err(s),
-        })?;
+        .map_err(|e| cli_error(py, e))?;
     Ok(j.to_string())
 }
 
@@ -251,10 +256,7 @@ fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
 fn compare(py: Python<'_>, dir_a: PathBuf, dir_b: PathBuf) -> PyResult<String> {
     let j = py
         .allow_threads(|| airdrop_mc::cli::compare::compare_json(&dir_a, &dir_b))
-        .map_err(|e| match e {
-            CliError::Input(e) => input_error(py, &e),
-            CliError::Io(s) => PyOSError::new_err(s),
-        })?;
+        .map_err(|e| cli_error(py, e))?;
     Ok(j.to_string())
 }
 
@@ -277,10 +279,7 @@ fn sensitivity(
                 airdrop_mc::sensitivity::Options::default(),
             )
         })
-        .map_err(|e| match e {
-            CliError::Input(e) => input_error(py, &e),
-            CliError::Io(s) => PyOSError::new_err(s),
-        })?;
+        .map_err(|e| cli_error(py, e))?;
     serde_json::to_string(&a).map_err(|e| PyOSError::new_err(e.to_string()))
 }
 
