@@ -182,6 +182,15 @@ mod tests {
     /// Tolerance: with N = 2^14 scrambled Sobol' base points the estimators' errors are well
     /// below 0.01 for these functions (Saltelli et al. 2010, fig. 3: the Ishigami estimates at
     /// N = 4096 are within 0.01); 0.01 is far tighter than the size of any index that matters.
+    /// Every first-order and total index within `tol` of the analytic one.
+    fn assert_first_and_total(ix: &Indices, s1: &[f64], st: &[f64], tol: f64) {
+        for i in 0..s1.len() {
+            let (f, t) = (ix.first[i], ix.total[i]);
+            assert!((f - s1[i]).abs() < tol, "S{i} {f} vs {}", s1[i]);
+            assert!((t - st[i]).abs() < tol, "ST{i} {t} vs {}", st[i]);
+        }
+    }
+
     #[test]
     fn ishigami_indices_from_plain_arrays() {
         let layout = Layout {
@@ -194,20 +203,7 @@ mod tests {
         let ix = indices(layout, &y, mean(&y), None).unwrap();
         let (s1, st, s13) = ishigami_indices(7.0, 0.1);
         assert!((s1[0] - 0.3139).abs() < 1e-4 && (st[2] - 0.2437).abs() < 1e-4);
-        for i in 0..3 {
-            assert!(
-                (ix.first[i] - s1[i]).abs() < 0.01,
-                "S{i} {} vs {}",
-                ix.first[i],
-                s1[i]
-            );
-            assert!(
-                (ix.total[i] - st[i]).abs() < 0.01,
-                "ST{i} {} vs {}",
-                ix.total[i],
-                st[i]
-            );
-        }
+        assert_first_and_total(&ix, &s1, &st, 0.01);
         // pairs (0,1), (0,2), (1,2)
         assert!((ix.second[1] - s13).abs() < 0.02, "S13 {}", ix.second[1]);
         assert!(ix.second[0].abs() < 0.02 && ix.second[2].abs() < 0.02);
@@ -224,20 +220,7 @@ mod tests {
         let y = outputs(&design, |x| g_function(x, &a), |u| u);
         let ix = indices(layout, &y, mean(&y), None).unwrap();
         let (s1, st) = g_function_indices(&a);
-        for i in 0..6 {
-            assert!(
-                (ix.first[i] - s1[i]).abs() < 0.01,
-                "S{i} {} vs {}",
-                ix.first[i],
-                s1[i]
-            );
-            assert!(
-                (ix.total[i] - st[i]).abs() < 0.01,
-                "ST{i} {} vs {}",
-                ix.total[i],
-                st[i]
-            );
-        }
+        assert_first_and_total(&ix, &s1, &st, 0.01);
     }
 
     #[test]
