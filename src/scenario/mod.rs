@@ -375,41 +375,49 @@ pub struct Solver {
 impl Scenario {
     /// Parse a scenario from TOML text. `origin` names the source in messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, InputError> {
-        let table: toml::Table =
+        let mut table: toml::Table =
             toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
-        match Scenario::with_placeholder_physics(table) {
-            Some(filled) => toml::Value::Table(filled)
-                .try_into()
-                .map_err(|e: toml::de::Error| InputError::parse(origin, text, &e)),
-            None => toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e)),
-        }
+        let analytic = Scenario::add_placeholder_physics(&mut table);
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                // A value tree has no positions: a physics scenario's refusal is read again
+                // from the text, for the message with its line and column.
+                match analytic {
+                    false => match toml::from_str::<Scenario>(text) {
+                        Err(positioned) => InputError::parse(origin, text, &positioned),
+                        Ok(_) => InputError::parse(origin, text, &e),
+                    },
+                    true => InputError::parse(origin, text, &e),
+                }
+            })
     }
 
     /// Read a scenario from a TOML value (a campaign's inline `[scenario]`), with the same rule
     /// for analytic scenarios as [`Scenario::from_toml_str`].
     pub fn from_toml_value(v: toml::Value) -> Result<Scenario, toml::de::Error> {
         match v {
-            toml::Value::Table(t) => match Scenario::with_placeholder_physics(t.clone()) {
-                Some(filled) => toml::Value::Table(filled).try_into(),
-                None => toml::Value::Table(t).try_into(),
-            },
+            toml::Value::Table(mut t) => {
+                Scenario::add_placeholder_physics(&mut t);
+                toml::Value::Table(t).try_into()
+            }
             other => other.try_into(),
         }
     }
 
-    /// For a table with `[analytic]`: the sections it omits, taken from the built-in heavy
-    /// cargo (never run, only there because a `Scenario` always has its physics). `None` for a
-    /// physics scenario, which must give every section itself.
-    fn with_placeholder_physics(mut table: toml::Table) -> Option<toml::Table> {
+    /// For a table with `[analytic]`: add the sections it omits, taken from the built-in heavy
+    /// cargo (never run, only there because a `Scenario` always has its physics), and say so. A
+    /// physics scenario is left as it is: it must give every section itself.
+    fn add_placeholder_physics(table: &mut toml::Table) -> bool {
         if !table.contains_key("analytic") {
-            return None;
+            return false;
         }
         let base: toml::Table =
             toml::from_str(HEAVY_CARGO_TOML).expect("the built-in scenario parses");
         for (k, v) in base {
             table.entry(k).or_insert(v);
         }
-        Some(table)
+        true
     }
 
     /// The built-in heavy-cargo scenario.
