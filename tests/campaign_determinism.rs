@@ -220,7 +220,7 @@ fn parts_closed_by_age_or_count_hold_the_same_table() {
     let dir = fresh_dir("det-age-slow");
     let mut o = Options::new(&dir);
     o.threads = Some(2);
-    o.run_delay = std::time::Duration::from_millis(30);
+    o.test_hooks.run_delay = std::time::Duration::from_millis(30);
     let r = run_campaign(&by_age, &o, &Synthetic).unwrap_or_else(|e| panic!("{e}"));
     assert!(r.manifest.complete);
     let parts = r.manifest.parts.len();

@@ -86,7 +86,7 @@ fn disk_full_stops_cleanly_and_resume_finishes() {
 
     let dir = fresh_dir("faults-full");
     let mut o = Options::new(&dir);
-    o.fail_writing_part = Some(2);
+    o.test_hooks.fail_writing_part = Some(2);
     let e = run_campaign(&s, &o, &Physics).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, CampaignError::Io(_)), "{msg}");
@@ -129,14 +129,14 @@ fn shards_share_a_directory_but_not_a_shard() {
     let dir = fresh_dir("faults-shards");
     let mut o = Options::new(&dir);
     o.shard = Shard { k: 2, n: 3 };
-    o.fail_writing_part = Some(1);
+    o.test_hooks.fail_writing_part = Some(1);
     assert!(run_campaign(&s, &o, &Physics).is_err());
     // Shard 1/3 may start beside the interrupted shard 2/3 ...
     let mut o1 = Options::new(&dir);
     o1.shard = Shard { k: 1, n: 3 };
     run_campaign(&s, &o1, &Physics).unwrap();
     // ... but shard 2/3 again without --resume is refused, and the unsharded run too.
-    o.fail_writing_part = None;
+    o.test_hooks.fail_writing_part = None;
     assert!(matches!(
         run_campaign(&s, &o, &Physics),
         Err(CampaignError::Refused(_))

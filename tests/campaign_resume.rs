@@ -1,6 +1,7 @@
 //! Kill -9 in the middle, then --resume: every run_id exactly once and a table identical to the
-//! uninterrupted run. Uses the real binary; the test hook AIRDROP_TEST_RUN_DELAY_MS makes each
-//! run take a few milliseconds so the kill lands mid-campaign whatever the physics costs.
+//! uninterrupted run. Uses the real binary, as `cargo test` builds it (with the `test-support`
+//! feature): the test hook AIRDROP_TEST_RUN_DELAY_MS (`campaign::test_hooks`) makes each run take
+//! a few milliseconds so the kill lands mid-campaign whatever the physics costs.
 
 mod campaign_common;
 

@@ -16,6 +16,7 @@ pub mod sampling;
 pub mod spec;
 pub mod stats;
 pub mod stop;
+pub mod test_hooks;
 
 pub use output::{Kind, Row, Shard};
 pub use runner::{run_campaign, CampaignError, Engine, Options, Physics, Report};

@@ -28,6 +28,7 @@ use crate::campaign::output::{
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
 use crate::campaign::stop::{self, DirReader, StopRule, StopState};
+use crate::campaign::test_hooks;
 use crate::error::InputError;
 use crate::model::Model;
 use crate::run::{self, RunRecorder, RunStatus, RunTrace, Workspace};
@@ -290,13 +291,12 @@ pub struct Options {
     pub dry_run: bool,
     /// Draw the progress bar on stderr.
     pub progress: bool,
-    /// Test hook: sleep this long after each run (so a kill lands mid-campaign).
-    pub run_delay: Duration,
-    /// Test hook: fail, as a full disk would, when writing part number `n` (0-based).
-    pub fail_writing_part: Option<u64>,
     /// Set from another thread (the Python package's Ctrl-C) to stop starting runs: the runs
     /// in flight finish and are written, so the directory stays valid and `--resume` goes on.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Delays and faults a test injects (test builds only: see [`test_hooks`]).
+    #[cfg(any(test, feature = "test-support"))]
+    pub test_hooks: test_hooks::TestHooks,
 }
 
 impl Options {
@@ -308,9 +308,9 @@ impl Options {
             resume: false,
             dry_run: false,
             progress: false,
-            run_delay: Duration::ZERO,
-            fail_writing_part: None,
             cancel: None,
+            #[cfg(any(test, feature = "test-support"))]
+            test_hooks: test_hooks::TestHooks::default(),
         }
     }
 }
@@ -1021,13 +1021,9 @@ fn execute(
                 if buf.is_empty() {
                     return Ok(());
                 }
-                let res = if opts.fail_writing_part == Some(*parts) {
-                    Err(std::io::Error::new(
-                        std::io::ErrorKind::StorageFull,
-                        "No space left on device (injected by the test hook)",
-                    ))
-                } else {
-                    output::write_part(dir, spec, kind, shard, buf)
+                let res = match test_hooks::write_fault(opts, *parts) {
+                    Some(e) => Err(e),
+                    None => output::write_part(dir, spec, kind, shard, buf),
                 };
                 let first = buf.iter().map(|r| r.run_id).min().unwrap_or(0);
                 buf.clear();
@@ -1118,9 +1114,7 @@ fn execute(
                                 return;
                             }
                         };
-                    if !opts.run_delay.is_zero() {
-                        std::thread::sleep(opts.run_delay);
-                    }
+                    test_hooks::after_run(opts);
                     let bad = match kind {
                         Kind::Runs => row
                             .summary

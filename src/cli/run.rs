@@ -2,7 +2,6 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Duration;
 
 use clap::Args;
 
@@ -10,9 +9,6 @@ use super::CliError;
 use crate::campaign::spec::Overrides;
 use crate::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
 use crate::error::InputError;
-
-/// Test hook: milliseconds to sleep after each run, so a test can kill a campaign mid-way.
-pub const RUN_DELAY_ENV: &str = "AIRDROP_TEST_RUN_DELAY_MS";
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -80,24 +76,17 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             d
         }
     });
-    let run_delay = match std::env::var(RUN_DELAY_ENV) {
-        Ok(v) => Duration::from_millis(
-            v.parse()
-                .map_err(|_| InputError::new(RUN_DELAY_ENV, &v, "must be whole milliseconds"))?,
-        ),
-        Err(_) => Duration::ZERO,
-    };
-    let opts = Options {
-        out_dir: out,
-        threads: a.threads,
-        shard,
-        resume: a.resume,
-        dry_run: a.dry_run,
-        progress: !a.quiet && std::io::stderr().is_terminal(),
-        run_delay,
-        fail_writing_part: None,
-        cancel: None,
-    };
+    let mut opts = Options::new(out);
+    opts.threads = a.threads;
+    opts.shard = shard;
+    opts.resume = a.resume;
+    opts.dry_run = a.dry_run;
+    opts.progress = !a.quiet && std::io::stderr().is_terminal();
+    // A test build's binary takes its run delay from the environment (see `test_hooks`).
+    #[cfg(any(test, feature = "test-support"))]
+    {
+        opts.test_hooks = crate::campaign::test_hooks::TestHooks::from_env()?;
+    }
     let report = run_campaign(&spec, &opts, &Physics).map_err(|e| match e {
         CampaignError::Refused(e) => CliError::Input(e),
         CampaignError::Io(s) => CliError::Io(s),

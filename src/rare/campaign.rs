@@ -19,6 +19,7 @@ use crate::campaign::output::{self, list_dir, Cell, Kind, Row, Shard};
 use crate::campaign::runner::{evaluate_inputs_keeping, CampaignError, Engine, Options};
 use crate::campaign::sampling::Sampler;
 use crate::campaign::spec::CampaignSpec;
+use crate::campaign::test_hooks;
 use crate::rare::columns::{Method, RareCells, STD_NORMAL_PREFIX};
 use crate::rare::importance::{IsAccumulator, IsEstimate};
 use crate::rare::normal_space::{map_point, to_physical};
@@ -342,13 +343,9 @@ pub fn execute_subset(
         if b.0.is_empty() {
             return Ok(());
         }
-        let res = if opts.fail_writing_part == Some(b.1) {
-            Err(std::io::Error::new(
-                std::io::ErrorKind::StorageFull,
-                "No space left on device (injected by the test hook)",
-            ))
-        } else {
-            output::write_part(dir, spec, Kind::Runs, Shard::WHOLE, &mut b.0)
+        let res = match test_hooks::write_fault(opts, b.1) {
+            Some(e) => Err(e),
+            None => output::write_part(dir, spec, Kind::Runs, Shard::WHOLE, &mut b.0),
         };
         b.0.clear();
         b.1 += 1;
@@ -416,9 +413,7 @@ pub fn execute_subset(
             importance_weight: 1.0,
             u: p.u.to_vec(),
         });
-        if !opts.run_delay.is_zero() {
-            std::thread::sleep(opts.run_delay);
-        }
+        test_hooks::after_run(opts);
         let mut b = buf.lock().unwrap();
         b.0.push(row);
         ran.fetch_add(1, Ordering::Relaxed);

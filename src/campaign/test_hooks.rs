@@ -1,0 +1,70 @@
+//! Faults and delays that tests inject into a campaign, compiled only into test builds: the
+//! crate's own unit tests, and builds with the `test-support` feature, which `cargo test` turns
+//! on for the integration tests and the `airdrop` binary they run (the crate's dev-dependency on
+//! itself). A release build (`cargo build --release`, `cargo install`) has no hook at all: the
+//! runner's calls below compile to nothing.
+//!
+//! - a delay after each run, so a test can kill a campaign mid-way whatever the physics costs
+//!   (in the binary: the environment variable [`RUN_DELAY_ENV`], whole milliseconds);
+//! - a failed write of the n-th part, as a full disk gives.
+
+use std::io;
+
+use crate::campaign::runner::Options;
+
+/// What a test asks of a campaign (`Options::test_hooks`); the default asks nothing.
+#[cfg(any(test, feature = "test-support"))]
+#[derive(Clone, Debug, Default)]
+pub struct TestHooks {
+    /// Sleep this long after each run.
+    pub run_delay: std::time::Duration,
+    /// Fail, as a full disk would, when writing part number `n` (0-based, counted per call of
+    /// the runner's writer).
+    pub fail_writing_part: Option<u64>,
+}
+
+/// The environment variable a test build of `airdrop run` reads [`TestHooks::run_delay`] from.
+#[cfg(any(test, feature = "test-support"))]
+pub const RUN_DELAY_ENV: &str = "AIRDROP_TEST_RUN_DELAY_MS";
+
+#[cfg(any(test, feature = "test-support"))]
+impl TestHooks {
+    /// The hooks a test sets in the environment of the binary (unset: none).
+    pub fn from_env() -> Result<TestHooks, crate::error::InputError> {
+        let run_delay = match std::env::var(RUN_DELAY_ENV) {
+            Ok(v) => std::time::Duration::from_millis(v.parse().map_err(|_| {
+                crate::error::InputError::new(RUN_DELAY_ENV, &v, "must be whole milliseconds")
+            })?),
+            Err(_) => std::time::Duration::ZERO,
+        };
+        Ok(TestHooks {
+            run_delay,
+            fail_writing_part: None,
+        })
+    }
+}
+
+/// Called by the runners after each run: a test build's delay.
+#[inline]
+pub(crate) fn after_run(opts: &Options) {
+    #[cfg(any(test, feature = "test-support"))]
+    if !opts.test_hooks.run_delay.is_zero() {
+        std::thread::sleep(opts.test_hooks.run_delay);
+    }
+    #[cfg(not(any(test, feature = "test-support")))]
+    let _ = opts;
+}
+
+/// Called by the runners before writing part number `part`: the error a test build injects.
+#[inline]
+pub(crate) fn write_fault(opts: &Options, part: u64) -> Option<io::Error> {
+    #[cfg(any(test, feature = "test-support"))]
+    if opts.test_hooks.fail_writing_part == Some(part) {
+        return Some(io::Error::new(
+            io::ErrorKind::StorageFull,
+            "No space left on device (injected by the test hook)",
+        ));
+    }
+    let _ = (opts, part);
+    None
+}
