@@ -158,7 +158,7 @@ fn rerun_reproduces_the_recorded_row() {
         .unwrap()
         .into_iter()
         .map(|id| {
-            airdrop_mc::campaign::runner::evaluate_row(
+            airdrop_mc::campaign::engine::evaluate_row(
                 &s,
                 &sampler,
                 &airdrop_mc::campaign::Physics,

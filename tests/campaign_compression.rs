@@ -100,8 +100,8 @@ fn an_unknown_codec_is_refused_naming_the_key() {
 #[ignore]
 fn writer_cost_and_bytes_per_row_of_real_rows() {
     use airdrop_mc::campaign::checksum;
+    use airdrop_mc::campaign::engine::evaluate_row;
     use airdrop_mc::campaign::output::{self, columns};
-    use airdrop_mc::campaign::runner::evaluate_row;
     use airdrop_mc::campaign::spec::Compression as Codec;
     use airdrop_mc::campaign::{CampaignSpec, Kind, Physics, Shard};
     use airdrop_mc::output::table;

@@ -3,8 +3,8 @@
 
 mod campaign_common;
 
+use airdrop_mc::campaign::engine::evaluate_physics;
 use airdrop_mc::campaign::output::Cell;
-use airdrop_mc::campaign::runner::evaluate_physics;
 use airdrop_mc::campaign::{run_campaign, CampaignError, Engine, Options, Physics, Shard};
 use airdrop_mc::error::InputError;
 use airdrop_mc::run::Workspace;
@@ -23,7 +23,7 @@ impl Engine for Refusing {
         let mu = paths::get_f64(s, "bay.friction").unwrap();
         if mu > 0.09 {
             let e = InputError::new("bay.friction", mu, "must be <= 0.09 (test hook)");
-            return airdrop_mc::campaign::runner::failed_summary(e.to_string());
+            return airdrop_mc::campaign::engine::failed_summary(e.to_string());
         }
         if seed == self.panic_seed {
             panic!("synthetic bug");

@@ -6,8 +6,8 @@ mod campaign_common;
 
 use std::path::Path;
 
+use airdrop_mc::campaign::engine::trace_path;
 use airdrop_mc::campaign::output::{read_cells, Cell};
-use airdrop_mc::campaign::runner::trace_path;
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
 use airdrop_mc::model::Model;
 use airdrop_mc::pitch_history::resample_onto_tau;
@@ -255,7 +255,7 @@ fn resume_leaves_no_half_trace() {
     assert_eq!(parts.len(), 2);
     std::fs::remove_file(dir.join(&parts[1])).unwrap();
     let tmp = dir
-        .join(airdrop_mc::campaign::runner::TRACES_DIR)
+        .join(airdrop_mc::campaign::naming::TRACES_DIR)
         .join("run-2.parquet.tmp-4242");
     std::fs::write(&tmp, b"half a file").unwrap();
     let mut o = Options::new(&dir);
@@ -263,7 +263,7 @@ fn resume_leaves_no_half_trace() {
     let r = run_campaign(&s, &o, &Physics).unwrap();
     assert_eq!((r.already_done, r.ran), (2, 1));
     assert!(!tmp.exists(), "the temporary trace is removed");
-    let left: Vec<String> = std::fs::read_dir(dir.join(airdrop_mc::campaign::runner::TRACES_DIR))
+    let left: Vec<String> = std::fs::read_dir(dir.join(airdrop_mc::campaign::naming::TRACES_DIR))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .collect();
@@ -356,7 +356,7 @@ fn rerun_reproduces_the_pitch_history() {
             .unwrap()
             .into_iter()
             .map(|id| {
-                airdrop_mc::campaign::runner::evaluate_row(
+                airdrop_mc::campaign::engine::evaluate_row(
                     &s,
                     &sampler,
                     &Physics,

@@ -10,8 +10,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use airdrop_mc::campaign::engine::Engine;
 use airdrop_mc::campaign::output::Cell;
-use airdrop_mc::campaign::runner::Engine;
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Shard};
 use airdrop_mc::rng;
 use airdrop_mc::run::Workspace;

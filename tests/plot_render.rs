@@ -439,11 +439,11 @@ fn single_run_charts_render_as_svg_at_a_chosen_size() {
 fn campaign_and_sweep_charts_render() {
     let dir = scratch("campaign");
     write_campaign(&dir, 120);
-    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::runner::TRACES_DIR)).unwrap();
+    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::naming::TRACES_DIR)).unwrap();
     // The sweep's traces: run ids 0..4 have K = 0.1 + 0.05 i in the campaign table.
     for i in 0..4u64 {
         write_synthetic_trace(
-            &dir.join(airdrop_mc::campaign::runner::TRACES_DIR)
+            &dir.join(airdrop_mc::campaign::naming::TRACES_DIR)
                 .join(format!("run-{i}.parquet")),
             0.1 + 0.05 * i as f64,
         );
@@ -487,10 +487,10 @@ fn campaign_and_sweep_charts_render() {
 #[test]
 fn sweep_from_traces_alone() {
     let dir = scratch("traces-only");
-    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::runner::TRACES_DIR)).unwrap();
+    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::naming::TRACES_DIR)).unwrap();
     for (i, k) in [(7u64, 0.4), (9, 0.8)] {
         write_synthetic_trace(
-            &dir.join(airdrop_mc::campaign::runner::TRACES_DIR)
+            &dir.join(airdrop_mc::campaign::naming::TRACES_DIR)
                 .join(format!("run-{i}.parquet")),
             k,
         );

@@ -9,7 +9,7 @@
 //!
 //! Every field of `SUMMARY_FIELDS` must be classified here, so a new field cannot slip by.
 
-use airdrop_mc::campaign::runner::failed_summary;
+use airdrop_mc::campaign::engine::failed_summary;
 use airdrop_mc::model::extraction::{self, ExtractionWorkspace};
 use airdrop_mc::model::Model;
 use airdrop_mc::run::{self, RunStatus, Workspace};

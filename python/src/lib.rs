@@ -16,7 +16,8 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
 use pyo3::prelude::*;
 
-use airdrop_mc::campaign::output::{list_dir, Kind};
+use airdrop_mc::campaign::listing::list_dir;
+use airdrop_mc::campaign::naming::Kind;
 use airdrop_mc::campaign::spec::Overrides;
 use airdrop_mc::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
 use airdrop_mc::cli::CliError;

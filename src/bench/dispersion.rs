@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use crate::campaign::runner::evaluate_physics;
+use crate::campaign::engine::evaluate_physics;
 use crate::campaign::CampaignSpec;
 use crate::model::extraction;
 use crate::model::line::{LineWorkspace, Progress};

@@ -15,7 +15,9 @@ use parquet::arrow::ArrowWriter;
 use sha2::{Digest, Sha256};
 
 use crate::campaign::checksum::{self, RowsHasher};
-use crate::campaign::output::{self, read_metadata, Cell, Kind};
+use crate::campaign::listing::list_dir;
+use crate::campaign::naming::Kind;
+use crate::campaign::output::{self, read_metadata, Cell};
 use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, DirReader, StopState};
@@ -63,7 +65,7 @@ pub struct Parts {
 /// they are all results of one campaign (one spec hash).
 pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
     let files: Vec<PathBuf> = if input.is_dir() {
-        let listing = output::list_dir(input).map_err(|e| io_err(input, e))?;
+        let listing = list_dir(input).map_err(|e| io_err(input, e))?;
         if let Some(f) = listing.foreign.first() {
             return Err(CollectError::Refused(format!(
                 "{}: {} is not a part file of a campaign (expected part-<hash>-s<K>of<N>-<id>.parquet)",
@@ -71,12 +73,7 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
                 f.display()
             )));
         }
-        listing
-            .parts
-            .into_iter()
-            .filter(|(_, n)| n.kind == Kind::Runs)
-            .map(|(p, _)| p)
-            .collect()
+        listing.parts_of_kind(Kind::Runs)
     } else if input.is_file() {
         vec![input.to_path_buf()]
     } else {

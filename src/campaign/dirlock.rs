@@ -14,10 +14,11 @@
 //! lock file left by a killed run is stale (nobody holds it) and is reused.
 
 use std::fs::File;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use crate::campaign::output::{list_dir, Kind, PartName, Shard};
-use crate::campaign::runner::CampaignError;
+use crate::campaign::error::CampaignError;
+use crate::campaign::listing::list_dir;
+use crate::campaign::naming::{lock_file_name, Kind, Shard};
 use crate::campaign::spec::CampaignSpec;
 use crate::error::InputError;
 
@@ -50,18 +51,6 @@ pub fn lock_dir(dir: &Path) -> Result<DirGuard, CampaignError> {
     Ok(DirGuard { _dir: f })
 }
 
-fn lock_name(kind: Kind, spec: &CampaignSpec, shard: Shard) -> String {
-    format!(".lock-{}-{}-{}", kind.prefix(), spec.hash8(), shard.tag())
-}
-
-/// The shard of a lock file name `.lock-<kind>-<hash8>-s<K>of<N>`, with its kind.
-fn parse_lock_name(name: &str) -> Option<(Kind, Shard)> {
-    let rest = name.strip_prefix(".lock-")?;
-    // Reuse the part-name parser: the same fields without the first run_id.
-    let pn = PartName::parse(&format!("{rest}-0.parquet"))?;
-    Some((pn.kind, pn.shard))
-}
-
 /// Is the lock file at `path` held by a live process? (A file that cannot be opened is not.)
 fn held(path: &Path) -> bool {
     match File::options().write(true).open(path) {
@@ -86,7 +75,7 @@ pub fn check(
     kind: Kind,
     shard: Shard,
 ) -> Result<(), CampaignError> {
-    let own = dir.join(lock_name(kind, spec, shard));
+    let own = dir.join(lock_file_name(kind, spec.hash8(), shard));
     if held(&own) {
         return Err(refuse(
             dir,
@@ -104,48 +93,33 @@ pub fn check(
             ),
         )
     };
-    for (path, pn) in list_dir(dir).map_err(io)?.parts {
+    let listing = list_dir(dir).map_err(io)?;
+    for (path, pn) in listing.parts.iter().chain(&listing.manifests) {
         if pn.shard.n != shard.n {
-            return Err(other_count(pn.shard.n, &path));
+            return Err(other_count(pn.shard.n, path));
         }
     }
-    let entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(io)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .collect();
-    for p in entries {
-        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if let Some(tag) = name
-            .strip_prefix(crate::campaign::output::MANIFEST_PREFIX)
-            .and_then(|r| r.strip_suffix(".parquet"))
-        {
-            if let Some(pn) = PartName::parse(&format!("{tag}-0.parquet")) {
-                if pn.shard.n != shard.n {
-                    return Err(other_count(pn.shard.n, &p));
-                }
-            }
-        } else if let Some((k, s)) = parse_lock_name(name) {
-            // Before its first part, a live writer of the other kind shows only its lock.
-            if k != kind && held(&p) {
-                return Err(refuse(
-                    dir,
-                    format!(
-                        "another airdrop process is writing {} here, and this run writes {}: \
-                         a dry run and a real run need separate directories",
-                        k.as_str(),
-                        kind.as_str()
-                    ),
-                ));
-            }
-            if s.n != shard.n && held(&p) {
-                return Err(refuse(
-                    dir,
-                    format!(
-                        "another airdrop process is writing shard {s} here, and this run is \
-                         --shard {shard}: a directory holds one shard count"
-                    ),
-                ));
-            }
+    for (p, k, s) in &listing.locks {
+        // Before its first part, a live writer of the other kind shows only its lock.
+        if *k != kind && held(p) {
+            return Err(refuse(
+                dir,
+                format!(
+                    "another airdrop process is writing {} here, and this run writes {}: \
+                     a dry run and a real run need separate directories",
+                    k.as_str(),
+                    kind.as_str()
+                ),
+            ));
+        }
+        if s.n != shard.n && held(p) {
+            return Err(refuse(
+                dir,
+                format!(
+                    "another airdrop process is writing shard {s} here, and this run is \
+                     --shard {shard}: a directory holds one shard count"
+                ),
+            ));
         }
     }
     Ok(())
@@ -158,7 +132,7 @@ pub fn lock_shard(
     kind: Kind,
     shard: Shard,
 ) -> Result<File, CampaignError> {
-    let path = dir.join(lock_name(kind, spec, shard));
+    let path = dir.join(lock_file_name(kind, spec.hash8(), shard));
     let lock = File::options()
         .create(true)
         .truncate(false)

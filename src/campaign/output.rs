@@ -1,8 +1,8 @@
-//! The campaign directory: Parquet part files (one row per run, written atomically), per-shard
-//! manifests, and reading them back (resume, rerun, summary, tests).
+//! A campaign's rows: Parquet part files (one row per run, written atomically), their columns and
+//! file metadata, and reading them back (resume, rerun, summary, tests).
 //!
-//! Part names: `part-<hash8>-s<K>of<N>-<first_run_id>.parquet` (dry runs: `inputs-...`), rows
-//! sorted by run_id inside a part. Each part is written to `.<name>.tmp-<pid>` and renamed, so a
+//! Part names: `part-<hash8>-s<K>of<N>-<first_run_id>.parquet` (dry runs: `inputs-...`; see
+//! [`crate::campaign::naming`]), rows sorted by run_id inside a part. Each part is written to `.<name>.tmp-<pid>` and renamed, so a
 //! name ending in `.parquet` is always a complete file; readers use `DIR/*.parquet`.
 
 use std::collections::HashMap;
@@ -19,6 +19,7 @@ use parquet::arrow::ProjectionMask;
 
 use crate::campaign::checksum::{self, RowsHasher};
 use crate::campaign::events::Event;
+use crate::campaign::naming::{Kind, PartName, Shard};
 use crate::campaign::spec::{CampaignSpec, Compression, Dim, SCHEMA_VERSION};
 use crate::output::table::{self, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
@@ -27,130 +28,6 @@ use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The git revision the binary was built from (see build.rs).
 pub const GIT_REVISION: &str = env!("AIRDROP_GIT_REVISION");
-
-/// What a directory's files hold.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// Run results (`part-*`).
-    Runs,
-    /// `--dry-run`: sampled inputs only (`inputs-*`).
-    Inputs,
-}
-
-impl Kind {
-    pub fn prefix(self) -> &'static str {
-        match self {
-            Kind::Runs => "part",
-            Kind::Inputs => "inputs",
-        }
-    }
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Kind::Runs => "runs",
-            Kind::Inputs => "inputs",
-        }
-    }
-}
-
-/// `--shard K/N`: this process runs the run_ids with run_id % N == K - 1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Shard {
-    pub k: u64,
-    pub n: u64,
-}
-
-impl Shard {
-    pub const WHOLE: Shard = Shard { k: 1, n: 1 };
-
-    pub fn parse(text: &str) -> Result<Shard, String> {
-        let (k, n) = text
-            .split_once('/')
-            .ok_or_else(|| "expected K/N, e.g. 2/3".to_string())?;
-        let k: u64 = k.trim().parse().map_err(|_| "K must be a whole number")?;
-        let n: u64 = n.trim().parse().map_err(|_| "N must be a whole number")?;
-        if n == 0 || k == 0 || k > n {
-            return Err("needs 1 <= K <= N".to_string());
-        }
-        Ok(Shard { k, n })
-    }
-
-    pub fn contains(&self, run_id: u64) -> bool {
-        run_id % self.n == self.k - 1
-    }
-
-    /// Number of run_ids of this shard among 0..runs.
-    pub fn len(&self, runs: u64) -> u64 {
-        let first = self.k - 1;
-        if runs <= first {
-            0
-        } else {
-            (runs - first - 1) / self.n + 1
-        }
-    }
-
-    /// The j-th run_id of this shard.
-    pub fn run_id(&self, j: u64) -> u64 {
-        self.k - 1 + j * self.n
-    }
-
-    pub fn tag(&self) -> String {
-        format!("s{}of{}", self.k, self.n)
-    }
-}
-
-impl std::fmt::Display for Shard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{}", self.k, self.n)
-    }
-}
-
-/// A parsed part file name.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct PartName {
-    pub kind: Kind,
-    pub hash8: String,
-    pub shard: Shard,
-    pub first_run_id: u64,
-}
-
-impl PartName {
-    pub fn file_name(&self) -> String {
-        format!(
-            "{}-{}-{}-{:010}.parquet",
-            self.kind.prefix(),
-            self.hash8,
-            self.shard.tag(),
-            self.first_run_id
-        )
-    }
-
-    pub fn parse(name: &str) -> Option<PartName> {
-        let stem = name.strip_suffix(".parquet")?;
-        let (kind, rest) = if let Some(r) = stem.strip_prefix("part-") {
-            (Kind::Runs, r)
-        } else {
-            (Kind::Inputs, stem.strip_prefix("inputs-")?)
-        };
-        let mut it = rest.splitn(3, '-');
-        let hash8 = it.next()?.to_string();
-        let shard = it.next()?;
-        let first_run_id = it.next()?.parse().ok()?;
-        let (k, n) = shard.strip_prefix('s')?.split_once("of")?;
-        let shard = Shard {
-            k: k.parse().ok()?,
-            n: n.parse().ok()?,
-        };
-        if hash8.len() != 8 || shard.k == 0 || shard.k > shard.n {
-            return None;
-        }
-        Some(PartName {
-            kind,
-            hash8,
-            shard,
-            first_run_id,
-        })
-    }
-}
 
 /// The result of one run, as written.
 #[derive(Clone, Debug, PartialEq)]
@@ -390,7 +267,7 @@ pub fn write_part(
 }
 
 /// The Parquet codec of `[output] compression`.
-fn codec(spec: &CampaignSpec) -> parquet::basic::Compression {
+pub(crate) fn codec(spec: &CampaignSpec) -> parquet::basic::Compression {
     match spec.output.compression {
         Compression::Zstd => parquet::basic::Compression::ZSTD(Default::default()),
         Compression::None => parquet::basic::Compression::UNCOMPRESSED,
@@ -402,6 +279,36 @@ pub fn sync_dir(dir: &Path) {
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
     }
+}
+
+/// An I/O error with its causes. The Parquet writer can hide the OS error (disk full comes out
+/// as "transport error"), so on failure a small probe write in the directory names the cause.
+pub fn describe_io(e: &std::io::Error, dir: &Path) -> String {
+    let mut msg = e.to_string();
+    let mut cause: Option<&(dyn std::error::Error + 'static)> =
+        e.get_ref().and_then(|inner| inner.source());
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
+        cause = c.source();
+    }
+    if e.raw_os_error().is_none() {
+        let probe = dir.join(format!(".probe-{}", std::process::id()));
+        let r = (|| {
+            use std::io::Write;
+            let mut f = File::create(&probe)?;
+            f.write_all(&[0u8; 1 << 20])?;
+            f.sync_all()
+        })();
+        let _ = std::fs::remove_file(&probe);
+        if let Err(pe) = r {
+            msg.push_str(&format!(" (the directory refuses writes: {pe})"));
+        }
+    }
+    msg
 }
 
 /// Key-value metadata of a Parquet file.
@@ -578,141 +485,6 @@ fn append_cells(batch: &RecordBatch, rows: &mut Vec<Vec<Cell>>) -> io::Result<()
         }
     }
     Ok(())
-}
-
-/// Files of a campaign directory, classified.
-#[derive(Clone, Debug, Default)]
-pub struct DirListing {
-    /// Part files with parseable names.
-    pub parts: Vec<(PathBuf, PartName)>,
-    /// Other `*.parquet` files (not ours).
-    pub foreign: Vec<PathBuf>,
-    /// Temporary files left by a killed writer (`*.tmp-<pid>`).
-    pub tmp: Vec<PathBuf>,
-}
-
-pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
-    let mut out = DirListing::default();
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .collect();
-    entries.sort();
-    for p in entries {
-        let name = p
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("")
-            .to_string();
-        if name.contains(".tmp-") {
-            out.tmp.push(p);
-        } else if name.starts_with('_') {
-            // Hidden by the dataset convention: manifests (zero-row Parquet), `_traces/`.
-        } else if name.ends_with(".parquet") {
-            match PartName::parse(&name) {
-                Some(pn) => out.parts.push((p, pn)),
-                None => out.foreign.push(p),
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// The manifest of one shard: what the campaign is, which parts it wrote, whether it is complete,
-/// and the engine's own counts (the interop check compares DuckDB and polars against them).
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct Manifest {
-    pub schema_version: u32,
-    pub kind: String,
-    pub campaign_name: String,
-    pub campaign_origin: String,
-    pub spec_hash: String,
-    pub engine_version: String,
-    pub git_revision: String,
-    pub sampler: String,
-    pub runs: u64,
-    pub seed: u64,
-    pub shard: String,
-    /// run_ids belonging to this shard.
-    pub shard_runs: u64,
-    /// Rows of this shard present in the directory.
-    pub rows: u64,
-    pub complete: bool,
-    pub parts: Vec<ManifestPart>,
-    pub status_counts: std::collections::BTreeMap<String, u64>,
-    pub line_sail: crate::campaign::stats::Proportion,
-    pub danger_strike: crate::campaign::stats::Proportion,
-    /// Every event's counts, by column (`event_<name>`).
-    #[serde(default)]
-    pub events: std::collections::BTreeMap<String, crate::campaign::stats::Proportion>,
-    pub dispersed: Vec<String>,
-    /// With `[stop]`: the rule's state on the directory when the manifest was written.
-    #[serde(default, skip_deserializing)]
-    pub stop: Option<crate::campaign::stop::StopState>,
-    /// A rare-event campaign's estimate (subset: once finished; importance: over this shard).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rare: Option<crate::rare::campaign::RareResult>,
-}
-
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct ManifestPart {
-    pub file: String,
-    pub rows: u64,
-}
-
-/// Manifests are named `_manifest-<kind>-<hash8>-s<K>of<N>.parquet`: the leading `_` hides them
-/// from the dataset readers that honour it (pyarrow, pandas, Spark), and they are Parquet files
-/// with the parts' schema and no rows, so the readers that take every file below a directory
-/// (polars) or the `DIR/*.parquet` glob (DuckDB) read them as zero rows. The manifest itself is
-/// the footer's `airdrop.manifest` (JSON).
-pub const MANIFEST_PREFIX: &str = "_manifest-";
-/// The footer key of a manifest's JSON.
-pub const MANIFEST_KEY: &str = "airdrop.manifest";
-
-pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
-    dir.join(format!(
-        "{MANIFEST_PREFIX}{}-{}-{}.parquet",
-        kind.prefix(),
-        spec.hash8(),
-        shard.tag()
-    ))
-}
-
-/// Write the manifest atomically (temporary file, then rename) as a zero-row part.
-pub fn write_manifest(
-    path: &Path,
-    spec: &CampaignSpec,
-    kind: Kind,
-    shard: Shard,
-    m: &Manifest,
-) -> io::Result<()> {
-    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
-    let mut cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
-    if let Some(rare) = &spec.rare {
-        let method = match rare {
-            crate::rare::spec::RareSpec::Subset { .. } => crate::rare::columns::Method::Subset,
-            crate::rare::spec::RareSpec::Importance { .. } => {
-                crate::rare::columns::Method::Importance
-            }
-        };
-        crate::rare::columns::append_empty(&spec.dims, method, &mut cols);
-    }
-    let mut md = file_metadata(spec, kind, shard);
-    let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
-    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
-    md.push((
-        MANIFEST_KEY.into(),
-        serde_json::to_string_pretty(m).map_err(io::Error::other)?,
-    ));
-    table::write_batch(path, &batch, &md, codec(spec))
-}
-
-/// The JSON of a manifest file.
-pub fn read_manifest(path: &Path) -> io::Result<serde_json::Value> {
-    let md = read_metadata(path)?;
-    let text = md
-        .get(MANIFEST_KEY)
-        .ok_or_else(|| io::Error::other(format!("{} has no {MANIFEST_KEY}", path.display())))?;
-    serde_json::from_str(text).map_err(io::Error::other)
 }
 
 /// Feed every row of a part into the statistics (only the needed columns are decoded).

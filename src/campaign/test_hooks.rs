@@ -10,7 +10,7 @@
 
 use std::io;
 
-use crate::campaign::runner::Options;
+use crate::campaign::options::Options;
 
 /// What a test asks of a campaign (`Options::test_hooks`); the default asks nothing.
 #[cfg(any(test, feature = "test-support"))]

@@ -130,12 +130,9 @@ pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
 /// The first `*.parquet` of a directory that is not a campaign part (no `run_id` or `status`
 /// column), described with its columns.
 fn foreign_part(dir: &std::path::Path) -> Option<String> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+    let files = crate::campaign::listing::list_dir(dir)
         .ok()?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
-        .collect();
-    files.sort();
+        .parquet_files();
     files.into_iter().find_map(|p| {
         let names = crate::campaign::output::column_names(&p).ok()?;
         let has = |n: &str| names.iter().any(|x| x == n);

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use crate::campaign::output::{self, Cell, Kind, Row};
-use crate::campaign::runner::evaluate_physics;
+use crate::campaign::engine::evaluate_physics;
+use crate::campaign::naming::Kind;
+use crate::campaign::output::{self, Cell, Row};
 use crate::campaign::spec::apply;
 use crate::campaign::{Engine, Physics};
 use crate::error::InputError;
@@ -40,7 +41,7 @@ pub type Recorded = (
 );
 
 pub fn find_row(dir: &std::path::Path, run_id: u64) -> Result<Recorded, CliError> {
-    let listing = output::list_dir(dir)
+    let listing = crate::campaign::listing::list_dir(dir)
         .map_err(|e| CliError::Io(format!("reading {}: {e}", dir.display())))?;
     for (path, pn) in &listing.parts {
         if pn.kind != Kind::Runs {
@@ -122,7 +123,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
             }
             summary
         }
-        Err(e) => crate::campaign::runner::failed_summary(e.to_string()),
+        Err(e) => crate::campaign::engine::failed_summary(e.to_string()),
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
         let extra = [

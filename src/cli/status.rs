@@ -126,7 +126,7 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
         );
         print!("{}", stats.render(&title));
         if let Some(st) = &c.stop {
-            print!("{}", crate::campaign::runner::render_stop(st));
+            print!("{}", crate::campaign::report::render_stop(st));
             if c.outside_result_rows > 0 {
                 println!(
                     "{} row(s) past the stop point are in the parts, outside the result",

@@ -37,25 +37,17 @@ pub fn dispersed_inputs(t: &Table) -> Vec<String> {
         .collect()
 }
 
-/// Part files `DIR/*.parquet` (temporary files of a writer excluded), in name order.
-fn parquet_files(dir: &Path, prefix: &str) -> Result<Vec<PathBuf>, PlotError> {
-    let rd = match std::fs::read_dir(dir) {
-        Ok(rd) => rd,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(PlotError::Io(format!("reading {}: {e}", dir.display()))),
-    };
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            p.is_file()
-                && name.ends_with(".parquet")
-                && name.starts_with(prefix)
-                && !name.contains(".tmp-")
-        })
-        .collect();
-    v.sort();
-    Ok(v)
+/// The directory's `*.parquet` files and its kept traces, in name order (a directory that does
+/// not exist holds neither).
+fn campaign_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), PlotError> {
+    match crate::campaign::listing::list_dir(dir) {
+        Ok(l) => Ok((
+            l.parquet_files(),
+            l.traces.into_iter().map(|(p, _)| p).collect(),
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok((Vec::new(), Vec::new())),
+        Err(e) => Err(PlotError::Io(format!("reading {}: {e}", dir.display()))),
+    }
 }
 
 fn need_numeric(t: &Table, option: &str, name: &str) -> Result<(), PlotError> {
@@ -181,7 +173,8 @@ fn thresholds(t: &Table, field: &str) -> Vec<(f64, String)> {
 
 /// Every part of a campaign directory, concatenated by column name.
 pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
-    let tables = parquet_files(dir, "")?
+    let tables = campaign_files(dir)?
+        .0
         .iter()
         .map(|p| Table::read(p))
         .collect::<Result<Vec<_>, _>>()?;
@@ -189,8 +182,7 @@ pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
 }
 
 pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
-    let parts = parquet_files(dir, "")?;
-    let traces = parquet_files(&dir.join(crate::campaign::runner::TRACES_DIR), "run-")?;
+    let (parts, traces) = campaign_files(dir)?;
     if parts.is_empty() && traces.is_empty() {
         return Err(InputError::new(
             "INPUT",

@@ -15,8 +15,12 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use crate::campaign::output::{self, list_dir, Cell, Kind, Row, Shard};
-use crate::campaign::runner::{evaluate_inputs_keeping, CampaignError, Engine, Options};
+use crate::campaign::engine::{evaluate_inputs_keeping, Engine};
+use crate::campaign::error::CampaignError;
+use crate::campaign::listing::list_dir;
+use crate::campaign::naming::{Kind, Shard, TRACES_DIR};
+use crate::campaign::options::Options;
+use crate::campaign::output::{self, Cell, Row};
 use crate::campaign::sampling::Sampler;
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::test_hooks;
@@ -138,12 +142,7 @@ pub fn importance_cells(
 fn own_parts(dir: &Path, spec: &CampaignSpec) -> Result<Vec<std::path::PathBuf>, CampaignError> {
     let listing =
         list_dir(dir).map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
-    Ok(listing
-        .parts
-        .into_iter()
-        .filter(|(_, pn)| pn.kind == Kind::Runs && pn.hash8 == spec.hash8())
-        .map(|(p, _)| p)
-        .collect())
+    Ok(listing.runs_of(spec.hash8()))
 }
 
 /// Read `columns` of every row of `parts` (Err names a missing column).
@@ -335,7 +334,7 @@ pub fn execute_subset(
     let ran = AtomicU64::new(0);
     let trace_dir = spec.output.trace_every_steps.map(|_| dir.as_path());
     if trace_dir.is_some() {
-        let t = dir.join(crate::campaign::runner::TRACES_DIR);
+        let t = dir.join(TRACES_DIR);
         std::fs::create_dir_all(&t)
             .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
     }

@@ -197,8 +197,8 @@ pub fn read_manifest(dir: &Path) -> serde_json::Value {
             p.file_name()
                 .unwrap()
                 .to_string_lossy()
-                .starts_with(airdrop_mc::campaign::output::MANIFEST_PREFIX)
+                .starts_with(airdrop_mc::campaign::naming::MANIFEST_PREFIX)
         })
         .expect("a manifest");
-    airdrop_mc::campaign::output::read_manifest(&m).unwrap()
+    airdrop_mc::campaign::manifest::read_manifest(&m).unwrap()
 }

@@ -1,0 +1,177 @@
+//! What a campaign directory holds: every entry, classified once by its name (see
+//! [`crate::campaign::naming`]). The runner (before running, and to resume), the shard locks,
+//! `status`, `merge`, `rerun`, `plot`, the sensitivity analysis and the Python package all read a
+//! directory through [`list_dir`]; what each then accepts or refuses is theirs.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+use crate::campaign::naming::{
+    parse_lock_name, parse_manifest_name, parse_trace_name, temporary_target, Kind, PartName,
+    Shard, TRACES_DIR,
+};
+
+/// The files of a campaign directory, classified; each list in name order.
+#[derive(Clone, Debug, Default)]
+pub struct DirListing {
+    /// Part files with parseable names (rows of runs or of a dry run's inputs).
+    pub parts: Vec<(PathBuf, PartName)>,
+    /// Shard manifests (zero-row Parquet; `first_run_id` 0).
+    pub manifests: Vec<(PathBuf, PartName)>,
+    /// Shard writers' lock files, with their kind and shard.
+    pub locks: Vec<(PathBuf, Kind, Shard)>,
+    /// Temporary files of a writer in DIR (`.<name>.tmp-<pid>`), with the name each would get.
+    pub tmp: Vec<(PathBuf, String)>,
+    /// Kept traces `_traces/run-<id>.parquet`, with their run_id.
+    pub traces: Vec<(PathBuf, u64)>,
+    /// Temporary traces `_traces/.run-<id>.parquet.tmp-<pid>` (a killed worker's), with their
+    /// run_id.
+    pub trace_tmp: Vec<(PathBuf, u64)>,
+    /// Other `*.parquet` files (not ours).
+    pub foreign: Vec<PathBuf>,
+}
+
+impl DirListing {
+    /// The result parts (`part-*`) of the campaign whose spec hash begins with `hash8`.
+    pub fn runs_of(&self, hash8: &str) -> Vec<PathBuf> {
+        self.parts
+            .iter()
+            .filter(|(_, pn)| pn.kind == Kind::Runs && pn.hash8 == hash8)
+            .map(|(p, _)| p.clone())
+            .collect()
+    }
+
+    /// The parts of `kind`, whatever their campaign.
+    pub fn parts_of_kind(&self, kind: Kind) -> Vec<PathBuf> {
+        self.parts
+            .iter()
+            .filter(|(_, pn)| pn.kind == kind)
+            .map(|(p, _)| p.clone())
+            .collect()
+    }
+
+    /// Every complete `*.parquet` file of DIR (parts, manifests, foreign files), in name order:
+    /// what a reader of the `DIR/*.parquet` glob sees.
+    pub fn parquet_files(&self) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = self
+            .parts
+            .iter()
+            .chain(&self.manifests)
+            .map(|(p, _)| p.clone())
+            .chain(self.foreign.iter().cloned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+/// Read and classify the entries of `dir` and of its `_traces/` (absent: no traces).
+pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
+    let mut out = DirListing::default();
+    for (p, name) in sorted_entries(dir)? {
+        if let Some(target) = temporary_target(&name) {
+            out.tmp.push((p, target.to_string()));
+        } else if let Some(pn) = parse_manifest_name(&name) {
+            out.manifests.push((p, pn));
+        } else if let Some((kind, shard)) = parse_lock_name(&name) {
+            out.locks.push((p, kind, shard));
+        } else if name.starts_with('_') {
+            // Hidden by the dataset convention: `_traces/` (read below), anything else.
+        } else if name.ends_with(".parquet") && p.is_file() {
+            match PartName::parse(&name) {
+                Some(pn) => out.parts.push((p, pn)),
+                None => out.foreign.push(p),
+            }
+        }
+    }
+    let traces = dir.join(TRACES_DIR);
+    if traces.is_dir() {
+        for (p, name) in sorted_entries(&traces)? {
+            match temporary_target(&name) {
+                Some(target) => {
+                    if let Some(id) = parse_trace_name(target) {
+                        out.trace_tmp.push((p, id));
+                    }
+                }
+                None => {
+                    if let Some(id) = parse_trace_name(&name) {
+                        out.traces.push((p, id));
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The entries of `dir` with their names (not UTF-8: an empty name, which nothing matches),
+/// sorted by path.
+fn sorted_entries(dir: &Path) -> io::Result<Vec<(PathBuf, String)>> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    Ok(entries
+        .into_iter()
+        .map(|p| {
+            let name = p
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("")
+                .to_string();
+            (p, name)
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::naming::{lock_file_name, manifest_file_name, trace_file_name};
+
+    #[test]
+    fn every_kind_of_entry_is_classified() {
+        let dir = std::env::temp_dir().join(format!("airdrop-listing-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join(TRACES_DIR)).unwrap();
+        let shard = Shard { k: 1, n: 2 };
+        let part = PartName {
+            kind: Kind::Runs,
+            hash8: "0123abcd".into(),
+            shard,
+            first_run_id: 0,
+        }
+        .file_name();
+        let manifest = manifest_file_name(Kind::Runs, "0123abcd", shard);
+        let lock = lock_file_name(Kind::Runs, "0123abcd", shard);
+        let names = [
+            part.clone(),
+            manifest,
+            lock,
+            format!(".{part}.tmp-99"),
+            "notes.parquet".to_string(),
+            "spec.toml".to_string(),
+        ];
+        for n in &names {
+            std::fs::write(dir.join(n), b"").unwrap();
+        }
+        let traces = dir.join(TRACES_DIR);
+        std::fs::write(traces.join(trace_file_name(4)), b"").unwrap();
+        std::fs::write(traces.join(format!(".{}.tmp-7", trace_file_name(6))), b"").unwrap();
+        let l = list_dir(&dir).unwrap();
+        assert_eq!(l.parts.len(), 1);
+        assert_eq!(l.manifests.len(), 1);
+        assert_eq!(l.locks.len(), 1);
+        assert_eq!(l.tmp.len(), 1);
+        assert_eq!(l.tmp[0].1, part);
+        assert_eq!(l.foreign, vec![dir.join("notes.parquet")]);
+        assert_eq!(l.traces.len(), 1);
+        assert_eq!(l.traces[0].1, 4);
+        assert_eq!(l.trace_tmp.len(), 1);
+        assert_eq!(l.trace_tmp[0].1, 6);
+        assert_eq!(l.runs_of("0123abcd"), vec![dir.join(&part)]);
+        assert!(l.runs_of("ffffffff").is_empty());
+        assert_eq!(l.parquet_files().len(), 3);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
