@@ -5,6 +5,7 @@
 //!
 //! `cargo run --release --example line_neighbour_load -- [ROUNDS]` (default 10, ~1 s a round).
 use airdrop_mc::bench::{deployed_chain, ns_per_node_step, reference_kernel, Effort};
+use airdrop_mc::model::line::chain::Kernel;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Clone, Copy, PartialEq)]
@@ -67,7 +68,7 @@ fn main() {
                     });
                 }
                 std::thread::sleep(std::time::Duration::from_millis(20));
-                let ns = ns_per_node_step(50, e);
+                let ns = ns_per_node_step(50, Kernel::detect(), e);
                 stop.store(true, Ordering::Relaxed);
                 ns
             });

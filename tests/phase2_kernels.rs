@@ -1,17 +1,15 @@
 //! The line model's two compiled copies (generic x86-64, and AVX2 + FMA chosen at run time)
 //! give bit-identical runs: the kernel choice changes the speed, never a result (a campaign
 //! split over machines with and without AVX2 must not depend on where each shard ran).
-//!
-//! One test in this binary: the kernel switch is process-wide.
 
-use airdrop_mc::model::line::chain::{self, Kernel};
+use airdrop_mc::model::line::chain::Kernel;
 use airdrop_mc::model::Model;
 use airdrop_mc::run::{self, Workspace};
 use airdrop_mc::scenario::{paths, Scenario};
 
 #[test]
 fn generic_and_simd_kernels_give_bit_identical_runs() {
-    let auto = chain::kernel();
+    let auto = Kernel::detect();
     println!("kernel on this CPU: {auto:?}");
     if auto == Kernel::Generic {
         // Nothing to compare on a CPU without AVX2 + FMA (or another target).
@@ -29,14 +27,15 @@ fn generic_and_simd_kernels_give_bit_identical_runs() {
         Scenario::missile_line_sail(),
     ] {
         let model = Model::build(&s).expect("reference scenario builds");
+        let mut generic_ws = Workspace::default();
+        assert!(generic_ws.line.set_kernel(Kernel::Generic));
         let mut ws = Workspace::default();
+        assert_eq!(ws.line.kernel(), auto);
         for seed in 0..4 {
-            chain::force_generic_kernel(true);
-            assert_eq!(chain::kernel(), Kernel::Generic);
-            let generic = run::run(&model, seed, &mut ws, None);
-            chain::force_generic_kernel(false);
-            assert_eq!(chain::kernel(), auto);
+            let generic = run::run(&model, seed, &mut generic_ws, None);
+            assert_eq!(generic_ws.line.kernel(), Kernel::Generic);
             let simd = run::run(&model, seed, &mut ws, None);
+            assert_eq!(ws.line.kernel(), auto);
             // Every field, floats compared by their bits (Debug prints them exactly).
             assert_eq!(
                 format!("{generic:?}"),

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 pub use dispersion::DispersionCost;
 
 use crate::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics};
-use crate::model::line::chain::{self, Kernel};
+use crate::model::line::chain::Kernel;
 use crate::model::line::{LineModel, LineWorkspace, Progress};
 use crate::model::wind::WindField;
 use crate::model::{extraction, EnvModel, Model};
@@ -131,11 +131,15 @@ pub fn deployed_chain(n_seg: u32) -> LineWorkspace {
     ws
 }
 
-/// Nanoseconds per node per RK4 step of the line model at `n_seg` segments: the best chunk of
-/// 500 steps (0.1 s of flight) from the stretched state, restored between chunks.
-pub fn ns_per_node_step(n_seg: u32, e: Effort) -> f64 {
+/// Nanoseconds per node per RK4 step of the line model at `n_seg` segments with `kernel` (NaN
+/// if the CPU does not run it): the best chunk of 500 steps (0.1 s of flight) from the
+/// stretched state, restored between chunks.
+pub fn ns_per_node_step(n_seg: u32, kernel: Kernel, e: Effort) -> f64 {
     const CHUNK: usize = 500;
-    let start = deployed_chain(n_seg);
+    let mut start = deployed_chain(n_seg);
+    if !start.set_kernel(kernel) {
+        return f64::NAN;
+    }
     let mut ws = start.clone();
     let mut best = Duration::MAX;
     for _ in 0..e.repeats(10, 60) {
@@ -655,15 +659,15 @@ pub fn measure(e: Effort) -> Result<BenchReport, crate::campaign::CampaignError>
     let threads = hardware_threads();
     let reference = reference_s(e);
     let segs: &[u32] = if e.quick { &[50] } else { &[20, 50, 100, 200] };
-    let line_ns = segs.iter().map(|&n| (n, ns_per_node_step(n, e))).collect();
-    let kernel = chain::kernel();
+    let kernel = Kernel::detect();
+    let line_ns = segs
+        .iter()
+        .map(|&n| (n, ns_per_node_step(n, kernel, e)))
+        .collect();
     let line_ns_generic_50 = if kernel == Kernel::Generic {
         f64::NAN
     } else {
-        chain::force_generic_kernel(true);
-        let v = ns_per_node_step(50, e);
-        chain::force_generic_kernel(false);
-        v
+        ns_per_node_step(50, Kernel::Generic, e)
     };
     let scenarios = reference_scenarios()
         .iter()

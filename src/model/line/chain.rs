@@ -72,6 +72,8 @@ pub struct ChainParams {
     pub wind_t0: f64,
     /// Nodes held fixed (test hook for anchored configurations; empty in real runs).
     pub pins: Vec<usize>,
+    /// The compiled copy of the stepping code that runs (kept across runs).
+    kernel: SupportedKernel,
 }
 
 /// Per-evaluation scratch and diagnostics of the last derivative call.
@@ -97,6 +99,22 @@ pub struct Scratch {
 }
 
 impl ChainParams {
+    /// The kernel the stepping code runs.
+    #[inline(always)]
+    pub fn kernel(&self) -> Kernel {
+        self.kernel.0
+    }
+
+    /// Run `k` from now on, if this CPU runs it (else nothing changes and false is returned).
+    /// Both kernels give the same bits; the choice is there to compare them.
+    pub fn set_kernel(&mut self, k: Kernel) -> bool {
+        let ok = k.is_supported();
+        if ok {
+            self.kernel = SupportedKernel(k);
+        }
+        ok
+    }
+
     /// Copy the model's per-segment data and size every buffer (reuses capacity across runs).
     pub fn resize(&mut self, m: &LineModel, scratch: &mut Scratch) {
         let n = m.segments();
@@ -495,36 +513,48 @@ pub enum Kernel {
     Avx2,
 }
 
-/// Set: the generic kernel is forced (tests and benchmarks compare the two).
-static FORCE_GENERIC: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Force the generic kernel (`true`) or go back to the automatic choice (`false`), for every
-/// thread of the process.
-pub fn force_generic_kernel(on: bool) {
-    FORCE_GENERIC.store(on, std::sync::atomic::Ordering::Relaxed);
-}
-
-/// The kernel the stepping code uses now.
-pub fn kernel() -> Kernel {
-    if FORCE_GENERIC.load(std::sync::atomic::Ordering::Relaxed) {
-        return Kernel::Generic;
-    }
-    #[cfg(target_arch = "x86_64")]
-    {
-        // std caches the CPUID answer: two relaxed loads per call.
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            return Kernel::Avx2;
+impl Kernel {
+    /// The fastest kernel this CPU runs (what every workspace starts with).
+    pub fn detect() -> Kernel {
+        if Kernel::Avx2.is_supported() {
+            Kernel::Avx2
+        } else {
+            Kernel::Generic
         }
     }
-    Kernel::Generic
+
+    /// Whether this CPU runs this kernel.
+    pub fn is_supported(self) -> bool {
+        match self {
+            Kernel::Generic => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 => false,
+        }
+    }
+}
+
+/// The kernel of a [`ChainParams`]: one the CPU runs, by construction (the AVX2 copy is
+/// `unsafe` to call on a CPU without AVX2 and FMA, so the field is private and set only through
+/// [`ChainParams::set_kernel`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct SupportedKernel(Kernel);
+
+impl Default for SupportedKernel {
+    fn default() -> Self {
+        SupportedKernel(Kernel::detect())
+    }
 }
 
 /// y' = f(t, y) for the chain. `t` is phase-2 time.
 pub fn derivative(p: &ChainParams, s: &mut Scratch, t: f64, y: &[f64], dy: &mut [f64]) {
-    match kernel() {
+    match p.kernel() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+        // SAFETY: `ChainParams` holds Avx2 only when the CPU has AVX2 and FMA.
         Kernel::Avx2 => unsafe { derivative_avx2(p, s, t, y, dy) },
         _ => derivative_body(p, s, t, y, dy),
     }
@@ -763,10 +793,9 @@ impl OdeSystem<Vec<f64>> for ChainRhs<'_> {
     }
 }
 
-/// One classic RK4 step of `y` (4 n_nodes long) from `t` to `t + h` with the kernel of
-/// [`kernel`]. `after_k1` sees the scratch, the state at `t` and k1 (diagnostics, traces)
-/// before the later stages overwrite the scratch. Returns whether every component of the new
-/// state is finite.
+/// One classic RK4 step of `y` (4 n_nodes long) from `t` to `t + h` with the kernel of `p`.
+/// `after_k1` sees the scratch, the state at `t` and k1 (diagnostics, traces) before the later
+/// stages overwrite the scratch. Returns whether every component of the new state is finite.
 pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
     rk: &mut Rk4,
     y: &mut Vec<f64>,
@@ -776,9 +805,9 @@ pub fn step<F: FnMut(&Scratch, &[f64], &[f64])>(
     h: f64,
     after_k1: F,
 ) -> bool {
-    match kernel() {
+    match p.kernel() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+        // SAFETY: `ChainParams` holds Avx2 only when the CPU has AVX2 and FMA.
         Kernel::Avx2 => unsafe { step_avx2(rk, y, p, s, t, h, after_k1) },
         _ => step_body(rk, y, p, s, t, h, after_k1),
     }

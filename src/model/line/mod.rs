@@ -413,6 +413,17 @@ impl LineWorkspace {
     pub fn node_count(&self) -> usize {
         self.p.n_nodes
     }
+    /// The compiled copy of the line's stepping code this workspace runs (at first the fastest
+    /// the CPU has: [`chain::Kernel::detect`]).
+    pub fn kernel(&self) -> chain::Kernel {
+        self.p.kernel()
+    }
+    /// Run kernel `k` from now on, in every later run of this workspace, if the CPU runs it
+    /// (else nothing changes and false is returned). The kernels give the same bits: the
+    /// choice is there so that tests and `airdrop bench` can compare them.
+    pub fn set_kernel(&mut self, k: chain::Kernel) -> bool {
+        self.p.set_kernel(k)
+    }
     /// Number of line/canopy nodes out of the bag.
     pub fn n_deployed(&self) -> usize {
         self.p.n_dep

@@ -27,9 +27,9 @@ impl LineWorkspace {
 /// The derivative with every aerodynamic force left out, compiled like
 /// [`chain::derivative`] (the same kernel choice).
 pub fn elastic_derivative(p: &ChainParams, s: &mut Scratch, y: &[f64], dy: &mut [f64]) {
-    match chain::kernel() {
+    match p.kernel() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `kernel()` returns Avx2 only when the CPU has AVX2 and FMA.
+        // SAFETY: `ChainParams` holds Avx2 only when the CPU has AVX2 and FMA.
         Kernel::Avx2 => unsafe { elastic_avx2(p, s, y, dy) },
         _ => elastic_body(p, s, y, dy),
     }
