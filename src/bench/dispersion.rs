@@ -14,7 +14,8 @@ use crate::model::Model;
 use crate::run::Workspace;
 use crate::scenario::{paths, Scenario};
 
-use super::{min_time, thread_cpu_time, Effort};
+use super::clock::{min_time, thread_cpu_time};
+use super::Effort;
 
 /// The name of the figure (the built-in campaign's name).
 pub const NAME: &str = "heavy-cargo-dispersion";
