@@ -1,36 +1,10 @@
 //! A free deployment that starts laid out (`deployment.laid_out_angle_deg`): the line and
 //! canopy already out of the bag and straight, for set-ups where the deployment itself is not
-//! the question (an anchored line swinging under an end mass, a towed stretched line).
-
-use crate::error::{check, InputError};
-use crate::scenario::{Deployment, DeploymentMode};
+//! the question (an anchored line swinging under an end mass, a towed stretched line). The
+//! angle is validated with the other deployment inputs (`params/deployment.rs`).
 
 use super::params::LineModel;
 use super::LineWorkspace;
-
-/// `deployment.laid_out_angle_deg` in radians: a free deployment only (after extraction the
-/// line starts in the bag by definition), finite, within [-180, 180] degrees.
-pub fn laid_out_angle_rad(d: &Deployment) -> Result<Option<f64>, InputError> {
-    let path = "deployment.laid_out_angle_deg";
-    let Some(a) = d.laid_out_angle_deg else {
-        return Ok(None);
-    };
-    if d.mode != DeploymentMode::Free {
-        return Err(InputError::new(
-            path,
-            crate::error::show(a),
-            "needs deployment.mode = \"free\" (after extraction the line starts in the bag)",
-        ));
-    }
-    if let Some(v) = d.ejection_speed_mps {
-        return Err(InputError::new(
-            "deployment.ejection_speed_mps",
-            crate::error::show(v),
-            "must be absent with deployment.laid_out_angle_deg (a laid-out line is not ejected)",
-        ));
-    }
-    Ok(Some(check::within(path, a, -180.0, 180.0)?.to_radians()))
-}
 
 impl LineWorkspace {
     /// Lay the chain out from the payload along `angle_rad` (from the forward horizontal,
