@@ -161,11 +161,7 @@ pub fn campaign_times(
 
 /// Wall seconds of the built-in heavy-cargo campaign with `runs` runs on `threads` threads,
 /// end to end (sampling, both phases, Parquet parts and manifest written).
-pub fn campaign_s(
-    runs: u64,
-    threads: usize,
-    engine: &dyn Engine,
-) -> Result<f64, CampaignError> {
+pub fn campaign_s(runs: u64, threads: usize, engine: &dyn Engine) -> Result<f64, CampaignError> {
     let mut spec = CampaignSpec::builtin().map_err(CampaignError::Refused)?;
     spec.runs = runs;
     let dir = TempDir::new(&format!("{runs}x{threads}"));
@@ -192,8 +188,7 @@ pub(super) fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, Campaig
     let spec = CampaignSpec::builtin().map_err(CampaignError::Refused)?;
     let n = spec.output.rows_per_part;
     let dir = TempDir::new("parquet-writer");
-    std::fs::create_dir_all(&dir.0)
-        .map_err(|e| CampaignError::Io(e.to_string()))?;
+    std::fs::create_dir_all(&dir.0).map_err(|e| CampaignError::Io(e.to_string()))?;
     let mut rows: Vec<Row> = (0..n)
         .map(|id| Row {
             run_id: id,
