@@ -375,6 +375,11 @@ pub struct Solver {
 impl Scenario {
     /// Parse a scenario from TOML text. `origin` names the source in messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, InputError> {
+        // A physics scenario in one typed pass (a value tree first costs a third more, every
+        // `simulate` and campaign start); an analytic one, or any refusal, by the table below.
+        if let Ok(s @ Scenario { analytic: None, .. }) = toml::from_str::<Scenario>(text) {
+            return Ok(s);
+        }
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| InputError::parse(origin, text, &e))?;
         let analytic = Scenario::add_placeholder_physics(&mut table);
