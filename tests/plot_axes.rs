@@ -276,7 +276,7 @@ fn line_shapes_title_agrees_with_the_summary_line_sail_index() {
     let index = s["line_sail_index"].as_f64().unwrap();
     let stretch = s["line_stretch_time_s"].as_f64().unwrap();
     let text = svg("ms.parquet", "line_shapes");
-    let num = airdrop_mc::plot::style::num;
+    let num = airdrop_mc::plot::labels::num;
     assert!(
         text.contains(&format!(
             "line sail index {} to stretch at {} s",

@@ -9,7 +9,8 @@ use super::campaign::{outcome_colour, outcome_order, strongest_input};
 use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
-use super::style::{self, axis, draw_err, pretty, Fonts, Glyph, FAMILY};
+use super::labels::{axis, capital, pretty};
+use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, PlotError};
 
 /// Row-aligned values of a column (`None` where null or not finite).
@@ -316,7 +317,7 @@ impl OutcomeMap {
         let hits: usize = self.cells.iter().map(|c| c.hits).sum();
         let title = format!(
             "{} probability over {} and {} ({hits} of {runs} runs)",
-            style::capital(&pretty(&self.event)),
+            capital(&pretty(&self.event)),
             pretty(&self.x.0),
             pretty(&self.y.0)
         );

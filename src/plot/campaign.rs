@@ -9,7 +9,8 @@ use plotters::prelude::*;
 use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
-use super::style::{self, axis, capital, draw_err, num, pretty, Fonts, Glyph, FAMILY};
+use super::labels::{self, axis, capital, num, pretty};
+use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
 use crate::summary::SUMMARY_FIELDS;
@@ -89,7 +90,7 @@ pub fn constant_note(values: &[f64], unit: &str) -> Option<String> {
     }
     let unit = match unit {
         "" | "-" => String::new(),
-        u => format!(" {}", style::unit_display(u)),
+        u => format!(" {}", labels::unit_display(u)),
     };
     let n = values.len();
     let all = if n == 1 {

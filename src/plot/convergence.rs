@@ -14,7 +14,8 @@ use crate::campaign::output::{read_cells, Cell};
 use crate::campaign::stats::{exact_quantile, wilson, Z95};
 use crate::campaign::stop::quantile_interval;
 use crate::plot::frame::Axis;
-use crate::plot::style::{self, axis, draw_err, pretty, Fonts};
+use crate::plot::labels::{axis, num, pretty};
+use crate::plot::style::{self, draw_err, Fonts};
 use crate::plot::{impl_chart, slug, Chart, Plan, PlotError};
 
 /// Number of points along each curve.
@@ -154,7 +155,7 @@ impl Convergence {
                 c.stroke_width(1),
             ))
             .map_err(draw_err)?
-            .label(format!("final estimate {}", style::num(last.1)))
+            .label(format!("final estimate {}", num(last.1)))
             .legend(style::line_glyph(c, 1));
         }
         if let Some(n) = self.stop_at {

@@ -224,7 +224,7 @@ impl Table {
     pub fn unit(&self, name: &str) -> String {
         match self.column(name) {
             Some(c) if !c.unit.is_empty() => c.unit.clone(),
-            _ => super::style::unit_from_name(name).to_string(),
+            _ => super::labels::unit_from_name(name).to_string(),
         }
     }
 

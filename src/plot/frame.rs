@@ -13,7 +13,7 @@ use std::cell::RefCell;
 use plotters::coord::ranged1d::{BoldPoints, Ranged};
 use plotters::coord::types::RangedCoordf64;
 
-use super::style::num;
+use super::labels::num;
 
 /// One axis of a panel.
 #[derive(Clone, Debug, PartialEq)]

@@ -17,6 +17,7 @@ pub mod convergence;
 pub mod data;
 pub mod frame;
 pub mod geometry;
+pub mod labels;
 pub mod report;
 pub mod single;
 pub mod stats;

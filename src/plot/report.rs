@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::campaign::read_campaign;
 use super::data::Table;
-use super::{style, PlotError, PlotOptions};
+use super::{labels, style, PlotError, PlotOptions};
 use crate::campaign::stats::{wilson, MAIN_METRICS, Z95};
 use crate::error::InputError;
 
@@ -227,11 +227,11 @@ fn summary(t: &Table) -> String {
             0.0
         };
         let half = Z95 * sd / n.sqrt();
-        let f = style::num;
+        let f = labels::num;
         let _ = write!(
             s,
             "<tr><td class=\"l\">{m} [{}]</td><td>{}</td><td>{}</td><td>[{}, {}]</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&style::unit_display(&t.unit(m))),
+            esc(&labels::unit_display(&t.unit(m))),
             v.len(),
             f(mean),
             f(mean - half),

@@ -8,7 +8,8 @@ use plotters::prelude::*;
 
 use super::frame::Axis;
 use super::geometry::{self, Bow, PayloadBox};
-use super::style::{self, axis, draw_err, num, Fonts, Glyph, FAMILY};
+use super::labels::{axis, num};
+use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::trace_data::{P1Row, P2Frame, TraceData};
 use super::{impl_chart, Chart, LineFrame, Plan, PlotError, PlotOptions};
 use crate::error::InputError;

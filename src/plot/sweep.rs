@@ -10,7 +10,8 @@ use plotters::prelude::*;
 use super::data::Table;
 use super::frame::Axis;
 use super::geometry;
-use super::style::{self, axis, draw_err, pretty, Fonts, FAMILY};
+use super::labels::{self, axis, pretty};
+use super::style::{self, draw_err, Fonts, FAMILY};
 use super::trace_data::TraceData;
 use super::{impl_chart, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
@@ -128,7 +129,7 @@ pub fn plan(
     let unit = if table.column(&column).is_some() {
         table.unit(&column)
     } else {
-        style::unit_from_name(&column).to_string()
+        labels::unit_from_name(&column).to_string()
     };
     let sweep = Arc::new(Sweep {
         column,

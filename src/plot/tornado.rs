@@ -8,7 +8,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frame::Axis;
-use super::style::{self, draw_err, pretty, Fonts};
+use super::labels::{capital, pretty};
+use super::style::{self, draw_err, Fonts};
 use super::{impl_chart, PlotError};
 use crate::sensitivity::{analysis, data, Measure, Options};
 
@@ -97,7 +98,7 @@ impl Tornado {
         let x_range = (lo - 0.45 * span, hi + 0.05 * span);
         let title = format!(
             "{}: Sobol' indices, 95 % intervals ({} base points)",
-            style::capital(&pretty(&self.output)),
+            capital(&pretty(&self.output)),
             self.base_points
         );
         let x = Axis::new(
