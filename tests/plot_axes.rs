@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use airdrop_mc::plot::campaign::{outcomes, split_inputs};
+use airdrop_mc::plot::campaign::split_inputs;
 use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::frame::{problems, Panel};
+use airdrop_mc::plot::outcome::outcomes;
 use airdrop_mc::plot::{self, panels_of, Format, PlotError, PlotOptions};
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");

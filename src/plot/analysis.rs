@@ -5,11 +5,12 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::campaign::{outcome_colour, outcome_order, strongest_input};
 use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
 use super::labels::{axis, capital, pretty};
+use super::outcome::{outcome_colour, outcome_order};
+use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, PlotError};
 

@@ -10,6 +10,8 @@ use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
 use super::labels::{self, axis, capital, num, pretty};
+use super::outcome::{outcome_colour, outcome_order, outcomes};
+use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
 use crate::error::InputError;
@@ -99,60 +101,6 @@ pub fn constant_note(values: &[f64], unit: &str) -> Option<String> {
         format!("all {n} runs")
     };
     Some(format!("{all}: {}{unit}", num(lo)))
-}
-
-/// Row-aligned finite pairs of two columns.
-fn pairs_of(t: &Table, x: &str, y: &str) -> (Vec<f64>, Vec<f64>) {
-    let (Some(xs), Some(ys)) = (t.f64(x), t.f64(y)) else {
-        return (Vec::new(), Vec::new());
-    };
-    xs.iter()
-        .zip(&ys)
-        .filter_map(|(a, b)| match (a, b) {
-            (Some(a), Some(b)) if a.is_finite() && b.is_finite() => Some((*a, *b)),
-            _ => None,
-        })
-        .unzip()
-}
-
-/// The input that drives `output` most: the largest |Spearman rank correlation| over the
-/// varying inputs (ties: the first in column order), with the correlation.
-pub fn strongest_input(t: &Table, inputs: &[String], output: &str) -> Option<(String, f64)> {
-    let mut best: Option<(String, f64)> = None;
-    for x in inputs {
-        let (a, b) = pairs_of(t, x, output);
-        if let Some(r) = super::stats::spearman(&a, &b) {
-            if best.as_ref().is_none_or(|(_, br)| r.abs() > br.abs()) {
-                best = Some((x.clone(), r));
-            }
-        }
-    }
-    best
-}
-
-/// What colours a campaign's points: the run's status, and for `ok` runs whether the line
-/// sailed where the campaign knows it.
-pub fn outcome_of(status: Option<&str>, sail: Option<bool>) -> String {
-    match (status, sail) {
-        (Some("ok") | None, Some(true)) => "ok, line sail".into(),
-        (Some("ok") | None, Some(false)) => "ok, no line sail".into(),
-        (Some(s), _) => s.to_string(),
-        (None, None) => "status unknown".into(),
-    }
-}
-
-/// The outcome of every row (see [`outcome_of`]).
-pub fn outcomes(t: &Table) -> Vec<String> {
-    let status = t.str("status");
-    let sail = t.bool("line_sail");
-    (0..t.rows)
-        .map(|i| {
-            outcome_of(
-                status.as_ref().and_then(|s| s[i].as_deref()),
-                sail.as_ref().and_then(|s| s[i]),
-            )
-        })
-        .collect()
 }
 
 /// The thresholds where the engine declares an event on a key output, for the CDFs.
@@ -589,26 +537,6 @@ impl Cdf {
     }
 }
 impl_chart!(Cdf);
-
-/// The colour of an outcome (see [`outcome_of`]): the same in every chart.
-pub fn outcome_colour(outcome: &str) -> RGBColor {
-    match outcome {
-        "ok, no line sail" | "ok" => style::SERIES[0],
-        "ok, line sail" => style::SERIES[3],
-        "no_exit" => style::SERIES[1],
-        "diverged" => style::SERIES[4],
-        "failed" => style::SERIES[7],
-        _ => style::SERIES[5],
-    }
-}
-
-/// The distinct outcomes present, in a fixed order (ok first).
-pub fn outcome_order<'a>(outcomes: impl Iterator<Item = &'a str>) -> Vec<String> {
-    let mut v: Vec<String> = outcomes.map(str::to_string).collect();
-    v.sort_by_key(|o| (!o.starts_with("ok"), o.clone()));
-    v.dedup();
-    v
-}
 
 struct Scatter {
     x: String,

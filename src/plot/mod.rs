@@ -18,6 +18,7 @@ pub mod data;
 pub mod frame;
 pub mod geometry;
 pub mod labels;
+pub mod outcome;
 pub mod report;
 pub mod single;
 pub mod stats;

@@ -1,6 +1,8 @@
 //! The statistics behind the campaign charts: rank correlation (which input a scatter shows
 //! by default) and the Dvoretzky-Kiefer-Wolfowitz band of an empirical CDF.
 
+use super::data::Table;
+
 /// Average ranks (1-based, ties sharing the mean of their positions).
 pub fn ranks(v: &[f64]) -> Vec<f64> {
     let mut idx: Vec<usize> = (0..v.len()).collect();
@@ -47,6 +49,35 @@ fn pearson(x: &[f64], y: &[f64]) -> Option<f64> {
 /// so eps = sqrt(ln(2 / alpha) / (2 n)).
 pub fn dkw_half_width(n: usize, alpha: f64) -> f64 {
     ((2.0 / alpha).ln() / (2.0 * n as f64)).sqrt()
+}
+
+/// Row-aligned finite pairs of two columns.
+fn pairs_of(t: &Table, x: &str, y: &str) -> (Vec<f64>, Vec<f64>) {
+    let (Some(xs), Some(ys)) = (t.f64(x), t.f64(y)) else {
+        return (Vec::new(), Vec::new());
+    };
+    xs.iter()
+        .zip(&ys)
+        .filter_map(|(a, b)| match (a, b) {
+            (Some(a), Some(b)) if a.is_finite() && b.is_finite() => Some((*a, *b)),
+            _ => None,
+        })
+        .unzip()
+}
+
+/// The input that drives `output` most: the largest |Spearman rank correlation| over the
+/// varying inputs (ties: the first in column order), with the correlation.
+pub fn strongest_input(t: &Table, inputs: &[String], output: &str) -> Option<(String, f64)> {
+    let mut best: Option<(String, f64)> = None;
+    for x in inputs {
+        let (a, b) = pairs_of(t, x, output);
+        if let Some(r) = spearman(&a, &b) {
+            if best.as_ref().is_none_or(|(_, br)| r.abs() > br.abs()) {
+                best = Some((x.clone(), r));
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]
