@@ -11,7 +11,8 @@
 //! b^t ((b + 1) / (b - 1))^s = 3 times it, s = 1 per coordinate). Plain Sobol puts one point in
 //! each of the n strata of every coordinate, a stratified sample, whose error is below the same.
 
-use airdrop_mc::campaign::dist::{normal_pdf, Distribution};
+use airdrop_mc::campaign::dist::Distribution;
+use airdrop_mc::campaign::normal::normal_pdf;
 use airdrop_mc::campaign::sampling::{Sampler, SamplerKind};
 
 const N: u64 = 4096;

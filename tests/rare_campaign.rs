@@ -8,7 +8,7 @@ mod campaign_common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use airdrop_mc::campaign::dist::normal_sf;
+use airdrop_mc::campaign::normal::normal_sf;
 use airdrop_mc::campaign::output::Cell;
 use airdrop_mc::rare::campaign::RareResult;
 use campaign_common::{

@@ -9,7 +9,7 @@
 //! a factor 1.5 of the CoV observed across replications.
 
 use airdrop_mc::analytic::AnalyticModel;
-use airdrop_mc::campaign::dist::{normal_pdf, normal_sf};
+use airdrop_mc::campaign::normal::{normal_pdf, normal_sf};
 use airdrop_mc::rare::importance::{IsAccumulator, Proposal};
 use airdrop_mc::rare::metropolis::DEFAULT_PROPOSAL_WIDTH;
 use airdrop_mc::rare::subset::{self, Config, Place};

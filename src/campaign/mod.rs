@@ -15,6 +15,7 @@ pub mod executor;
 pub mod listing;
 pub mod manifest;
 pub mod naming;
+pub mod normal;
 pub mod options;
 pub mod output;
 pub mod report;
@@ -26,6 +27,7 @@ pub mod spec;
 pub mod stats;
 pub mod stop;
 pub mod test_hooks;
+pub mod unit_cube;
 
 pub use engine::{Engine, Physics};
 pub use error::CampaignError;

@@ -11,7 +11,7 @@
 
 use rand::RngCore;
 
-use crate::campaign::sampling::{open_unit, owen_scramble, sobol_u32, SOBOL_MAX_DIMS};
+use crate::campaign::unit_cube::{open_unit, owen_scramble, sobol_u32, SOBOL_MAX_DIMS};
 use crate::rng;
 use crate::sensitivity::sobol::Layout;
 

@@ -10,8 +10,9 @@ use sha2::{Digest, Sha256};
 
 use crate::campaign::dist::{Distribution, ProbeKind};
 use crate::campaign::events::{self, Event};
-use crate::campaign::sampling::{Sampler, SamplerKind, MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
+use crate::campaign::sampling::{Sampler, SamplerKind};
 use crate::campaign::stop::StopRule;
+use crate::campaign::unit_cube::{MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
 use crate::error::InputError;
 use crate::model::Model;
 use crate::rare::spec::RareSpec;

@@ -103,7 +103,7 @@ impl StopRule {
             InputError::new("stop", "", e.message().trim_end().to_string())
         })?;
         let max_runs = runs_override.unwrap_or(raw.max_runs);
-        if max_runs == 0 || max_runs > crate::campaign::sampling::MAX_DESIGN_RUNS {
+        if max_runs == 0 || max_runs > crate::campaign::unit_cube::MAX_DESIGN_RUNS {
             return Err(InputError::new(
                 "stop.max_runs",
                 max_runs,

@@ -10,7 +10,7 @@
 
 use rand::RngCore;
 
-use crate::campaign::sampling::open_unit;
+use crate::campaign::unit_cube::open_unit;
 
 /// Default width `w` of the uniform component proposal: `2 sqrt 3`, a unit standard deviation,
 /// the spread of the marginals (Au and Beck's advice). OpenTURNS' SubsetSampling defaults to a

@@ -3,8 +3,9 @@
 
 use rand::RngCore;
 
-use crate::campaign::dist::{normal_cdf, normal_quantile, normal_sf, Distribution};
-use crate::campaign::sampling::open_unit;
+use crate::campaign::dist::Distribution;
+use crate::campaign::normal::{normal_cdf, normal_quantile, normal_sf};
+use crate::campaign::unit_cube::open_unit;
 
 /// The physical value of standard normal coordinate `u` under `dist`. Normal and lognormal
 /// inputs map exactly (`mean + sigma u`); the others go through `Phi`, in the tail that keeps

@@ -266,7 +266,7 @@ pub fn run(cfg: &Config, dim: usize, seed: u64, eval: &Evaluate<'_>) -> Result<O
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::dist::normal_sf;
+    use crate::campaign::normal::normal_sf;
 
     fn cfg(n: u64) -> Config {
         Config {
