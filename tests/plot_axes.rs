@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use airdrop_mc::plot::campaign::{outcomes, split_inputs};
+use airdrop_mc::plot::campaign::split_inputs;
 use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::frame::{problems, Panel};
+use airdrop_mc::plot::outcome::outcomes;
 use airdrop_mc::plot::{self, panels_of, Format, PlotError, PlotOptions};
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
@@ -276,7 +277,7 @@ fn line_shapes_title_agrees_with_the_summary_line_sail_index() {
     let index = s["line_sail_index"].as_f64().unwrap();
     let stretch = s["line_stretch_time_s"].as_f64().unwrap();
     let text = svg("ms.parquet", "line_shapes");
-    let num = airdrop_mc::plot::style::num;
+    let num = airdrop_mc::plot::labels::num;
     assert!(
         text.contains(&format!(
             "line sail index {} to stretch at {} s",

@@ -17,6 +17,8 @@ pub mod convergence;
 pub mod data;
 pub mod frame;
 pub mod geometry;
+pub mod labels;
+pub mod outcome;
 pub mod report;
 pub mod single;
 pub mod stats;
