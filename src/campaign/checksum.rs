@@ -62,7 +62,7 @@ impl RowsHasher {
             all.update([0]);
             all.update(h.finalize());
         }
-        crate::campaign::spec::hex(&all.finalize())
+        hex(&all.finalize())
     }
 }
 
@@ -152,4 +152,9 @@ pub fn check(path: &Path, footer: &HashMap<String, String>, got: String) -> io::
 /// Is this error a checksum refusal of [`check`]?
 pub fn is_damage(e: &io::Error) -> bool {
     e.kind() == io::ErrorKind::InvalidData
+}
+
+/// Lower-case hexadecimal of a digest.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

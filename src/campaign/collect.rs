@@ -20,7 +20,8 @@ use crate::campaign::naming::Kind;
 use crate::campaign::output::{self, read_metadata, Cell};
 use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
-use crate::campaign::stop::{self, DirReader, StopState};
+use crate::campaign::stop::{self, StopState};
+use crate::campaign::stop_reader::DirReader;
 use crate::outcome::RunStatus;
 use crate::output::table::{tmp_path, writer_properties_compressed};
 
@@ -345,7 +346,7 @@ pub fn completeness_exact(
         duplicate_run_ids: duplicate,
         unexpected_run_ids: unexpected,
         failed,
-        content_sha256: crate::campaign::spec::hex(&h.finalize()),
+        content_sha256: crate::campaign::checksum::hex(&h.finalize()),
         stop,
         outside_result_rows: outside,
     };

@@ -185,7 +185,7 @@ pub fn evaluate_row_keeping(
     let mut inputs = Vec::with_capacity(spec.dims.len());
     sampler.inputs(run_id, &mut inputs);
     let mut row = evaluate_inputs_keeping(spec, engine, run_id, seed, inputs, kind, trace_dir)?;
-    row.rare = crate::rare::campaign::importance_cells(spec, sampler, run_id, &row.summary);
+    row.rare = crate::rare::columns::importance_cells(spec, sampler, run_id, &row.summary);
     Ok(row)
 }
 

@@ -21,8 +21,8 @@ use crate::campaign::options::Options;
 use crate::campaign::output::{self, Row};
 use crate::campaign::resume::{scan, DoneSet};
 use crate::campaign::spec::CampaignSpec;
-use crate::campaign::stop::{self, DirReader, StopRule, StopState};
-use crate::campaign::test_hooks;
+use crate::campaign::stop::{self, StopRule, StopState};
+use crate::campaign::stop_reader::DirReader;
 use crate::run::RunStatus;
 
 /// The stop rule on the directory's complete prefix (every shard's result parts of this spec).
@@ -145,7 +145,7 @@ pub(crate) fn execute(
                 if buf.is_empty() {
                     return Ok(());
                 }
-                let res = match test_hooks::write_fault(opts, *parts) {
+                let res = match opts.injected_write_fault(*parts) {
                     Some(e) => Err(e),
                     None => output::write_part(dir, spec, kind, shard, buf),
                 };
@@ -238,7 +238,7 @@ pub(crate) fn execute(
                                 return;
                             }
                         };
-                    test_hooks::after_run(opts);
+                    opts.after_run();
                     let bad = match kind {
                         Kind::Runs => row
                             .summary

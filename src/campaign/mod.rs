@@ -6,6 +6,7 @@
 pub mod checksum;
 pub mod collect;
 pub mod compare;
+pub mod dim;
 pub mod dirlock;
 pub mod dist;
 pub mod engine;
@@ -26,6 +27,7 @@ pub mod sampling;
 pub mod spec;
 pub mod stats;
 pub mod stop;
+pub mod stop_reader;
 pub mod test_hooks;
 pub mod unit_cube;
 

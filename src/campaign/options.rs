@@ -1,6 +1,7 @@
 //! How to run a campaign: the output directory, threads, shard, resume, dry run, progress bar
 //! and the cancel flag.
 
+use std::io;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -41,5 +42,31 @@ impl Options {
             #[cfg(any(test, feature = "test-support"))]
             test_hooks: test_hooks::TestHooks::default(),
         }
+    }
+}
+
+impl Options {
+    /// Called by the runners after each run: a test build's delay, nothing otherwise.
+    #[inline]
+    pub(crate) fn after_run(&self) {
+        #[cfg(any(test, feature = "test-support"))]
+        if !self.test_hooks.run_delay.is_zero() {
+            std::thread::sleep(self.test_hooks.run_delay);
+        }
+    }
+
+    /// Called by the runners before writing part number `part` (0-based): the error a test
+    /// build injects, `None` otherwise.
+    #[inline]
+    pub(crate) fn injected_write_fault(&self, part: u64) -> Option<io::Error> {
+        #[cfg(any(test, feature = "test-support"))]
+        if self.test_hooks.fail_writing_part == Some(part) {
+            return Some(io::Error::new(
+                io::ErrorKind::StorageFull,
+                "No space left on device (injected by the test hook)",
+            ));
+        }
+        let _ = part;
+        None
     }
 }

@@ -18,9 +18,10 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
 use crate::campaign::checksum::{self, RowsHasher};
+use crate::campaign::dim::Dim;
 use crate::campaign::events::Event;
 use crate::campaign::naming::{Kind, PartName, Shard};
-use crate::campaign::spec::{CampaignSpec, Compression, Dim, SCHEMA_VERSION};
+use crate::campaign::spec::{CampaignSpec, Compression, SCHEMA_VERSION};
 use crate::output::table::{self, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
@@ -67,7 +68,7 @@ pub fn columns(
             "output"
         });
     }
-    crate::rare::columns::append(dims, rows, &mut cols);
+    crate::rare::columns::append(dims, rows.iter().map(|r| r.rare.as_ref()), &mut cols);
     cols
 }
 

@@ -19,7 +19,7 @@ use crate::campaign::report::Report;
 use crate::campaign::resume::{refuse, scan};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
-use crate::campaign::stop::DirReader;
+use crate::campaign::stop_reader::DirReader;
 
 /// Run (or resume) one shard of a campaign into `opts.out_dir`.
 pub fn run_campaign(

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
+use crate::campaign::checksum::hex;
+use crate::campaign::dim::Dim;
 use crate::campaign::dist::{Distribution, ProbeKind};
 use crate::campaign::events::{self, Event};
 use crate::campaign::sampling::{Sampler, SamplerKind};
@@ -47,18 +49,6 @@ pub const DEFAULT_ROWS_PER_PART: u64 = 32_768;
 pub const DEFAULT_PART_MAX_AGE_S: f64 = 300.0;
 pub const MIN_PART_MAX_AGE_S: f64 = 0.001;
 pub const MAX_PART_MAX_AGE_S: f64 = 86_400.0;
-
-/// One dispersed input.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Dim {
-    /// Dotted scenario path, e.g. `extraction.traction_ratio`.
-    pub path: String,
-    /// Parquet column: the path with `.` replaced by `_`.
-    pub column: String,
-    /// Unit from the key's suffix ("" dimensionless).
-    pub unit: String,
-    pub dist: Distribution,
-}
 
 /// Output options of `[output]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -971,10 +961,6 @@ fn probe(base: &Scenario, dims: &[Dim]) -> Result<(), InputError> {
         }
     }
     Ok(())
-}
-
-pub fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]

@@ -13,9 +13,6 @@
 //! from the binomial distribution of the number of values below the quantile), half its width,
 //! absolute or relative to the estimate.
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-
 use serde::Deserialize;
 use statrs::distribution::{Binomial, DiscreteCDF};
 
@@ -412,104 +409,6 @@ pub fn state(rule: &StopRule, data: &PrefixData) -> StopState {
         achieved: last.1,
         evaluated_at: last.0,
     }
-}
-
-/// Reads the rule's columns from a directory's result parts, caching each part (parts are
-/// immutable once renamed into place).
-#[derive(Default)]
-pub struct DirReader {
-    cache: HashMap<PathBuf, CachedPart>,
-}
-
-struct CachedPart {
-    ids: Vec<u64>,
-    events: Vec<Vec<Option<bool>>>,
-    quantiles: Vec<Vec<Option<f64>>>,
-}
-
-impl DirReader {
-    /// The data of the run_ids below rule.max_runs held by `files` (result parts of any shard),
-    /// indexed by run_id up to the highest present.
-    pub fn read(&mut self, rule: &StopRule, files: &[PathBuf]) -> std::io::Result<PrefixData> {
-        for f in files {
-            if !self.cache.contains_key(f) {
-                let part = read_part(rule, f)?;
-                self.cache.insert(f.clone(), part);
-            }
-        }
-        // Sized by the run_ids present, not by max_runs (which may be in the billions).
-        let highest = files
-            .iter()
-            .flat_map(|f| self.cache[f].ids.iter())
-            .filter(|id| **id < rule.max_runs)
-            .max();
-        let n = highest.map_or(0, |h| *h as usize + 1);
-        let mut d = PrefixData {
-            present: vec![false; n],
-            events: vec![vec![None; n]; rule.events.len()],
-            quantiles: vec![vec![None; n]; rule.quantiles.len()],
-        };
-        for f in files {
-            let p = &self.cache[f];
-            for (i, id) in p.ids.iter().enumerate() {
-                let id = *id as usize;
-                if id >= n {
-                    continue;
-                }
-                d.present[id] = true;
-                for (t, col) in p.events.iter().enumerate() {
-                    d.events[t][id] = col[i];
-                }
-                for (t, col) in p.quantiles.iter().enumerate() {
-                    d.quantiles[t][id] = col[i];
-                }
-            }
-        }
-        Ok(d)
-    }
-}
-
-fn read_part(rule: &StopRule, path: &Path) -> std::io::Result<CachedPart> {
-    let (names, rows) = crate::campaign::output::read_cells(path)?;
-    let col = |n: &str| names.iter().position(|x| x == n);
-    let id = col("run_id").ok_or_else(|| std::io::Error::other("no run_id column"))?;
-    let ids = rows
-        .iter()
-        .map(|r| match r[id] {
-            crate::campaign::output::Cell::I64(v) => v as u64,
-            _ => u64::MAX,
-        })
-        .collect();
-    let mut events = Vec::new();
-    for t in &rule.events {
-        let c = col(&t.column).ok_or_else(|| {
-            std::io::Error::other(format!("{}: no column {}", path.display(), t.column))
-        })?;
-        events.push(
-            rows.iter()
-                .map(|r| match r[c] {
-                    crate::campaign::output::Cell::Bool(b) => Some(b),
-                    _ => None,
-                })
-                .collect(),
-        );
-    }
-    let mut quantiles = Vec::new();
-    for t in &rule.quantiles {
-        let c = col(&t.field).ok_or_else(|| {
-            std::io::Error::other(format!("{}: no column {}", path.display(), t.field))
-        })?;
-        quantiles.push(
-            rows.iter()
-                .map(|r| r[c].f64().filter(|x| x.is_finite()))
-                .collect(),
-        );
-    }
-    Ok(CachedPart {
-        ids,
-        events,
-        quantiles,
-    })
 }
 
 /// The `[stop]` rule of a recorded campaign spec text with its recorded overrides (status,

@@ -2,15 +2,11 @@
 //! crate's own unit tests, and builds with the `test-support` feature, which `cargo test` turns
 //! on for the integration tests and the `airdrop` binary they run (the crate's dev-dependency on
 //! itself). A release build (`cargo build --release`, `cargo install`) has no hook at all: the
-//! runner's calls below compile to nothing.
+//! runners' calls (`Options::after_run`, `Options::injected_write_fault`) compile to nothing.
 //!
 //! - a delay after each run, so a test can kill a campaign mid-way whatever the physics costs
 //!   (in the binary: the environment variable [`RUN_DELAY_ENV`], whole milliseconds);
 //! - a failed write of the n-th part, as a full disk gives.
-
-use std::io;
-
-use crate::campaign::options::Options;
 
 /// What a test asks of a campaign (`Options::test_hooks`); the default asks nothing.
 #[cfg(any(test, feature = "test-support"))]
@@ -42,29 +38,4 @@ impl TestHooks {
             fail_writing_part: None,
         })
     }
-}
-
-/// Called by the runners after each run: a test build's delay.
-#[inline]
-pub(crate) fn after_run(opts: &Options) {
-    #[cfg(any(test, feature = "test-support"))]
-    if !opts.test_hooks.run_delay.is_zero() {
-        std::thread::sleep(opts.test_hooks.run_delay);
-    }
-    #[cfg(not(any(test, feature = "test-support")))]
-    let _ = opts;
-}
-
-/// Called by the runners before writing part number `part`: the error a test build injects.
-#[inline]
-pub(crate) fn write_fault(opts: &Options, part: u64) -> Option<io::Error> {
-    #[cfg(any(test, feature = "test-support"))]
-    if opts.test_hooks.fail_writing_part == Some(part) {
-        return Some(io::Error::new(
-            io::ErrorKind::StorageFull,
-            "No space left on device (injected by the test hook)",
-        ));
-    }
-    let _ = (opts, part);
-    None
 }

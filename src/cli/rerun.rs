@@ -90,7 +90,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         let v = cell(column)
             .and_then(Cell::f64)
             .ok_or_else(|| bad(&format!("no input column {column}")))?;
-        dims.push(crate::campaign::spec::Dim {
+        dims.push(crate::campaign::dim::Dim {
             path: path_.to_string(),
             column: column.to_string(),
             unit: d["unit"].as_str().unwrap_or("").to_string(),

@@ -21,15 +21,12 @@ use crate::campaign::listing::list_dir;
 use crate::campaign::naming::{Kind, Shard, TRACES_DIR};
 use crate::campaign::options::Options;
 use crate::campaign::output::{self, Cell, Row};
-use crate::campaign::sampling::Sampler;
 use crate::campaign::spec::CampaignSpec;
-use crate::campaign::test_hooks;
 use crate::rare::columns::{Method, RareCells, STD_NORMAL_PREFIX};
 use crate::rare::importance::{IsAccumulator, IsEstimate};
 use crate::rare::normal_space::{map_point, to_physical};
 use crate::rare::spec::RareSpec;
 use crate::rare::subset::{self, Outcome, Place};
-use crate::summary::Summary;
 
 /// A rare-event campaign's result, in the report and the manifest.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -112,30 +109,6 @@ impl RareResult {
             ),
         }
     }
-}
-
-/// Importance sampling's cells of one run (None for other campaigns).
-pub fn importance_cells(
-    spec: &CampaignSpec,
-    sampler: &Sampler,
-    run_id: u64,
-    summary: &Summary,
-) -> Option<RareCells> {
-    let Some(RareSpec::Importance { limit, proposal }) = &spec.rare else {
-        return None;
-    };
-    let mut u = Vec::with_capacity(spec.dims.len());
-    sampler.normal_point(run_id, &mut u);
-    Some(RareCells {
-        method: Method::Importance,
-        level: 0,
-        chain: None,
-        step: None,
-        accepted: true,
-        limit_g: limit.g(summary),
-        importance_weight: proposal.log_weight(&u).exp(),
-        u,
-    })
 }
 
 /// The parts of this campaign's runs in `dir`.
@@ -342,7 +315,7 @@ pub fn execute_subset(
         if b.0.is_empty() {
             return Ok(());
         }
-        let res = match test_hooks::write_fault(opts, b.1) {
+        let res = match opts.injected_write_fault(b.1) {
             Some(e) => Err(e),
             None => output::write_part(dir, spec, Kind::Runs, Shard::WHOLE, &mut b.0),
         };
@@ -412,7 +385,7 @@ pub fn execute_subset(
             importance_weight: 1.0,
             u: p.u.to_vec(),
         });
-        test_hooks::after_run(opts);
+        opts.after_run();
         let mut b = buf.lock().unwrap();
         b.0.push(row);
         ran.fetch_add(1, Ordering::Relaxed);

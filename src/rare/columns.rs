@@ -5,8 +5,11 @@
 //! `importance_weight` and `std_normal_<input>`. Role `sampler` for the sampler's bookkeeping,
 //! `output` for `limit_g` and `in_failure_domain`.
 
-use crate::campaign::spec::Dim;
+use crate::campaign::dim::Dim;
+use crate::campaign::sampling::Sampler;
+use crate::campaign::spec::CampaignSpec;
 use crate::output::table::{Column, ColumnData};
+use crate::summary::Summary;
 
 /// Prefix of the standard normal coordinates' columns.
 pub const STD_NORMAL_PREFIX: &str = "std_normal_";
@@ -42,20 +45,45 @@ impl RareCells {
     }
 }
 
+/// Importance sampling's cells of one run (None for other campaigns).
+pub fn importance_cells(
+    spec: &CampaignSpec,
+    sampler: &Sampler,
+    run_id: u64,
+    summary: &Summary,
+) -> Option<RareCells> {
+    let Some(crate::rare::spec::RareSpec::Importance { limit, proposal }) = &spec.rare else {
+        return None;
+    };
+    let mut u = Vec::with_capacity(spec.dims.len());
+    sampler.normal_point(run_id, &mut u);
+    Some(RareCells {
+        method: Method::Importance,
+        level: 0,
+        chain: None,
+        step: None,
+        accepted: true,
+        limit_g: limit.g(summary),
+        importance_weight: proposal.log_weight(&u).exp(),
+        u,
+    })
+}
+
 /// Append the rare-event columns when the rows carry them (every row of a part does, or none).
-pub fn append(dims: &[Dim], rows: &[crate::campaign::output::Row], cols: &mut Vec<Column>) {
-    let Some(first) = rows.first().and_then(|r| r.rare.as_ref()) else {
+pub fn append<'a>(
+    dims: &[Dim],
+    rows: impl IntoIterator<Item = Option<&'a RareCells>>,
+    cols: &mut Vec<Column>,
+) {
+    let mut rows = rows.into_iter().peekable();
+    let Some(Some(first)) = rows.peek() else {
         return;
     };
+    let method = first.method;
     let cells: Vec<&RareCells> = rows
-        .iter()
-        .map(|r| {
-            r.rare
-                .as_ref()
-                .expect("every row of a rare-event part has its cells")
-        })
+        .map(|r| r.expect("every row of a rare-event part has its cells"))
         .collect();
-    push_columns(dims, first.method, &cells, cols);
+    push_columns(dims, method, &cells, cols);
 }
 
 /// The rare-event columns of a zero-row file of `method`'s campaign (the manifest, whose

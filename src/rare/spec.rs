@@ -20,7 +20,7 @@
 
 use serde::Deserialize;
 
-use crate::campaign::spec::Dim;
+use crate::campaign::dim::Dim;
 use crate::error::InputError;
 use crate::rare::importance::Proposal;
 use crate::rare::limit::Limit;
