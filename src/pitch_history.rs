@@ -6,6 +6,9 @@
 /// The campaign column of the resampled pitch history.
 pub const PITCH_COLUMN: &str = "pitch_history_deg";
 
+/// The most points of a kept pitch history (the shipped sweep keeps 64).
+pub const MAX_PITCH_HISTORY_POINTS: usize = 10_000;
+
 /// Linear interpolation of the samples (`t_s`, `pitch_deg`) at t = tau_i t_end_s into `out`
 /// (cleared first, so a reused buffer allocates only when it grows).
 ///

@@ -204,9 +204,10 @@ fn shipped_campaigns_are_valid() {
             assert_eq!(x[0], 0.1);
             s.sampler().inputs(129, &mut x);
             assert_eq!(x[0], 4.0);
-            assert_eq!(s.surrogate.pitch_history_points, Some(64));
+            assert_eq!(s.pitch_history_points, Some(64));
             assert!(s.output.trace_every_steps.is_some());
-            assert!(s.surrogate.traction_ratio_bins.contains(&1.0));
+            let surrogate = airdrop_mc::surrogate::spec::SurrogateSpec::of_campaign(&s).unwrap();
+            assert!(surrogate.traction_ratio_bins.contains(&1.0));
         }
     }
     let heavy =

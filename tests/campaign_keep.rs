@@ -12,6 +12,7 @@ use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
 use airdrop_mc::model::Model;
 use airdrop_mc::pitch_history::resample_onto_tau;
 use airdrop_mc::run::{run, RunTrace, Workspace};
+use airdrop_mc::surrogate::spec::SurrogateSpec;
 use campaign_common::*;
 
 fn pitch_spec_text(name: &str, runs: u64, points: usize) -> String {
@@ -274,8 +275,9 @@ fn resume_leaves_no_half_trace() {
 }
 
 /// The options are checked: a decimation without traces, a zero decimation, an unknown
-/// `[surrogate]` key (named), a pitch history of fewer than 2 points. The pitch history is
-/// part of the rows, so it changes the spec hash; keeping traces does not.
+/// `[surrogate]` key (named, by the surrogate's check that `airdrop run` makes before any run),
+/// a pitch history of fewer than 2 points (by the campaign). The pitch history is part of the
+/// rows, so it changes the spec hash; keeping traces does not.
 #[test]
 fn options_are_checked_and_hashed() {
     let base = heavy_spec_text("keep-opts", 4, "random", 5);
@@ -312,7 +314,9 @@ fn options_are_checked_and_hashed() {
         ),
     ];
     for (text, path, rule) in cases {
-        let err = CampaignSpec::parse(&text, "test", Some(&campaigns_dir())).unwrap_err();
+        let err = CampaignSpec::parse(&text, "test", Some(&campaigns_dir()))
+            .and_then(|s| SurrogateSpec::of_campaign(&s))
+            .unwrap_err();
         assert!(err.path.contains(path), "{text}: {err}");
         assert!(err.rule.contains(rule), "{text}: {err}");
     }

@@ -165,6 +165,16 @@ fn sizes_that_exhaust_memory_are_refused_before_allocating() {
     let o = airdrop_within(&["run", pitch.to_str().unwrap(), "--out", "pitch"], &d, 20);
     assert_exit(&o, 2, "surrogate.pitch_history_points");
     assert!(!d.join("pitch").exists(), "nothing written on refusal");
+    // A training key of `[surrogate]` is the surrogate's, checked before any run all the same.
+    let bins = missile_spec(
+        &d,
+        "bins",
+        4,
+        "[surrogate]\ntraction_ratio_bins = [0.1, 1.0, 0.5]\n",
+    );
+    let o = airdrop_within(&["run", bins.to_str().unwrap(), "--out", "bins"], &d, 20);
+    assert_exit(&o, 2, "surrogate.traction_ratio_bins");
+    assert!(!d.join("bins").exists(), "nothing written on refusal");
     // A legal grid as long as a campaign: counted, not built.
     std::fs::write(
         &grid,

@@ -24,6 +24,7 @@ use airdrop_mc::cli::CliError;
 use airdrop_mc::error::InputError as EngineInputError;
 use airdrop_mc::model::Model;
 use airdrop_mc::run::{run as run_one, RunTrace, Workspace};
+use airdrop_mc::surrogate::spec::SurrogateSpec;
 
 create_exception!(
     _native,
@@ -119,6 +120,11 @@ fn run(
         Some(p) => CampaignSpec::from_file_with(p, &ov),
         None => CampaignSpec::builtin_with(&ov),
     }
+    .and_then(|spec| {
+        // The `[surrogate]` training keys, checked before any run (as `airdrop run` does).
+        SurrogateSpec::of_campaign(&spec)?;
+        Ok(spec)
+    })
     .map_err(|e| input_error(py, &e))?;
     if threads == Some(0) {
         return Err(input_error(

@@ -211,7 +211,7 @@ pub fn evaluate_inputs_keeping(
             },
         },
         (Kind::Runs, Ok(s)) => {
-            let pitch_points = spec.surrogate.pitch_history_points;
+            let pitch_points = spec.pitch_history_points;
             let trace_every = trace_dir.and(spec.output.trace_every_steps);
             return RECORDER.with(|rec| {
                 let mut rec = rec.borrow_mut();

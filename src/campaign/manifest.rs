@@ -74,7 +74,7 @@ pub fn write_manifest(
     shard: Shard,
     m: &Manifest,
 ) -> io::Result<()> {
-    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
+    let pitch = kind == Kind::Runs && spec.pitch_history_points.is_some();
     let mut cols = columns(&spec.dims, &spec.events, &[], kind, pitch);
     if let Some(rare) = &spec.rare {
         let method = match rare {

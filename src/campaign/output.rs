@@ -256,7 +256,7 @@ pub fn write_part(
         first_run_id: rows[0].run_id,
     };
     let path = dir.join(name.file_name());
-    let pitch = kind == Kind::Runs && spec.surrogate.pitch_history_points.is_some();
+    let pitch = kind == Kind::Runs && spec.pitch_history_points.is_some();
     let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
     let mut md = file_metadata(spec, kind, shard);
     let batch = table::record_batch(&cols, table::schema(&cols, &md))?;

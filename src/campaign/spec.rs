@@ -15,10 +15,10 @@ use crate::campaign::stop::StopRule;
 use crate::campaign::unit_cube::{MAX_DESIGN_RUNS, SOBOL_MAX_DIMS};
 use crate::error::InputError;
 use crate::model::Model;
+use crate::pitch_history::MAX_PITCH_HISTORY_POINTS;
 use crate::rare::spec::RareSpec;
 use crate::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
 use crate::summary::SUMMARY_FIELDS;
-use crate::surrogate::spec::SurrogateSpec;
 
 /// Version of the Parquet schema and file metadata written by campaigns.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -120,9 +120,10 @@ pub struct CampaignSpec {
     /// Dispersed inputs, sorted by path (this order is the dimension order).
     pub dims: Vec<Dim>,
     pub output: OutputOptions,
-    /// The `[surrogate]` table (defaults when absent); its `pitch_history_points` makes the
-    /// campaign keep the column `pitch_history_deg`.
-    pub surrogate: SurrogateSpec,
+    /// `[surrogate] pitch_history_points`: keep each run's phase-1 pitch history on this many
+    /// points of normalised time (the column `pitch_history_deg`). The table's other keys steer
+    /// the surrogate's training; the surrogate reads them from `text`.
+    pub pitch_history_points: Option<usize>,
     /// `[events]`, sorted by name (the column order).
     pub events: Vec<Event>,
     /// `[stop]`: adaptive stopping (then `runs` is its `max_runs`).
@@ -158,9 +159,9 @@ struct RawSpec {
     subset: Option<toml::Value>,
     #[serde(default)]
     importance: Option<toml::Value>,
-    /// Read by [`SurrogateSpec::from_campaign_toml`] (its own refusals name `surrogate.KEY`).
-    #[serde(default, rename = "surrogate")]
-    _surrogate: Option<toml::Value>,
+    /// The campaign reads `pitch_history_points`; the other keys are the surrogate's.
+    #[serde(default)]
+    surrogate: Option<toml::Table>,
 }
 
 #[derive(Deserialize)]
@@ -420,7 +421,7 @@ impl CampaignSpec {
             (true, n) => Some(n.unwrap_or(DEFAULT_TRACE_EVERY_STEPS) as usize),
             (false, None) => None,
         };
-        let surrogate = SurrogateSpec::from_campaign_toml(text, origin)?;
+        let pitch_history_points = pitch_history_points(raw.surrogate.as_ref())?;
 
         probe(&base, &dims)?;
 
@@ -440,7 +441,7 @@ impl CampaignSpec {
                 compression: out.and_then(|o| o.compression).unwrap_or_default(),
                 trace_every_steps,
             },
-            surrogate,
+            pitch_history_points,
             events,
             stop,
             rare,
@@ -484,7 +485,7 @@ impl CampaignSpec {
         }
         // The pitch history is a column of the rows (absent: the hash of a campaign without
         // it is unchanged). The other [surrogate] keys only steer training.
-        if let Some(p) = self.surrogate.pitch_history_points {
+        if let Some(p) = self.pitch_history_points {
             s.push_str(&format!("pitch_history_points = {p}\n"));
         }
         // Events are columns of the rows (none: the hash of a campaign without them is unchanged).
@@ -907,6 +908,41 @@ fn typical(d: &Distribution) -> f64 {
         Distribution::Choice { values, .. } => values[0],
         _ => d.quantile(0.5),
     }
+}
+
+/// `[surrogate] pitch_history_points` (absent: the campaign keeps no pitch history). The rest of
+/// the `[surrogate]` table is the surrogate's, which checks it before a campaign runs.
+fn pitch_history_points(surrogate: Option<&toml::Table>) -> Result<Option<usize>, InputError> {
+    let Some(v) = surrogate.and_then(|t| t.get("pitch_history_points")) else {
+        return Ok(None);
+    };
+    let p = v
+        .as_integer()
+        .and_then(|p| usize::try_from(p).ok())
+        .ok_or_else(|| {
+            InputError::new(
+                "surrogate.pitch_history_points",
+                v,
+                format!("must be a whole number in [2, {MAX_PITCH_HISTORY_POINTS}]"),
+            )
+        })?;
+    check_pitch_history_points(p)?;
+    Ok(Some(p))
+}
+
+/// The rule on the number of points of a kept pitch history.
+pub fn check_pitch_history_points(p: usize) -> Result<(), InputError> {
+    if (2..=MAX_PITCH_HISTORY_POINTS).contains(&p) {
+        return Ok(());
+    }
+    Err(InputError::new(
+        "surrogate.pitch_history_points",
+        p,
+        format!(
+            "must lie in [2, {MAX_PITCH_HISTORY_POINTS}] (a run's history is held in memory and \
+             written on its row)"
+        ),
+    ))
 }
 
 /// Refuse distributions that can produce values the model refuses: from a reference scenario

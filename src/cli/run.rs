@@ -9,6 +9,7 @@ use super::CliError;
 use crate::campaign::spec::Overrides;
 use crate::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
 use crate::error::InputError;
+use crate::surrogate::spec::SurrogateSpec;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -58,6 +59,9 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         Some(p) => CampaignSpec::from_file_with(p, &ov)?,
         None => CampaignSpec::builtin_with(&ov)?,
     };
+    // The campaign reads only `pitch_history_points` of `[surrogate]`; the training keys are
+    // checked here, before any run, rather than when `airdrop surrogate train` reads them.
+    SurrogateSpec::of_campaign(&spec)?;
     let env = |k: &str| std::env::var(k).ok();
     let shard = shard_of(a.shard.as_deref(), a.shard_count, env)?;
     if let Some(note) = ignored_shard_environment(a.shard.as_deref(), a.shard_count, env) {

@@ -1,21 +1,21 @@
-//! The `[surrogate]` table of a campaign spec: what the campaign keeps for the surrogate and how
-//! the networks are trained. Every key has a default, so a campaign without the table (or a
-//! directory without a spec in its metadata) still trains. See docs/surrogate.md.
+//! The `[surrogate]` table of a campaign spec: what the campaign keeps for the surrogate (the
+//! campaign's own key `pitch_history_points`, read here too) and how the networks are trained.
+//! Every key has a default, so a campaign without the table (or a directory without a spec in
+//! its metadata) still trains. See docs/surrogate.md.
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::spec::{check_pitch_history_points, CampaignSpec};
 use crate::error::{check, InputError};
 
 /// The `[surrogate]` table.
-/// The most points of a run's pitch history (the shipped sweep keeps 64).
-pub const MAX_PITCH_HISTORY_POINTS: usize = 10_000;
-
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SurrogateSpec {
-    /// Campaign option: keep each run's pitch history resampled onto this many points of
-    /// normalised time tau = t / t_end in [0, 1] (column `pitch_history_deg`). Absent: the
-    /// campaign does not keep it; the reader then accepts whatever (fixed) length it finds.
+    /// The campaign's option ([`CampaignSpec::pitch_history_points`]): each run's pitch history
+    /// resampled onto this many points of normalised time tau = t / t_end in [0, 1] (column
+    /// `pitch_history_deg`). Absent: the campaign does not keep it; the reader then accepts
+    /// whatever (fixed) length it finds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch_history_points: Option<usize>,
     /// Ascending edges of the traction-ratio classes: class i is edges[i] <= K < edges[i + 1]
@@ -91,6 +91,12 @@ pub fn column_of_path(path: &str) -> String {
 }
 
 impl SurrogateSpec {
+    /// The `[surrogate]` table of a parsed campaign, checked: `airdrop run` refuses a campaign
+    /// whose table the surrogate could not train with before any run starts.
+    pub fn of_campaign(spec: &CampaignSpec) -> Result<SurrogateSpec, InputError> {
+        SurrogateSpec::from_campaign_toml(&spec.text, &spec.origin)
+    }
+
     /// Read the `[surrogate]` table out of a campaign spec's TOML text (other tables are the
     /// campaign's and ignored here). `origin` names the source in messages.
     pub fn from_campaign_toml(text: &str, origin: &str) -> Result<SurrogateSpec, InputError> {
@@ -127,16 +133,7 @@ impl SurrogateSpec {
             ));
         }
         if let Some(p) = self.pitch_history_points {
-            if !(2..=MAX_PITCH_HISTORY_POINTS).contains(&p) {
-                return Err(InputError::new(
-                    "surrogate.pitch_history_points",
-                    p,
-                    format!(
-                        "must lie in [2, {MAX_PITCH_HISTORY_POINTS}] (a run's history is held in \
-                         memory and written on its row)"
-                    ),
-                ));
-            }
+            check_pitch_history_points(p)?;
         }
         if let Some(inputs) = &self.inputs {
             if inputs.is_empty() {
