@@ -156,25 +156,25 @@ fn sizes_that_exhaust_memory_are_refused_before_allocating() {
     .unwrap();
     let o = airdrop_within(&["run", grid.to_str().unwrap(), "--dry-run"], &d, 20);
     assert_exit(&o, 2, "num must be <= 4294967295");
-    let pitch = missile_spec(
-        &d,
-        "pitch",
-        4,
-        "[surrogate]\npitch_history_points = 1000000000000\n",
-    );
-    let o = airdrop_within(&["run", pitch.to_str().unwrap(), "--out", "pitch"], &d, 20);
-    assert_exit(&o, 2, "surrogate.pitch_history_points");
-    assert!(!d.join("pitch").exists(), "nothing written on refusal");
-    // A training key of `[surrogate]` is the surrogate's, checked before any run all the same.
-    let bins = missile_spec(
-        &d,
-        "bins",
-        4,
-        "[surrogate]\ntraction_ratio_bins = [0.1, 1.0, 0.5]\n",
-    );
-    let o = airdrop_within(&["run", bins.to_str().unwrap(), "--out", "bins"], &d, 20);
-    assert_exit(&o, 2, "surrogate.traction_ratio_bins");
-    assert!(!d.join("bins").exists(), "nothing written on refusal");
+    // The campaign's own `[surrogate]` key, and a training key (the surrogate's, checked before
+    // any run all the same).
+    for (name, table, key) in [
+        (
+            "pitch",
+            "[surrogate]\npitch_history_points = 1000000000000\n",
+            "surrogate.pitch_history_points",
+        ),
+        (
+            "bins",
+            "[surrogate]\ntraction_ratio_bins = [0.1, 1.0, 0.5]\n",
+            "surrogate.traction_ratio_bins",
+        ),
+    ] {
+        let spec = missile_spec(&d, name, 4, table);
+        let o = airdrop_within(&["run", spec.to_str().unwrap(), "--out", name], &d, 20);
+        assert_exit(&o, 2, key);
+        assert!(!d.join(name).exists(), "{name}: nothing written on refusal");
+    }
     // A legal grid as long as a campaign: counted, not built.
     std::fs::write(
         &grid,
