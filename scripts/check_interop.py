@@ -2,7 +2,10 @@
 """Interop check of campaign output with real clients (DuckDB, polars, pyarrow, pandas).
 
 A campaign directory is read as DIR by pyarrow.dataset, pyarrow.parquet, pandas and polars
-(read_parquet and scan_parquet), and as DIR/*.parquet by DuckDB, each seeing exactly the runs.
+(read_parquet and scan_parquet), and as DIR/*.parquet by DuckDB, each seeing exactly the runs,
+in every state a user meets: complete, with kept traces (beside it, in DIR.traces/), killed
+mid-write at several moments, and after `airdrop merge` (the merged file's directory too). A
+file pyarrow rewrote with its default snappy codec is read by `airdrop status` as the same rows.
 
 Runs a small campaign with the engine, then checks that
   SELECT count(*), avg(line_sail::INT) FROM 'DIR/*.parquet'
@@ -20,8 +23,10 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import tomllib
 
 import duckdb
@@ -67,23 +72,12 @@ def manifest(out):
     return json.loads(dict(kv)["airdrop.manifest"])
 
 
-def check_dataset_readers(bin_path, out):
-    """A campaign directory (without kept traces) is a dataset every reader opens as DIR:
-    pyarrow.dataset, pyarrow.parquet, pandas, polars (read and scan) and DuckDB's glob, each
-    seeing exactly the runs, though the manifest and the lock are there too."""
+def read_counts(out):
+    """The rows each dataset reader finds in `out` opened whole (DuckDB: `out/*.parquet`)."""
     import pandas as pd
     import pyarrow.dataset as ds
     import pyarrow.parquet as pq
 
-    shutil.rmtree(out, ignore_errors=True)
-    r = subprocess.run([bin_path, "run", "--runs", "40", "--out", out, "--quiet"],
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        fail(f"engine exited {r.returncode}: {r.stderr}")
-    names = sorted(os.listdir(out))
-    if not any(n.startswith("_manifest-") for n in names) or not any(n.startswith(".lock-") for n in names):
-        fail(f"expected a manifest and a lock file in {names}")
-    want = manifest(out)["rows"]
     readers = {
         "pyarrow.dataset": lambda: ds.dataset(out, format="parquet").to_table().num_rows,
         "pyarrow.parquet.read_table": lambda: pq.read_table(out).num_rows,
@@ -93,13 +87,116 @@ def check_dataset_readers(bin_path, out):
         "duckdb DIR/*.parquet": lambda: duckdb.connect().execute(
             f"SELECT count(*) FROM '{out}/*.parquet'").fetchone()[0],
     }
+    counts = {}
     for who, count in readers.items():
         try:
-            n = count()
+            counts[who] = count()
         except Exception as e:  # noqa: BLE001 (report any client error)
-            fail(f"{who} cannot read the campaign directory {out}: {e}")
+            fail(f"{who} cannot read the directory {out}: {e}")
+    return counts
+
+
+def check_readers(out, want, state):
+    """Every dataset reader opens `out` whole and sees exactly `want` rows."""
+    for who, n in read_counts(out).items():
         if n != want:
-            fail(f"{who} reads {n} rows of {out}, the engine wrote {want}")
+            fail(f"{who} reads {n} rows of {out} ({state}), the engine wrote {want}")
+
+
+def engine(bin_path, *args, ok=(0,)):
+    r = subprocess.run([bin_path, *args], capture_output=True, text=True)
+    if r.returncode not in ok:
+        fail(f"airdrop {' '.join(args)} exited {r.returncode}: {r.stderr}")
+    return r.stdout
+
+
+def status_json(bin_path, path):
+    """`airdrop status --json` (exit 1: an incomplete campaign, still summarised)."""
+    return json.loads(engine(bin_path, "status", path, "--json", ok=(0, 1)))
+
+
+def check_dataset_readers(bin_path, out):
+    """A campaign directory is a dataset every reader opens as DIR: pyarrow.dataset,
+    pyarrow.parquet, pandas, polars (read and scan) and DuckDB's glob, each seeing exactly the
+    runs, though the manifest and the lock are there too."""
+    shutil.rmtree(out, ignore_errors=True)
+    engine(bin_path, "run", "--runs", "40", "--out", out, "--quiet")
+    names = sorted(os.listdir(out))
+    if not any(n.startswith("_manifest-") for n in names) or not any(n.startswith(".lock-") for n in names):
+        fail(f"expected a manifest and a lock file in {names}")
+    check_readers(out, manifest(out)["rows"], "complete")
+
+
+def check_killed_writer(bin_path, out):
+    """A campaign killed (SIGKILL) while its workers run and its writer writes parts, at several
+    moments, is still a dataset every reader opens whole: nothing half-written, and no temporary
+    file, is ever in DIR (parts are written unnamed and linked in complete). Each reader sees
+    the rows of the parts, as many as `airdrop status` counts."""
+    shutil.rmtree(out, ignore_errors=True)
+    os.makedirs(out)
+    spec = os.path.join(out + "-spec.toml")
+    with open(spec, "w") as f:
+        f.write(f"""[campaign]
+name = "interop-killed"
+runs = 1000000
+seed = 7
+sampler = "random"
+scenario = "{os.path.join(ROOT, 'campaigns', 'heavy-cargo.toml')}"
+
+[output]
+rows_per_part = 4
+
+[dispersion]
+"extraction.traction_ratio" = {{ dist = "uniform", low = 0.3, high = 2.0 }}
+""")
+    for i, delay in enumerate([0.7, 0.45, 0.9, 0.6]):
+        args = [bin_path, "run", spec, "--out", out, "--quiet"] + (["--resume"] if i else [])
+        p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        time.sleep(delay)
+        if p.poll() is not None:
+            fail(f"the campaign to kill ended by itself: {p.stderr.read().decode()}")
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        odd = [n for n in os.listdir(out) if not (n.endswith(".parquet") or n.startswith(".lock-"))]
+        if odd:
+            fail(f"a killed writer left {odd} in {out}")
+        rows = status_json(bin_path, out)["rows"]
+        if rows == 0:
+            fail(f"no part written in {delay} s before the kill")
+        check_readers(out, rows, f"killed after {delay} s")
+    os.remove(spec)
+
+
+def check_traces_and_merge(bin_path, out, rows):
+    """Kept traces live beside the campaign directory (DIR.traces/), so DIR stays a dataset;
+    after `airdrop merge` DIR is unchanged and the merged file, alone in a directory, is one too.
+    A merged file rewritten by pyarrow with its default codec (snappy) is read by `airdrop
+    status` as the same rows (content hash)."""
+    import pyarrow.parquet as pq
+
+    traces = out + ".traces"
+    kept = [n for n in os.listdir(traces) if n.startswith("run-") and n.endswith(".parquet")]
+    if len(kept) != rows:
+        fail(f"{traces} holds {len(kept)} traces for {rows} runs")
+    check_readers(out, rows, "traces kept")
+    merged_dir = out + "-merged"
+    shutil.rmtree(merged_dir, ignore_errors=True)
+    os.makedirs(merged_dir)
+    merged = os.path.join(merged_dir, "merged.parquet")
+    engine(bin_path, "merge", out, "--out", merged)
+    check_readers(out, rows, "merged")
+    check_readers(merged_dir, rows, "the merged file's directory")
+    snappy = os.path.join(merged_dir, "snappy", "merged-snappy.parquet")
+    os.makedirs(os.path.dirname(snappy))
+    pq.write_table(pq.read_table(merged), snappy)
+    codec = pq.ParquetFile(snappy).metadata.row_group(0).column(0).compression
+    if codec != "SNAPPY":
+        fail(f"pyarrow wrote {codec}, not its default snappy")
+    want = status_json(bin_path, out)
+    got = status_json(bin_path, snappy)
+    if (got["rows"], got["content_sha256"]) != (want["rows"], want["content_sha256"]):
+        fail(f"airdrop status of pyarrow's snappy file: {got['rows']} rows, content "
+             f"{got['content_sha256']}; the campaign's: {want['rows']}, {want['content_sha256']}")
 
 
 def main():
@@ -109,6 +206,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "interop-out"))
     args = ap.parse_args()
     check_dataset_readers(args.bin, args.out + "-dataset")
+    check_killed_writer(args.bin, args.out + "-killed")
 
     shutil.rmtree(args.out, ignore_errors=True)
     r = subprocess.run([args.bin, "run", args.campaign, "--out", args.out, "--quiet"],
@@ -119,6 +217,7 @@ def main():
     if not m["complete"]:
         fail("the campaign is not complete")
     engine_count = m["rows"]
+    check_traces_and_merge(args.bin, args.out, engine_count)
     ls = m["line_sail"]
     engine_avg = ls["hits"] / ls["known"] if ls["known"] else None
     pattern = os.path.join(args.out, "*.parquet")
@@ -221,5 +320,5 @@ def main():
 
 if __name__ == "__main__":
     main()
-    print("interop check ok: pyarrow, pandas, polars and DuckDB read the campaign directory; DuckDB and polars agree with the engine's summary, events and exact "
+    print("interop check ok: pyarrow, pandas, polars and DuckDB read the campaign directory (complete, traces kept, killed, merged); airdrop reads pyarrow's snappy; DuckDB and polars agree with the engine's summary, events and exact "
           "percentiles; column types are natural")

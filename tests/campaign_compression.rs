@@ -140,3 +140,69 @@ fn writer_cost_and_bytes_per_row_of_real_rows() {
         best.as_secs_f64() * 1e6 / rows.len() as f64
     );
 }
+
+/// Parts rewritten with snappy (pyarrow's and Spark's default codec) by the parquet crate, their
+/// footer metadata kept, are read by `status` as the same rows (rows, content hash) and merged
+/// by `merge`: the engine reads the codec.
+#[test]
+fn snappy_parts_are_read_by_status_and_merge() {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use parquet::arrow::ArrowWriter;
+    use parquet::file::properties::WriterProperties;
+
+    let base = fresh_dir("compression-snappy");
+    let out = run_spec_text(
+        &base,
+        &heavy_spec_text("compression-snappy", 60, "random", 20),
+    );
+    let snappy = base.join("snappy");
+    std::fs::create_dir_all(&snappy).unwrap();
+    for name in parquet_files(&out) {
+        let b =
+            ParquetRecordBatchReaderBuilder::try_new(File::open(out.join(&name)).unwrap()).unwrap();
+        let kv: Vec<_> = b
+            .metadata()
+            .file_metadata()
+            .key_value_metadata()
+            .cloned()
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|kv| kv.key != "ARROW:schema")
+            .collect();
+        let props = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_key_value_metadata(Some(kv))
+            .build();
+        let schema = b.schema().clone();
+        let mut w = ArrowWriter::try_new(
+            File::create(snappy.join(&name)).unwrap(),
+            schema,
+            Some(props),
+        )
+        .unwrap();
+        for batch in b.build().unwrap() {
+            w.write(&batch.unwrap()).unwrap();
+        }
+        w.close().unwrap();
+    }
+    let (codecs, _) = codecs_and_bytes(&snappy);
+    assert!(
+        !codecs.is_empty() && codecs.iter().all(|c| *c == Compression::SNAPPY),
+        "{codecs:?}"
+    );
+    let status = |dir: &std::path::Path| -> serde_json::Value {
+        let o = airdrop_ok(&["status", dir.to_str().unwrap(), "--json"]);
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let (want, got) = (status(&out), status(&snappy));
+    assert_eq!(got["rows"], 60);
+    assert_eq!(got["content_sha256"], want["content_sha256"]);
+    let merged = base.join("merged.parquet");
+    airdrop_ok(&[
+        "merge",
+        snappy.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(status(&merged)["content_sha256"], want["content_sha256"]);
+}

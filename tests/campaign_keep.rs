@@ -1,12 +1,13 @@
 //! What a campaign keeps besides the summary row: the phase-1 pitch history (`[surrogate]
 //! pitch_history_points`, column `pitch_history_deg`) and the trace of each run (`[output]
-//! keep_traces`, `DIR/traces/run-<run_id>.parquet`).
+//! keep_traces`, `DIR.traces/run-<run_id>.parquet` beside the campaign directory).
 
 mod campaign_common;
 
 use std::path::Path;
 
 use airdrop_mc::campaign::engine::trace_path;
+use airdrop_mc::campaign::naming::traces_dir;
 use airdrop_mc::campaign::output::{read_cells, Cell};
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
 use airdrop_mc::model::Model;
@@ -255,22 +256,62 @@ fn resume_leaves_no_half_trace() {
     let parts = parquet_files(&dir);
     assert_eq!(parts.len(), 2);
     std::fs::remove_file(dir.join(&parts[1])).unwrap();
-    let tmp = dir
-        .join(airdrop_mc::campaign::naming::TRACES_DIR)
-        .join("run-2.parquet.tmp-4242");
+    let tmp = traces_dir(&dir).join(".run-2.parquet.tmp-4242");
     std::fs::write(&tmp, b"half a file").unwrap();
     let mut o = Options::new(&dir);
     o.resume = true;
     let r = run_campaign(&s, &o, &Physics).unwrap();
     assert_eq!((r.already_done, r.ran), (2, 1));
     assert!(!tmp.exists(), "the temporary trace is removed");
-    let left: Vec<String> = std::fs::read_dir(dir.join(airdrop_mc::campaign::naming::TRACES_DIR))
+    let left: Vec<String> = std::fs::read_dir(traces_dir(&dir))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
         .collect();
     assert_eq!(left.len(), 3, "{left:?}");
     for (id, b) in before.iter().enumerate() {
         assert_eq!(&trace_cells(&trace_path(&dir, id as u64)), b, "run {id}");
+    }
+}
+
+/// Kept traces live beside the campaign directory, so that the directory stays one dataset by
+/// the strictest reader's rule (polars reads every non-empty file below it, hidden or not, and
+/// needs one extension and one schema): every non-empty file below DIR is a `.parquet` file with
+/// the parts' columns, and the traces are all in `DIR.traces/`.
+#[test]
+fn kept_traces_leave_the_directory_one_dataset() {
+    let s = spec(&grid_text("keep-dataset", 10));
+    let dir = fresh_dir("keep-dataset");
+    run_campaign(&s, &Options::new(&dir), &Physics).unwrap();
+    let parts = parquet_files(&dir);
+    let want = airdrop_mc::campaign::output::column_names(&dir.join(&parts[0])).unwrap();
+    let mut stack = vec![dir.clone()];
+    let mut files = 0;
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if std::fs::metadata(&p).unwrap().len() > 0 {
+                let name = p.file_name().unwrap().to_string_lossy().to_string();
+                assert!(name.ends_with(".parquet"), "{}", p.display());
+                let cols = airdrop_mc::campaign::output::column_names(&p).unwrap();
+                assert_eq!(cols, want, "{}", p.display());
+                files += 1;
+            }
+        }
+    }
+    assert_eq!(files, parts.len() + 1, "the parts and the manifest");
+    let traces = traces_dir(&dir);
+    assert_eq!(
+        traces.file_name().unwrap().to_string_lossy(),
+        "keep-dataset.traces"
+    );
+    for id in 0..3 {
+        assert_eq!(
+            trace_path(&dir, id),
+            traces.join(format!("run-{id}.parquet"))
+        );
+        assert!(trace_path(&dir, id).is_file());
     }
 }
 

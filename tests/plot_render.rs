@@ -20,6 +20,7 @@ use airdrop_mc::scenario::Scenario;
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("airdrop-plot-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_dir_all(airdrop_mc::campaign::naming::traces_dir(&d));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -439,12 +440,11 @@ fn single_run_charts_render_as_svg_at_a_chosen_size() {
 fn campaign_and_sweep_charts_render() {
     let dir = scratch("campaign");
     write_campaign(&dir, 120);
-    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::naming::TRACES_DIR)).unwrap();
+    std::fs::create_dir_all(airdrop_mc::campaign::naming::traces_dir(&dir)).unwrap();
     // The sweep's traces: run ids 0..4 have K = 0.1 + 0.05 i in the campaign table.
     for i in 0..4u64 {
         write_synthetic_trace(
-            &dir.join(airdrop_mc::campaign::naming::TRACES_DIR)
-                .join(format!("run-{i}.parquet")),
+            &airdrop_mc::campaign::naming::traces_dir(&dir).join(format!("run-{i}.parquet")),
             0.1 + 0.05 * i as f64,
         );
     }
@@ -481,17 +481,17 @@ fn campaign_and_sweep_charts_render() {
     }
     export_for_readme(&out, &["sweep_pitch.png"]);
     let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(airdrop_mc::campaign::naming::traces_dir(&dir));
 }
 
 /// Traces without campaign parts: the sweep variable comes from each trace's own scenario.
 #[test]
 fn sweep_from_traces_alone() {
     let dir = scratch("traces-only");
-    std::fs::create_dir_all(dir.join(airdrop_mc::campaign::naming::TRACES_DIR)).unwrap();
+    std::fs::create_dir_all(airdrop_mc::campaign::naming::traces_dir(&dir)).unwrap();
     for (i, k) in [(7u64, 0.4), (9, 0.8)] {
         write_synthetic_trace(
-            &dir.join(airdrop_mc::campaign::naming::TRACES_DIR)
-                .join(format!("run-{i}.parquet")),
+            &airdrop_mc::campaign::naming::traces_dir(&dir).join(format!("run-{i}.parquet")),
             k,
         );
     }
@@ -515,6 +515,7 @@ fn sweep_from_traces_alone() {
     }
     assert!(!dir.join("other").exists());
     let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(airdrop_mc::campaign::naming::traces_dir(&dir));
 }
 
 #[test]

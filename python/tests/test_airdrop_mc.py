@@ -190,17 +190,19 @@ def test_quickstart_example_runs(tmp_path):
 
 
 def test_campaign_directory_is_a_dataset_for_every_reader(tmp_path):
-    """Manifests, kept traces, the lock and a killed writer's temporary file are all in the
-    directory; every dataset reader opening DIR (pyarrow, pandas) or its parts' glob (DuckDB,
-    polars) sees the runs and nothing else."""
+    """With the manifest and the lock in the directory and the traces kept beside it, every
+    dataset reader opening DIR (pyarrow, pandas, polars) or its parts' glob (DuckDB) sees the runs
+    and nothing else. Where a filesystem has no unnamed files, a killed writer's hidden temporary
+    file stays in DIR until --resume: pyarrow, pandas and DuckDB skip it, polars takes the parts'
+    glob."""
     spec = small_spec(tmp_path, 40, name="py-dataset")
     spec.write_text(spec.read_text().replace("rows_per_part = 16", "rows_per_part = 16\nkeep_traces = true"))
     out = tmp_path / "ds"
     am.run(spec, out, progress=False)
     names = sorted(p.name for p in out.iterdir())
     assert any(n.startswith("_manifest-") for n in names), names
-    assert "_traces" in names and any(n.startswith(".lock-") for n in names), names
-    (out / ".part-deadbeef-s1of1-0000000000.parquet.tmp-12345").write_bytes(b"half a file")
+    assert any(n.startswith(".lock-") for n in names), names
+    assert len(list((tmp_path / "ds.traces").glob("run-*.parquet"))) == 40
 
     want = am.read(out)
     assert want.num_rows == 40
@@ -214,16 +216,19 @@ def test_campaign_directory_is_a_dataset_for_every_reader(tmp_path):
     import pandas as pd
     import pyarrow.dataset as ds
 
-    same(ds.dataset(out, format="parquet").to_table(), "pyarrow.dataset")
-    same(pq.read_table(out), "pyarrow.parquet.read_table")
-    # polars (2.x) reads every non-empty file below a directory, hidden or not: with kept traces
-    # (and a killed writer's leftover) below DIR it takes the glob of the parts
-    # (docs/campaigns.md); scripts/check_interop.py reads a directory without traces as DIR.
-    same(pl.read_parquet(f"{out}/*.parquet").to_arrow(), "polars.read_parquet")
-    same(pl.scan_parquet(f"{out}/*.parquet").collect().to_arrow(), "polars.scan_parquet")
-    same(pa.Table.from_pandas(pd.read_parquet(out), preserve_index=False), "pandas")
-    r = duckdb.sql(f"SELECT * FROM '{out}/*.parquet'").arrow()
-    same(r.read_all() if isinstance(r, pa.RecordBatchReader) else r, "duckdb")
+    def read_all(polars_source):
+        same(ds.dataset(out, format="parquet").to_table(), "pyarrow.dataset")
+        same(pq.read_table(out), "pyarrow.parquet.read_table")
+        same(pl.read_parquet(polars_source).to_arrow(), "polars.read_parquet")
+        same(pl.scan_parquet(polars_source).collect().to_arrow(), "polars.scan_parquet")
+        same(pa.Table.from_pandas(pd.read_parquet(out), preserve_index=False), "pandas")
+        r = duckdb.sql(f"SELECT * FROM '{out}/*.parquet'").arrow()
+        same(r.read_all() if isinstance(r, pa.RecordBatchReader) else r, "duckdb")
+        same(am.read(out), "am.read")
+
+    read_all(out)
+    (out / ".part-deadbeef-s1of1-0000000000.parquet.tmp-12345").write_bytes(b"half a file")
+    read_all(f"{out}/part-*.parquet")
 
 
 def test_inputs_and_outputs_are_told_apart_by_role(tmp_path):

@@ -11,15 +11,31 @@
 use std::collections::HashMap;
 use std::io;
 use std::path::Path;
+use std::sync::Arc;
 
 use arrow_array::{
     Array, BooleanArray, Float64Array, Int64Array, ListArray, RecordBatch, StringArray, UInt64Array,
 };
-use arrow_schema::Schema;
+use arrow_schema::{DataType, Field, Schema};
 use sha2::{Digest, Sha256};
 
 /// The footer key holding the hex SHA-256 of the rows.
 pub const KEY: &str = "airdrop.rows_sha256";
+
+/// A column's type as the checksum names it: a list's item field is named `item` whatever the
+/// file calls it, so the rows of a file that pyarrow or Spark rewrote (their lists' items are
+/// `element`, Parquet's standard name) hash as the engine's own.
+fn type_name(dt: &DataType) -> String {
+    match dt {
+        DataType::List(item) => DataType::List(Arc::new(Field::new(
+            "item",
+            item.data_type().clone(),
+            item.is_nullable(),
+        )))
+        .to_string(),
+        other => other.to_string(),
+    }
+}
 
 /// SHA-256 over every column (name, type, then each row's validity and value), fed batch by
 /// batch in row order.
@@ -34,7 +50,7 @@ impl RowsHasher {
             columns: schema
                 .fields()
                 .iter()
-                .map(|f| (f.name().clone(), f.data_type().to_string(), Sha256::new()))
+                .map(|f| (f.name().clone(), type_name(f.data_type()), Sha256::new()))
                 .collect(),
             buf: Vec::new(),
         }
@@ -157,4 +173,40 @@ pub fn is_damage(e: &io::Error) -> bool {
 /// Lower-case hexadecimal of a digest.
 pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arrow_array::builder::{Float64Builder, ListBuilder};
+
+    fn list_batch(item_name: &str) -> RecordBatch {
+        let mut b = ListBuilder::new(Float64Builder::new()).with_field(Arc::new(Field::new(
+            item_name,
+            DataType::Float64,
+            true,
+        )));
+        b.values().append_value(1.5);
+        b.append(true);
+        b.append(true);
+        let a = b.finish();
+        let schema = Schema::new(vec![Field::new("t", a.data_type().clone(), false)]);
+        RecordBatch::try_new(Arc::new(schema), vec![Arc::new(a)]).unwrap()
+    }
+
+    /// pyarrow and Spark name a list's items `element` (Parquet's standard name), the engine
+    /// `item`: the same rows hash alike, and other values do not.
+    #[test]
+    fn a_list_items_name_does_not_enter_the_checksum() {
+        let ours = of_batch(&list_batch("item")).unwrap();
+        assert_eq!(of_batch(&list_batch("element")).unwrap(), ours);
+        let mut b = ListBuilder::new(Float64Builder::new());
+        b.values().append_value(2.5);
+        b.append(true);
+        b.append(true);
+        let a = b.finish();
+        let schema = Schema::new(vec![Field::new("t", a.data_type().clone(), false)]);
+        let other = RecordBatch::try_new(Arc::new(schema), vec![Arc::new(a)]).unwrap();
+        assert_ne!(of_batch(&other).unwrap(), ours);
+    }
 }

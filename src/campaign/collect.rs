@@ -23,7 +23,7 @@ use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, StopState};
 use crate::campaign::stop_reader::DirReader;
 use crate::outcome::RunStatus;
-use crate::output::table::{tmp_path, writer_properties_compressed};
+use crate::output::table::writer_properties_compressed;
 
 /// Why a set of files cannot be read as one campaign.
 #[derive(Debug)]
@@ -467,9 +467,9 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
         checksum::KEY.into(),
         checksum::of_batch(&sorted).map_err(|e| CollectError::Io(e.to_string()))?,
     ));
-    let tmp = tmp_path(out);
-    let result = (|| -> Result<(), CollectError> {
-        let file = File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    // Atomically: a merged file inside a directory that a reader opens whole is never seen
+    // half-written, nor is its temporary.
+    crate::output::atomic::write_file(out, |file| {
         let mut w = ArrowWriter::try_new(
             file,
             schema.clone(),
@@ -478,16 +478,12 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
                 parquet::basic::Compression::ZSTD(Default::default()),
             )),
         )
-        .map_err(|e| io_err(&tmp, e))?;
-        w.write(&sorted).map_err(|e| io_err(&tmp, e))?;
-        let file = w.into_inner().map_err(|e| io_err(&tmp, e))?;
-        file.sync_all().map_err(|e| io_err(&tmp, e))?;
-        std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map(|_| sorted.num_rows() as u64)
+        .map_err(std::io::Error::other)?;
+        w.write(&sorted).map_err(std::io::Error::other)?;
+        w.into_inner().map_err(std::io::Error::other)
+    })
+    .map_err(|e| io_err(out, e))?;
+    Ok(sorted.num_rows() as u64)
 }
 
 /// The status column of a merged file, for tests.

@@ -7,7 +7,7 @@ use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use crate::campaign::naming::{trace_file_name, Kind, TRACES_DIR};
+use crate::campaign::naming::{trace_file_name, traces_dir, Kind};
 use crate::campaign::output::{self, Row};
 use crate::campaign::spec::CampaignSpec;
 use crate::model::Model;
@@ -126,12 +126,13 @@ pub fn evaluate_guarded_recorded(
     })
 }
 
-/// The trace file of one run kept by a campaign.
+/// The trace file of one run kept by a campaign, `DIR.traces/run-<id>.parquet` (beside DIR:
+/// [`traces_dir`]).
 pub fn trace_path(dir: &Path, run_id: u64) -> PathBuf {
-    dir.join(TRACES_DIR).join(trace_file_name(run_id))
+    traces_dir(dir).join(trace_file_name(run_id))
 }
 
-/// Write the recorded trace of one run (atomically: a temporary name, then a rename), with the
+/// Write the recorded trace of one run (atomically: `output::atomic`), with the
 /// run's scenario in the metadata as `simulate --trace` writes it.
 fn write_run_trace(
     dir: &Path,
@@ -172,7 +173,7 @@ pub fn evaluate_row(
 }
 
 /// [`evaluate_row`], and with `trace_dir` (the campaign directory) and `[output] keep_traces`
-/// also the run's trace in `trace_dir/_traces/` (Err: the trace could not be written).
+/// also the run's trace in `DIR.traces/` (Err: the trace could not be written).
 pub fn evaluate_row_keeping(
     spec: &CampaignSpec,
     sampler: &crate::campaign::sampling::Sampler,
@@ -222,7 +223,7 @@ pub fn evaluate_inputs_keeping(
                     write_run_trace(dir, spec, run_id, seed, &s, &rec).map_err(|e| {
                         format!(
                             "writing the trace of run_id {run_id} in {}: {}",
-                            dir.join(TRACES_DIR).display(),
+                            traces_dir(dir).display(),
                             output::describe_io(&e, dir)
                         )
                     })?;

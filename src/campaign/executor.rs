@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use crate::campaign::engine::{evaluate_row_keeping, Engine};
 use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
-use crate::campaign::naming::{Kind, TRACES_DIR};
+use crate::campaign::naming::{traces_dir, Kind};
 use crate::campaign::options::Options;
 use crate::campaign::output::{self, Row};
 use crate::campaign::resume::{scan, DoneSet};
@@ -128,7 +128,7 @@ pub(crate) fn execute(
     let dir = &opts.out_dir;
     let trace_dir = match (kind, spec.output.trace_every_steps) {
         (Kind::Runs, Some(_)) => {
-            let t = dir.join(TRACES_DIR);
+            let t = traces_dir(dir);
             std::fs::create_dir_all(&t)
                 .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
             Some(dir.as_path())

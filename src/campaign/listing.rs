@@ -7,8 +7,8 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 use crate::campaign::naming::{
-    parse_lock_name, parse_manifest_name, parse_trace_name, temporary_target, Kind, PartName,
-    Shard, TRACES_DIR,
+    parse_lock_name, parse_manifest_name, parse_trace_name, temporary_target, traces_dir, Kind,
+    PartName, Shard,
 };
 
 /// The files of a campaign directory, classified; each list in name order.
@@ -22,9 +22,9 @@ pub struct DirListing {
     pub locks: Vec<(PathBuf, Kind, Shard)>,
     /// Temporary files of a writer in DIR (`.<name>.tmp-<pid>`), with the name each would get.
     pub tmp: Vec<(PathBuf, String)>,
-    /// Kept traces `_traces/run-<id>.parquet`, with their run_id.
+    /// Kept traces `DIR.traces/run-<id>.parquet`, with their run_id.
     pub traces: Vec<(PathBuf, u64)>,
-    /// Temporary traces `_traces/.run-<id>.parquet.tmp-<pid>` (a killed worker's), with their
+    /// Temporary traces `DIR.traces/.run-<id>.parquet.tmp-<pid>` (a killed worker's), with their
     /// run_id.
     pub trace_tmp: Vec<(PathBuf, u64)>,
     /// Other `*.parquet` files (not ours).
@@ -65,7 +65,8 @@ impl DirListing {
     }
 }
 
-/// Read and classify the entries of `dir` and of its `_traces/` (absent: no traces).
+/// Read and classify the entries of `dir` and of its `DIR.traces/` beside it (absent: no
+/// traces).
 pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
     let mut out = DirListing::default();
     for (p, name) in sorted_entries(dir)? {
@@ -76,7 +77,7 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
         } else if let Some((kind, shard)) = parse_lock_name(&name) {
             out.locks.push((p, kind, shard));
         } else if name.starts_with('_') {
-            // Hidden by the dataset convention: `_traces/` (read below), anything else.
+            // Hidden by the dataset convention.
         } else if name.ends_with(".parquet") && p.is_file() {
             match PartName::parse(&name) {
                 Some(pn) => out.parts.push((p, pn)),
@@ -84,7 +85,7 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
             }
         }
     }
-    let traces = dir.join(TRACES_DIR);
+    let traces = traces_dir(dir);
     if traces.is_dir() {
         for (p, name) in sorted_entries(&traces)? {
             match temporary_target(&name) {
@@ -133,7 +134,9 @@ mod tests {
     fn every_kind_of_entry_is_classified() {
         let dir = std::env::temp_dir().join(format!("airdrop-listing-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(dir.join(TRACES_DIR)).unwrap();
+        let _ = std::fs::remove_dir_all(traces_dir(&dir));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::create_dir_all(traces_dir(&dir)).unwrap();
         let shard = Shard { k: 1, n: 2 };
         let part = PartName {
             kind: Kind::Runs,
@@ -155,7 +158,7 @@ mod tests {
         for n in &names {
             std::fs::write(dir.join(n), b"").unwrap();
         }
-        let traces = dir.join(TRACES_DIR);
+        let traces = traces_dir(&dir);
         std::fs::write(traces.join(trace_file_name(4)), b"").unwrap();
         std::fs::write(traces.join(format!(".{}.tmp-7", trace_file_name(6))), b"").unwrap();
         let l = list_dir(&dir).unwrap();

@@ -5,12 +5,15 @@
 //! DIR/part-<hash8>-s<K>of<N>-<first_run_id>.parquet    rows (dry runs: inputs-...)
 //! DIR/_manifest-<kind>-<hash8>-s<K>of<N>.parquet       a shard's manifest
 //! DIR/.lock-<kind>-<hash8>-s<K>of<N>                   a shard writer's lock
-//! DIR/_traces/run-<run_id>.parquet                     a kept trace
-//! DIR/.<name>.tmp-<pid>, DIR/_traces/.<name>.tmp-<pid> a writer's temporary file
+//! DIR.traces/run-<run_id>.parquet                      a kept trace, beside DIR
+//! DIR/.<name>.tmp-<pid>                                a writer's temporary file, where the
+//!                                                       filesystem has no unnamed files
 //! ```
 //!
 //! `<kind>` is `part` or `inputs`; `<hash8>` the spec hash's first 8 hex digits. A leading `_`
-//! hides a file from the dataset readers that honour it (pyarrow, pandas, Spark).
+//! hides a file from the dataset readers that honour it (pyarrow, pandas, Spark); polars reads
+//! every non-empty file below DIR, so DIR holds only files of the parts' schema (the manifests
+//! are zero-row parts) and an empty lock.
 
 /// What a directory's files hold.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,11 +175,24 @@ pub fn parse_lock_name(name: &str) -> Option<(Kind, Shard)> {
     Some((pn.kind, pn.shard))
 }
 
-/// Subdirectory of kept traces, `DIR/_traces/run-<id>.parquet`: a leading `_` so that dataset
-/// readers opening DIR (pyarrow, Spark, polars) skip them, as they skip the manifests.
-pub const TRACES_DIR: &str = "_traces";
+/// What [`traces_dir`] appends to the campaign directory's name.
+pub const TRACES_SUFFIX: &str = ".traces";
 
-/// The file name of a kept trace (in [`TRACES_DIR`]).
+/// The directory of a campaign's kept traces, `DIR.traces` beside DIR: outside DIR because
+/// polars reads every non-empty file below a directory, hidden or not, and needs one schema (a
+/// trace has other columns). A DIR without a last component (`.`, `a/..`) is named by its
+/// canonical path.
+pub fn traces_dir(dir: &std::path::Path) -> std::path::PathBuf {
+    let named = match dir.file_name() {
+        Some(_) => dir.to_path_buf(),
+        None => std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()),
+    };
+    let mut name = named.file_name().unwrap_or_default().to_os_string();
+    name.push(TRACES_SUFFIX);
+    named.with_file_name(name)
+}
+
+/// The file name of a kept trace (in [`traces_dir`]).
 pub fn trace_file_name(run_id: u64) -> String {
     format!("run-{run_id}.parquet")
 }
@@ -225,5 +241,27 @@ mod tests {
             Some("run-7.parquet")
         );
         assert_eq!(temporary_target("run-7.parquet"), None);
+    }
+
+    /// The traces directory is named after the campaign directory, beside it, however DIR is
+    /// written.
+    #[test]
+    fn kept_traces_are_beside_the_directory() {
+        use std::path::Path;
+        assert_eq!(
+            traces_dir(Path::new("out/sweep")),
+            Path::new("out/sweep.traces")
+        );
+        assert_eq!(
+            traces_dir(Path::new("out/sweep/")),
+            Path::new("out/sweep.traces")
+        );
+        assert_eq!(traces_dir(Path::new("sweep")), Path::new("sweep.traces"));
+        let cwd = std::env::current_dir().unwrap().canonicalize().unwrap();
+        let mut name = cwd.file_name().unwrap().to_os_string();
+        name.push(".traces");
+        assert_eq!(traces_dir(Path::new(".")), cwd.with_file_name(&name));
+        let parent_of = cwd.join("src").join("..");
+        assert_eq!(traces_dir(&parent_of), cwd.with_file_name(&name));
     }
 }

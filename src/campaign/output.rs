@@ -2,8 +2,9 @@
 //! file metadata, and reading them back (resume, rerun, summary, tests).
 //!
 //! Part names: `part-<hash8>-s<K>of<N>-<first_run_id>.parquet` (dry runs: `inputs-...`; see
-//! [`crate::campaign::naming`]), rows sorted by run_id inside a part. Each part is written to `.<name>.tmp-<pid>` and renamed, so a
-//! name ending in `.parquet` is always a complete file; readers use `DIR/*.parquet`.
+//! [`crate::campaign::naming`]), rows sorted by run_id inside a part. Each part is written
+//! atomically (`output::atomic`: unnamed until complete), so a name ending in `.parquet` is
+//! always a complete file; every dataset reader opens DIR whole.
 
 use std::collections::HashMap;
 use std::fs::File;

@@ -61,7 +61,7 @@ pub struct OutputOptions {
     pub part_max_age: std::time::Duration,
     /// The parts' compression codec.
     pub compression: Compression,
-    /// Write each run's trace to `DIR/_traces/run-<run_id>.parquet` (`simulate --trace` format),
+    /// Write each run's trace to `DIR.traces/run-<run_id>.parquet` (`simulate --trace` format),
     /// every `trace_every_steps` steps and every event; `None`: no traces.
     pub trace_every_steps: Option<usize>,
 }

@@ -17,7 +17,7 @@ pub enum FormatArg {
 #[derive(Args, Debug)]
 pub struct PlotArgs {
     /// A trace file (`simulate --trace`) or a campaign directory (DIR/*.parquet, and
-    /// DIR/_traces/run-*.parquet for the sweep charts).
+    /// DIR.traces/run-*.parquet for the sweep charts).
     pub input: PathBuf,
     /// Directory the charts are written to (created if needed).
     #[arg(long, value_name = "DIR")]

@@ -10,7 +10,7 @@ use crate::plot::{self, PlotError, PlotOptions};
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    /// A campaign directory (DIR/*.parquet, and DIR/_traces/run-*.parquet for the sweep charts).
+    /// A campaign directory (DIR/*.parquet, and DIR.traces/run-*.parquet for the sweep charts).
     pub dir: PathBuf,
     /// The HTML file to write.
     #[arg(long, value_name = "FILE.html")]

@@ -1,9 +1,7 @@
 //! A small column table and its Parquet writer. Used for traces and campaign parts.
-//! Files are written to `.NAME.tmp-PID` and renamed into place, so no partial file is ever
-//! visible under its final name.
+//! Files are written atomically (`output::atomic`): no partial file is ever visible.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -16,6 +14,8 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use parquet::format::KeyValue;
+
+use crate::output::atomic;
 
 /// Column values (nullable where it makes sense).
 #[derive(Clone, Debug, PartialEq)]
@@ -165,53 +165,22 @@ pub fn write_parquet_compressed(
     write_batch(path, &batch, metadata, compression)
 }
 
-/// Write one record batch as a Parquet file at `path`, atomically (temporary file, then
-/// rename), with `metadata` as the footer's key-value metadata.
+/// Write one record batch as a Parquet file at `path`, atomically ([`atomic::write_file`]: no
+/// partial file is ever visible, under its name or another), with `metadata` as the footer's
+/// key-value metadata.
 pub fn write_batch(
     path: &Path,
     batch: &RecordBatch,
     metadata: &[(String, String)],
     compression: Compression,
 ) -> std::io::Result<()> {
-    let tmp = tmp_path(path);
-    let result = (|| {
-        let file = File::create(&tmp)?;
+    atomic::write_file(path, |file| {
         let props = writer_properties_compressed(metadata, compression);
         let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props))
             .map_err(std::io::Error::other)?;
         w.write(batch).map_err(std::io::Error::other)?;
-        let file = w.into_inner().map_err(std::io::Error::other)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+        w.into_inner().map_err(std::io::Error::other)
+    })
 }
 
-/// The temporary name beside `path` used while writing it: hidden (a leading `.`), so dataset
-/// readers that open a whole directory (pyarrow, Spark, polars) never see a half-written file.
-pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let mut name = std::ffi::OsString::from(".");
-    name.push(path.file_name().unwrap_or_default());
-    name.push(format!(".tmp-{}", std::process::id()));
-    path.with_file_name(name)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn temporary_files_are_hidden_from_dataset_readers() {
-        let p = tmp_path(Path::new("/d/part-abc-s1of1-0000000000.parquet"));
-        assert_eq!(p.parent(), Some(Path::new("/d")));
-        let name = p.file_name().unwrap().to_str().unwrap();
-        assert!(
-            name.starts_with(".part-abc-s1of1-0000000000.parquet.tmp-"),
-            "{name}"
-        );
-        assert!(!name.ends_with(".parquet"));
-    }
-}
+pub use atomic::tmp_path;

@@ -136,7 +136,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
         return Err(InputError::new(
             "INPUT",
             dir.display(),
-            "a campaign directory must hold *.parquet part files or _traces/run-*.parquet",
+            "a campaign directory must hold *.parquet part files, or DIR.traces/run-*.parquet beside it",
         )
         .into());
     }
@@ -304,7 +304,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
     }
 
     if traces.is_empty() {
-        skipped.push("sweep_*: no _traces/run-*.parquet in the campaign directory".into());
+        skipped.push("sweep_*: no DIR.traces/run-*.parquet beside the campaign directory".into());
     } else {
         let sw = sweep::plan(&traces, &table, &inputs, opts)?;
         charts.extend(sw.charts);

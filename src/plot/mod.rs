@@ -5,7 +5,7 @@
 //!   line shapes during straightening with the bow marked; attachment tension; overloads.
 //! - A campaign directory (`DIR/*.parquet` parts): histograms and empirical CDFs of the key
 //!   outputs, scatters of outputs against inputs, line-sail probability against binned inputs;
-//!   with `DIR/_traces/run-*.parquet`, the sweep family charts (pitch, phase plane, CG paths)
+//!   with `DIR.traces/run-*.parquet`, the sweep family charts (pitch, phase plane, CG paths)
 //!   coloured by the swept input.
 //!
 //! Every input is checked (columns, instants, options) before the first file is written; each

@@ -18,7 +18,7 @@ use std::sync::Mutex;
 use crate::campaign::engine::{evaluate_inputs_keeping, Engine};
 use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
-use crate::campaign::naming::{Kind, Shard, TRACES_DIR};
+use crate::campaign::naming::{traces_dir, Kind, Shard};
 use crate::campaign::options::Options;
 use crate::campaign::output::{self, Cell, Row};
 use crate::campaign::spec::CampaignSpec;
@@ -307,7 +307,7 @@ pub fn execute_subset(
     let ran = AtomicU64::new(0);
     let trace_dir = spec.output.trace_every_steps.map(|_| dir.as_path());
     if trace_dir.is_some() {
-        let t = dir.join(TRACES_DIR);
+        let t = traces_dir(dir);
         std::fs::create_dir_all(&t)
             .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
     }

@@ -15,6 +15,8 @@ pub fn campaigns_dir() -> PathBuf {
 pub fn fresh_dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&d);
+    // Kept traces live beside the directory.
+    let _ = std::fs::remove_dir_all(airdrop_mc::campaign::naming::traces_dir(&d));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
