@@ -99,6 +99,14 @@ fn kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
         .to_string();
     let stray = dir.join(format!("part-{hash8}-s1of1-0000000059.parquet.tmp-999999"));
     std::fs::write(&stray, b"partial").unwrap();
+    // ... and where the filesystem has no unnamed files, beside the directory; another
+    // campaign's stays.
+    let stray_beside = base.join(format!(
+        ".killed.part-{hash8}-s1of1-0000000061.parquet.tmp-9"
+    ));
+    std::fs::write(&stray_beside, b"partial").unwrap();
+    let others = base.join(".killed.part-00000000-s1of1-0000000000.parquet.tmp-9");
+    std::fs::write(&others, b"partial").unwrap();
 
     // Without --resume: refused, naming the directory, exit code 2.
     let out = run(&spec, &dir, &[]);
@@ -118,6 +126,8 @@ fn kill_9_then_resume_is_identical_to_an_uninterrupted_run() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!stray.exists(), "the stray temporary file was removed");
+    assert!(!stray_beside.exists(), "the one beside the directory too");
+    assert!(others.exists(), "another campaign's is kept");
     assert_eq!(run_ids(&dir), (0..RUNS as i64).collect::<Vec<_>>());
     assert_eq!(table_hash(&dir), (RUNS as usize, want));
 }

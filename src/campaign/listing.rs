@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 
 use crate::campaign::naming::{
     parse_lock_name, parse_manifest_name, parse_trace_name, temporary_target, traces_dir, Kind,
-    PartName, Shard,
+    PartName, Shard, TRACES_SUFFIX,
 };
+use crate::output::atomic;
 
 /// The files of a campaign directory, classified; each list in name order.
 #[derive(Clone, Debug, Default)]
@@ -20,12 +21,13 @@ pub struct DirListing {
     pub manifests: Vec<(PathBuf, PartName)>,
     /// Shard writers' lock files, with their kind and shard.
     pub locks: Vec<(PathBuf, Kind, Shard)>,
-    /// Temporary files of a writer in DIR (`.<name>.tmp-<pid>`), with the name each would get.
+    /// Temporary files of a writer in DIR (`.<name>.tmp-<pid>`) or, where the filesystem has no
+    /// unnamed files, beside it (`../.<DIR>.<name>.tmp-<pid>`), with the name each would get.
     pub tmp: Vec<(PathBuf, String)>,
     /// Kept traces `DIR.traces/run-<id>.parquet`, with their run_id.
     pub traces: Vec<(PathBuf, u64)>,
-    /// Temporary traces `DIR.traces/.run-<id>.parquet.tmp-<pid>` (a killed worker's), with their
-    /// run_id.
+    /// Temporary traces (a killed worker's: `DIR.traces/.run-<id>.parquet.tmp-<pid>`, or beside
+    /// DIR.traces), with their run_id.
     pub trace_tmp: Vec<(PathBuf, u64)>,
     /// Other `*.parquet` files (not ours).
     pub foreign: Vec<PathBuf>,
@@ -85,7 +87,20 @@ pub fn list_dir(dir: &Path) -> io::Result<DirListing> {
             }
         }
     }
+    // Staged beside DIR by a writer without unnamed files (`../.<DIR>.<name>.tmp-<pid>`); those
+    // of DIR.traces are its own (`../.<DIR>.traces.<name>...`).
     let traces = traces_dir(dir);
+    let traces_prefix = format!("{}.", TRACES_SUFFIX.trim_start_matches('.'));
+    out.tmp.extend(
+        atomic::staged_outside(dir)
+            .into_iter()
+            .filter(|(_, target)| !target.starts_with(&traces_prefix)),
+    );
+    out.trace_tmp.extend(
+        atomic::staged_outside(&traces)
+            .into_iter()
+            .filter_map(|(p, target)| Some((p, parse_trace_name(&target)?))),
+    );
     if traces.is_dir() {
         for (p, name) in sorted_entries(&traces)? {
             match temporary_target(&name) {
@@ -161,20 +176,39 @@ mod tests {
         let traces = traces_dir(&dir);
         std::fs::write(traces.join(trace_file_name(4)), b"").unwrap();
         std::fs::write(traces.join(format!(".{}.tmp-7", trace_file_name(6))), b"").unwrap();
+        // Staged beside DIR and beside DIR.traces (a writer without unnamed files).
+        let beside = |target: &str| {
+            let d = dir.file_name().unwrap().to_string_lossy();
+            dir.with_file_name(format!(".{d}.{target}.tmp-5"))
+        };
+        let part9 = PartName {
+            kind: Kind::Runs,
+            hash8: "0123abcd".into(),
+            shard,
+            first_run_id: 9,
+        }
+        .file_name();
+        std::fs::write(beside(&part9), b"").unwrap();
+        std::fs::write(beside(&format!("traces.{}", trace_file_name(8))), b"").unwrap();
         let l = list_dir(&dir).unwrap();
+        let _ = std::fs::remove_file(beside(&part9));
+        let _ = std::fs::remove_file(beside(&format!("traces.{}", trace_file_name(8))));
         assert_eq!(l.parts.len(), 1);
         assert_eq!(l.manifests.len(), 1);
         assert_eq!(l.locks.len(), 1);
-        assert_eq!(l.tmp.len(), 1);
+        assert_eq!(l.tmp.len(), 2);
         assert_eq!(l.tmp[0].1, part);
+        assert_eq!(l.tmp[1], (beside(&part9), part9.clone()));
         assert_eq!(l.foreign, vec![dir.join("notes.parquet")]);
         assert_eq!(l.traces.len(), 1);
         assert_eq!(l.traces[0].1, 4);
-        assert_eq!(l.trace_tmp.len(), 1);
-        assert_eq!(l.trace_tmp[0].1, 6);
+        let mut trace_tmp: Vec<u64> = l.trace_tmp.iter().map(|(_, id)| *id).collect();
+        trace_tmp.sort();
+        assert_eq!(trace_tmp, [6, 8]);
         assert_eq!(l.runs_of("0123abcd"), vec![dir.join(&part)]);
         assert!(l.runs_of("ffffffff").is_empty());
         assert_eq!(l.parquet_files().len(), 3);
         let _ = std::fs::remove_dir_all(&dir);
+        let _ = std::fs::remove_dir_all(traces_dir(&dir));
     }
 }

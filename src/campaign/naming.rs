@@ -6,7 +6,7 @@
 //! DIR/_manifest-<kind>-<hash8>-s<K>of<N>.parquet       a shard's manifest
 //! DIR/.lock-<kind>-<hash8>-s<K>of<N>                   a shard writer's lock
 //! DIR.traces/run-<run_id>.parquet                      a kept trace, beside DIR
-//! DIR/.<name>.tmp-<pid>                                a writer's temporary file, where the
+//! ../.<DIR>.<name>.tmp-<pid>, DIR/.<name>.tmp-<pid>     a writer's temporary file, where the
 //!                                                       filesystem has no unnamed files
 //! ```
 //!

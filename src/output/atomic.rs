@@ -5,9 +5,12 @@
 //! killed writer left. So on Linux a file is written unnamed, `open(dir, O_TMPFILE)`, then fsynced
 //! and linked into place by its `/proc/self/fd` path (`linkat`, AT_SYMLINK_FOLLOW): until the link
 //! the directory shows nothing, and a killed writer leaves nothing (the kernel frees the inode).
-//! Where the filesystem has no O_TMPFILE (NFS, non-Linux systems) the file is written to a hidden
-//! name beside it, `.NAME.tmp-<pid>`, fsynced and renamed; a killed writer leaves that name, which
-//! `run --resume` removes. Either way a file under its final name is always complete.
+//! Where the filesystem has no O_TMPFILE (NFS, non-Linux systems) the file is written under a
+//! hidden temporary name outside its directory, in the parent (`G/.D.NAME.tmp-<pid>` for
+//! `G/D/NAME`), fsynced and renamed into D, so D still never shows it; a killed writer leaves it
+//! in G, where `run --resume` removes it ([`staged_outside`]). Only when the parent is on another
+//! filesystem or not writable is the temporary in D itself (`D/.NAME.tmp-<pid>`). Either way a
+//! file under its final name is always complete.
 
 use std::fs::File;
 use std::io;
@@ -18,7 +21,7 @@ use std::path::{Path, PathBuf};
 pub enum Staging {
     /// Unnamed (O_TMPFILE) where the filesystem has it, else [`Staging::HiddenName`].
     Best,
-    /// A hidden temporary name beside the file, renamed into place.
+    /// A hidden temporary name (outside the file's directory where it can be), renamed into place.
     HiddenName,
 }
 
@@ -43,9 +46,16 @@ pub fn write_file_staged(
         }
     }
     let _ = staging;
-    let tmp = tmp_path(path);
+    let staged = outside_tmp_path(path).and_then(|t| Some((File::create(&t).ok()?, t)));
+    let (file, tmp) = match staged {
+        Some(staged) => staged,
+        None => {
+            let t = tmp_path(path);
+            (File::create(&t)?, t)
+        }
+    };
     let result = (|| {
-        let file = write(File::create(&tmp)?)?;
+        let file = write(file)?;
         file.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
@@ -63,13 +73,57 @@ fn parent_dir(path: &Path) -> &Path {
     }
 }
 
-/// The hidden temporary name beside `path` (`.NAME.tmp-<pid>`) while it is written, where the
-/// filesystem has no unnamed files. `run --resume` removes a killed writer's.
+/// The hidden temporary name beside `path` (`.NAME.tmp-<pid>`), where the filesystem has no
+/// unnamed files and the parent directory cannot stage it.
 pub fn tmp_path(path: &Path) -> PathBuf {
     let mut name = std::ffi::OsString::from(".");
     name.push(path.file_name().unwrap_or_default());
     name.push(format!(".tmp-{}", std::process::id()));
     path.with_file_name(name)
+}
+
+/// The staging place of `D/NAME` outside D: the parent directory G and the prefix `.D.` of
+/// the names staged there. None when D has no name (`.`, `..`) or G is on another filesystem
+/// (a rename from G into D would fail).
+fn outside(dir: &Path) -> Option<(PathBuf, String)> {
+    use std::os::unix::fs::MetadataExt;
+    let name = dir.file_name()?.to_str()?;
+    let grand = match dir.parent() {
+        Some(g) if !g.as_os_str().is_empty() => g,
+        _ => Path::new("."),
+    };
+    let same_fs = std::fs::metadata(dir).ok()?.dev() == std::fs::metadata(grand).ok()?.dev();
+    same_fs.then(|| (grand.to_path_buf(), format!(".{name}.")))
+}
+
+/// `G/.D.NAME.tmp-<pid>` for `path` = `G/D/NAME` (see [`outside`]).
+fn outside_tmp_path(path: &Path) -> Option<PathBuf> {
+    let (grand, prefix) = outside(parent_dir(path))?;
+    let name = path.file_name()?.to_str()?;
+    Some(grand.join(format!("{prefix}{name}.tmp-{}", std::process::id())))
+}
+
+/// The temporary files a killed writer left beside `dir` while staging files of it (the
+/// fallback without unnamed files: `G/.D.NAME.tmp-<pid>`), each with the name it was to take
+/// in `dir`. (Those in `dir` itself, `.NAME.tmp-<pid>`, are in the campaign listing.) The
+/// caller removes those of its own files (`run --resume`, which holds the shard's lock).
+pub fn staged_outside(dir: &Path) -> Vec<(PathBuf, String)> {
+    let Some((grand, prefix)) = outside(dir) else {
+        return Vec::new();
+    };
+    let Ok(rd) = std::fs::read_dir(&grand) else {
+        return Vec::new();
+    };
+    let mut out: Vec<(PathBuf, String)> = rd
+        .filter_map(Result::ok)
+        .filter_map(|e| {
+            let name = e.file_name().to_str()?.to_string();
+            let (target, _pid) = name.strip_prefix(&prefix)?.split_once(".tmp-")?;
+            Some((e.path(), target.to_string()))
+        })
+        .collect();
+    out.sort();
+    out
 }
 
 #[cfg(target_os = "linux")]
@@ -160,6 +214,11 @@ mod tests {
         write_file(&path, |mut f| {
             io::Write::write_all(&mut f, b"half")?;
             assert_eq!(names(&dir), Vec::<String>::new());
+            assert_eq!(
+                staged_outside(&dir),
+                [],
+                "no temporary anywhere: the file is unnamed"
+            );
             io::Write::write_all(&mut f, b" and half")?;
             Ok(f)
         })
@@ -173,17 +232,23 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// The fallback for filesystems without O_TMPFILE: a hidden name while writing, renamed
-    /// over the target after.
+    /// The fallback for filesystems without O_TMPFILE: a hidden name outside the directory
+    /// while writing (the directory shows nothing), renamed over the target after; a killed
+    /// writer's temporary is found by [`staged_outside`] with the name it was to take.
     #[test]
-    fn the_hidden_name_fallback_renames_a_complete_file() {
-        let dir = fresh("hidden");
+    fn the_hidden_name_fallback_stages_outside_the_directory() {
+        let base = fresh("hidden");
+        let dir = base.join("d");
+        std::fs::create_dir(&dir).unwrap();
         let path = dir.join("a.parquet");
+        let staged = format!(".d.a.parquet.tmp-{}", std::process::id());
         write_file_staged(&path, Staging::HiddenName, |mut f| {
             io::Write::write_all(&mut f, b"x")?;
+            assert_eq!(names(&dir), Vec::<String>::new());
+            assert_eq!(names(&base), [staged.clone(), "d".into()]);
             assert_eq!(
-                names(&dir),
-                [format!(".a.parquet.tmp-{}", std::process::id())]
+                staged_outside(&dir),
+                [(base.join(&staged), "a.parquet".into())]
             );
             Ok(f)
         })
@@ -191,7 +256,9 @@ mod tests {
         write_file_staged(&path, Staging::HiddenName, write_bytes(b"y")).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"y");
         assert_eq!(names(&dir), ["a.parquet"]);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(names(&base), ["d"]);
+        assert_eq!(staged_outside(&dir), []);
+        std::fs::remove_dir_all(&base).unwrap();
     }
 
     /// A failed write leaves neither the file nor a temporary, whichever the staging.
@@ -206,6 +273,7 @@ mod tests {
             .unwrap_err();
             assert_eq!(err.to_string(), "disk full");
             assert_eq!(names(&dir), Vec::<String>::new(), "{staging:?}");
+            assert_eq!(staged_outside(&dir), [], "{staging:?}");
             std::fs::remove_dir_all(&dir).unwrap();
         }
     }
