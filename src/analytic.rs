@@ -217,13 +217,13 @@ impl AnalyticModel {
         let y = self.evaluate();
         if y.is_finite() {
             Summary {
-                status: Some(RunStatus::Ok.as_str().to_string()),
+                status: RunStatus::Ok,
                 analytic_y: Some(y),
                 ..Summary::default()
             }
         } else {
             Summary {
-                status: Some(RunStatus::Diverged.as_str().to_string()),
+                status: RunStatus::Diverged,
                 error: Some(format!("the analytic function's value is {y}")),
                 ..Summary::default()
             }

@@ -1,8 +1,9 @@
 //! The outcome types of a run, which both phases write and the run, the summary and the
 //! campaign read: a leaf module, so that `model` depends on nothing above it.
 
-/// Run status, as written to the summary's `status` field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Run status, as written to the summary's `status` field (a string column in the files:
+/// [`RunStatus::as_str`] writes it, [`RunStatus::parse`] reads it back).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum RunStatus {
     Ok,
     /// The payload never left the aircraft within the phase-1 time limit.
@@ -11,7 +12,9 @@ pub enum RunStatus {
     NoStretch,
     /// A non-finite state, a state outside the model's domain, or a step budget exhausted.
     Diverged,
-    /// The run's inputs were refused (a campaign draw outside a model rule, say).
+    /// The run's inputs were refused (a campaign draw outside a model rule, say). The
+    /// default: a summary nobody filled in is no result.
+    #[default]
     Failed,
 }
 
@@ -31,6 +34,30 @@ impl RunStatus {
         RunStatus::ALL.iter().copied().find(|s| s.as_str() == name)
     }
 
+    /// The status named `name`, or a refusal naming it and the statuses there are (for a
+    /// `status` value read from a file).
+    pub fn parse(name: &str) -> Result<RunStatus, String> {
+        RunStatus::from_name(name).ok_or_else(|| {
+            format!(
+                "unknown run status '{name}' (statuses: {})",
+                RunStatus::ALL
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+    }
+
+    /// A `status` cell read from a file: a known status name (a null or unknown one is
+    /// refused: every run's row has its status).
+    pub fn parse_cell(cell: Option<&str>) -> Result<RunStatus, String> {
+        match cell {
+            Some(name) => RunStatus::parse(name),
+            None => Err("a null run status (every run's row has one)".to_string()),
+        }
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             RunStatus::Ok => "ok",
@@ -47,6 +74,18 @@ impl RunStatus {
     /// aboard, the line never stretched), counted by status.
     pub fn is_failure(self) -> bool {
         matches!(self, RunStatus::Failed | RunStatus::Diverged)
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl serde::Serialize for RunStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
     }
 }
 
@@ -86,5 +125,16 @@ mod tests {
         }
         assert_eq!(RunStatus::ALL.len(), 5);
         assert_eq!(RunStatus::from_name("OK"), None);
+    }
+
+    #[test]
+    fn an_unknown_status_is_refused_by_name() {
+        assert_eq!(RunStatus::parse("no_stretch"), Ok(RunStatus::NoStretch));
+        let e = RunStatus::parse("stuck").unwrap_err();
+        assert!(e.contains("'stuck'"), "{e}");
+        assert!(
+            e.contains("ok, no_exit, no_stretch, diverged, failed"),
+            "{e}"
+        );
     }
 }

@@ -78,7 +78,7 @@ fn run_phases(
             pitch_deg: out.final_state[2].to_degrees(),
         });
         if out.status != RunStatus::Ok {
-            summary.status = Some(out.status.as_str().to_string());
+            summary.status = out.status;
             summary.error = out.error;
             return (summary, end);
         }
@@ -93,7 +93,7 @@ fn run_phases(
         line_trace,
     );
     out.fill_summary(&mut summary);
-    summary.status = Some(out.status.as_str().to_string());
+    summary.status = out.status;
     summary.error = out.error;
     (summary, end)
 }

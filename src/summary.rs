@@ -5,6 +5,8 @@
 //! the Parquet columns of campaigns and the schema table in `docs/campaigns.md` are all produced
 //! from `SUMMARY_FIELDS`, so they cannot drift apart.
 
+use crate::outcome::RunStatus;
+
 /// The type of a summary column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FieldKind {
@@ -14,6 +16,8 @@ pub enum FieldKind {
     Bool,
     /// A string; `None` where it does not apply.
     Str,
+    /// The run status ([`RunStatus`]), always set; a string column in the files.
+    Status,
     /// A list of doubles.
     ListF64,
 }
@@ -34,6 +38,7 @@ pub enum FieldValue<'a> {
     F64(Option<f64>),
     Bool(Option<bool>),
     Str(Option<&'a str>),
+    Status(RunStatus),
     ListF64(&'a [f64]),
 }
 
@@ -41,6 +46,7 @@ macro_rules! kind_type {
     (F64) => { Option<f64> };
     (Bool) => { Option<bool> };
     (Str) => { Option<String> };
+    (Status) => { RunStatus };
     (ListF64) => { Vec<f64> };
 }
 
@@ -53,6 +59,9 @@ macro_rules! kind_value {
     };
     (Str, $e:expr) => {
         FieldValue::Str($e.as_deref())
+    };
+    (Status, $e:expr) => {
+        FieldValue::Status($e)
     };
     (ListF64, $e:expr) => {
         FieldValue::ListF64(&$e)
@@ -87,7 +96,7 @@ macro_rules! summary_fields {
 }
 
 summary_fields! {
-    status: Str, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), no_stretch (the line never stretched within the phase-2 time limit), diverged (non-finite state, a state outside the model's domain, or a step budget exhausted), failed (the run's inputs were refused; see error). Always set.";
+    status: Status, "-", "Run status: ok, no_exit (payload never left within the phase-1 time limit), no_stretch (the line never stretched within the phase-2 time limit), diverged (non-finite state, a state outside the model's domain, or a step budget exhausted), failed (the run's inputs were refused; see error). Always set.";
     error: Str, "-", "Why the run did not finish ok (null when status is ok).";
     status_sequence: Str, "-", "Phase-1 status names in order, joined by '>' (e.g. FLAT_FLOOR>TIP_BREAK>...>CLEAR), up to where phase 1 ended, whatever the status. Null when phase 1 did not run (failed, or no phase 1).";
     status_change_times_s: ListF64, "s", "Time at which each status of status_sequence began, from the start of extraction (empty when status_sequence is null).";
@@ -119,6 +128,7 @@ impl Summary {
                 FieldValue::F64(_) => serde_json::Value::Null,
                 FieldValue::Bool(b) => b.map_or(serde_json::Value::Null, serde_json::Value::Bool),
                 FieldValue::Str(s) => s.map_or(serde_json::Value::Null, |s| s.into()),
+                FieldValue::Status(s) => s.as_str().into(),
                 FieldValue::ListF64(l) => serde_json::json!(l),
             };
             map.insert(spec.name.to_string(), v);
@@ -137,6 +147,7 @@ impl Summary {
                 }
                 FieldValue::Bool(Some(b)) => b.to_string(),
                 FieldValue::Str(Some(s)) => s.to_string(),
+                FieldValue::Status(s) => s.as_str().to_string(),
                 FieldValue::ListF64(l) => format!(
                     "[{}]",
                     l.iter()
@@ -163,7 +174,7 @@ pub fn markdown_table() -> String {
         let ty = match f.kind {
             FieldKind::F64 => "double",
             FieldKind::Bool => "boolean",
-            FieldKind::Str => "string",
+            FieldKind::Str | FieldKind::Status => "string",
             FieldKind::ListF64 => "list<double>",
         };
         s.push_str(&format!(

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use airdrop_mc::campaign::CampaignSpec;
+use airdrop_mc::outcome::RunStatus;
 use campaign_common::*;
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
@@ -168,7 +169,10 @@ fn rerun_reproduces_the_recorded_row() {
         })
         .collect();
     for r in rows.iter_mut().filter(|r| r.run_id == 4) {
-        r.summary.status = Some("tampered".into());
+        r.summary.status = match r.summary.status {
+            RunStatus::Ok => RunStatus::Diverged,
+            _ => RunStatus::Ok,
+        };
     }
     std::fs::remove_file(&part).unwrap();
     airdrop_mc::campaign::output::write_part(

@@ -6,6 +6,7 @@ mod campaign_common;
 
 use airdrop_mc::campaign::output::Cell;
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Engine, Options, Physics, Shard};
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::run::Workspace;
 use airdrop_mc::scenario::{paths, Scenario};
 use airdrop_mc::summary::Summary;
@@ -20,13 +21,13 @@ impl Engine for Synthetic {
         let k = paths::get_f64(s, "extraction.traction_ratio").unwrap();
         let mu = paths::get_f64(s, "bay.friction").unwrap();
         let status = match seed % 11 {
-            0 => "diverged",
-            1 => "no_exit",
-            _ => "ok",
+            0 => RunStatus::Diverged,
+            1 => RunStatus::NoExit,
+            _ => RunStatus::Ok,
         };
         Summary {
-            status: Some(status.to_string()),
-            error: (status != "ok").then(|| format!("synthetic {status}")),
+            status,
+            error: (status != RunStatus::Ok).then(|| format!("synthetic {status}")),
             status_sequence: Some("FLAT_FLOOR>TIP_BREAK>CLEAR".to_string()),
             status_change_times_s: vec![0.0, k, k + mu],
             departure_time_s: Some(1.0 / k + (seed % 1000) as f64 * 1e-6),

@@ -13,6 +13,7 @@ use std::thread::ThreadId;
 use std::time::{Duration, Instant};
 
 use airdrop_mc::campaign::{run_campaign, Engine, Options};
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::run::Workspace;
 use airdrop_mc::scenario::Scenario;
 use airdrop_mc::summary::Summary;
@@ -38,7 +39,7 @@ impl Engine for Sleepy {
             .unwrap()
             .insert(std::thread::current().id(), end);
         Summary {
-            status: Some("ok".to_string()),
+            status: RunStatus::Ok,
             ..Summary::default()
         }
     }

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use airdrop_mc::campaign::engine::Engine;
 use airdrop_mc::campaign::output::Cell;
 use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Shard};
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::rng;
 use airdrop_mc::run::Workspace;
 use airdrop_mc::scenario::Scenario;
@@ -33,7 +34,7 @@ impl Engine for Bernoulli {
         let u = rng::unit_f64(rng::splitmix64(&mut st));
         let v = rng::unit_f64(rng::splitmix64(&mut st));
         Summary {
-            status: Some("ok".into()),
+            status: RunStatus::Ok,
             tension_margin: Some(u - self.p),
             peak_line_tension_n: Some(-(1.0 - v).ln()),
             ..Summary::default()

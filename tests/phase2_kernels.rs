@@ -4,6 +4,7 @@
 
 use airdrop_mc::model::line::chain::Kernel;
 use airdrop_mc::model::Model;
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::run::{self, Workspace};
 use airdrop_mc::scenario::{paths, Scenario};
 
@@ -43,7 +44,7 @@ fn generic_and_simd_kernels_give_bit_identical_runs() {
                 "{} seed {seed}",
                 s.name
             );
-            assert_eq!(simd.status.as_deref(), Some("ok"), "{} seed {seed}", s.name);
+            assert_eq!(simd.status, RunStatus::Ok, "{} seed {seed}", s.name);
         }
     }
 }

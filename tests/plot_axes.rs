@@ -11,10 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::plot::campaign::split_inputs;
 use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::frame::{problems, Panel};
-use airdrop_mc::plot::outcome::outcomes;
+use airdrop_mc::plot::outcome::{outcomes, Outcome};
 use airdrop_mc::plot::{self, panels_of, Format, PlotError, PlotOptions};
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
@@ -251,8 +252,14 @@ fn default_scatter_takes_the_strongest_input_not_the_first() {
 #[test]
 fn no_exit_runs_are_labelled_by_their_status() {
     let o = outcomes(&table(&data().join("hc300")));
-    assert_eq!(o.iter().filter(|s| *s == "no_exit").count(), 2);
-    assert!(!o.iter().any(|s| s.contains("unknown")));
+    let o = o.unwrap();
+    assert_eq!(
+        o.iter()
+            .filter(|s| **s == Outcome::Not(RunStatus::NoExit))
+            .count(),
+        2
+    );
+    assert!(!o.contains(&Outcome::Unknown));
 }
 
 /// Render `input`'s charts as SVG and return the text of `name`.

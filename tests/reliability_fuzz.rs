@@ -17,6 +17,7 @@ use airdrop_mc::campaign::CampaignSpec;
 use airdrop_mc::model::extraction::MAX_PITCH_DEG;
 use airdrop_mc::model::steps::{budget, step_count, MAX_STEPS};
 use airdrop_mc::model::Model;
+use airdrop_mc::outcome::RunStatus;
 use airdrop_mc::run::{run, Workspace};
 use airdrop_mc::scenario::{paths, Scenario, HEAVY_CARGO_TOML, MISSILE_LINE_SAIL_TOML};
 use airdrop_mc::summary::{FieldValue, Summary, SUMMARY_FIELDS};
@@ -119,8 +120,8 @@ fn cheap(m: &Model) -> bool {
 
 /// Every numeric field of an `ok` row finite, and the pitch inside the model's domain.
 fn check_summary(s: &Summary, what: &str) {
-    let status = s.status.as_deref().expect("every run ends with a status");
-    if status != "ok" {
+    let status = s.status;
+    if status != RunStatus::Ok {
         assert!(
             s.error.is_some(),
             "{what}: status {status} without a reason"

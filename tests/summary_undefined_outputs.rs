@@ -73,6 +73,7 @@ fn is_set(v: &FieldValue) -> bool {
         FieldValue::F64(x) => x.is_some(),
         FieldValue::Bool(x) => x.is_some(),
         FieldValue::Str(x) => x.is_some(),
+        FieldValue::Status(_) => true,
         FieldValue::ListF64(x) => !x.is_empty(),
     }
 }
@@ -120,7 +121,7 @@ fn ok_run_sets_every_field() {
         Scenario::heavy_cargo(),
         &[("extraction.traction_ratio", 0.6)],
     );
-    assert_eq!(s.status.as_deref(), Some("ok"));
+    assert_eq!(s.status, RunStatus::Ok);
     check("ok", &s, reached(true, true, true));
 }
 
@@ -132,7 +133,7 @@ fn no_exit_run_has_only_its_status_sequence() {
         Scenario::heavy_cargo(),
         &[("extraction.traction_ratio", 0.1)],
     );
-    assert_eq!(s.status.as_deref(), Some("no_exit"));
+    assert_eq!(s.status, RunStatus::NoExit);
     assert_eq!(s.status_sequence.as_deref(), Some("FLAT_FLOOR"));
     assert_eq!(s.max_pitch_deg, None);
     check("no_exit", &s, reached(true, false, false));
@@ -149,7 +150,7 @@ fn no_stretch_run_keeps_phase_1_only() {
             ("solver.line_time_limit_s", 0.01),
         ],
     );
-    assert_eq!(s.status.as_deref(), Some("no_stretch"), "{:?}", s.error);
+    assert_eq!(s.status, RunStatus::NoStretch, "{:?}", s.error);
     check("no_stretch", &s, reached(true, true, false));
 }
 
@@ -169,7 +170,7 @@ fn diverged_phase_1_has_only_its_status_sequence() {
     );
     assert_eq!(out.status, RunStatus::Diverged);
     let mut s = Summary {
-        status: Some(out.status.as_str().into()),
+        status: out.status,
         error: out.error.clone(),
         ..Summary::default()
     };
@@ -185,6 +186,6 @@ fn failed_run_and_free_deployment() {
         reached(false, false, false),
     );
     let s = run_with(Scenario::missile_line_sail(), &[]);
-    assert_eq!(s.status.as_deref(), Some("ok"));
+    assert_eq!(s.status, RunStatus::Ok);
     check("missile (no phase 1)", &s, reached(false, false, true));
 }

@@ -212,7 +212,7 @@ impl MissingRuns {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FailedRun {
     pub run_id: u64,
-    pub status: String,
+    pub status: RunStatus,
     pub error: Option<String>,
 }
 
@@ -290,12 +290,12 @@ pub fn completeness_exact(
             } else {
                 unexpected.push(id);
             }
-            let status = match &row[status_col] {
-                Cell::Str(s) => s.clone(),
-                _ => "(null)".to_string(),
-            };
-            // Engine failures only; an unknown status string is listed too, as it is no result.
-            if RunStatus::from_name(&status).is_none_or(RunStatus::is_failure) {
+            let status = RunStatus::parse_cell(match &row[status_col] {
+                Cell::Str(s) => Some(s),
+                _ => None,
+            })
+            .map_err(|e| CollectError::Refused(format!("{}: run {id}: {e}", f.display())))?;
+            if status.is_failure() {
                 let error = error_col.and_then(|c| match &row[c] {
                     Cell::Str(s) => Some(s.clone()),
                     _ => None,
@@ -487,7 +487,7 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
 }
 
 /// The status column of a merged file, for tests.
-pub fn statuses(path: &Path) -> Result<Vec<String>, CollectError> {
+pub fn statuses(path: &Path) -> Result<Vec<RunStatus>, CollectError> {
     let b =
         ParquetRecordBatchReaderBuilder::try_new(File::open(path).map_err(|e| io_err(path, e))?)
             .map_err(|e| io_err(path, e))?;
@@ -499,7 +499,11 @@ pub fn statuses(path: &Path) -> Result<Vec<String>, CollectError> {
             .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
         {
             for i in 0..a.len() {
-                out.push(a.value(i).to_string());
+                let cell = (!a.is_null(i)).then(|| a.value(i));
+                out.push(
+                    RunStatus::parse_cell(cell)
+                        .map_err(|e| CollectError::Refused(format!("{}: {e}", path.display())))?,
+                );
             }
         }
     }

@@ -23,6 +23,7 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 use crate::campaign::collect::{completeness, find_parts, CollectError, Parts};
 use crate::campaign::output::{read_cells, Cell};
 use crate::campaign::stats::wilson;
+use crate::outcome::RunStatus;
 use crate::summary::{FieldKind, SUMMARY_FIELDS};
 
 /// Confidence of the intervals.
@@ -64,6 +65,8 @@ struct Side {
     dispersed: Vec<Dispersed>,
     columns: Vec<String>,
     rows: BTreeMap<u64, Vec<Cell>>,
+    /// Each row's status (empty when the parts have no status column).
+    statuses: BTreeMap<u64, RunStatus>,
 }
 
 fn meta(p: &Parts, key: &str, dir: &Path) -> Result<String, CompareError> {
@@ -102,6 +105,7 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
         .collect();
     let mut columns: Option<Vec<String>> = None;
     let mut rows = BTreeMap::new();
+    let mut statuses = BTreeMap::new();
     for f in &parts.files {
         let (names, cells) =
             read_cells(f).map_err(|e| CompareError::Io(format!("{}: {e}", f.display())))?;
@@ -119,6 +123,7 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
             }
             Some(_) => {}
         }
+        let status_col = names.iter().position(|n| n == "status");
         for r in cells {
             let id = match r[id_col] {
                 Cell::I64(v) if v >= 0 => v as u64,
@@ -126,6 +131,16 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
             };
             // Rows past an adaptive campaign's stop point are outside its result.
             if id < c.runs {
+                if let Some(j) = status_col {
+                    let cell = match &r[j] {
+                        Cell::Str(s) => Some(s.as_str()),
+                        _ => None,
+                    };
+                    let status = RunStatus::parse_cell(cell).map_err(|e| {
+                        CompareError::Refused(format!("{}: run {id}: {e}", f.display()))
+                    })?;
+                    statuses.insert(id, status);
+                }
                 rows.insert(id, r);
             }
         }
@@ -139,6 +154,7 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
         dispersed,
         columns: columns.unwrap_or_default(),
         rows,
+        statuses,
     })
 }
 
@@ -346,9 +362,9 @@ pub fn compare(dir_a: &Path, dir_b: &Path) -> Result<Value, CompareError> {
 
     // Status sequences and statuses, run by run.
     let (sa, sb) = (col(&a, "status_sequence"), col(&b, "status_sequence"));
-    let (ta, tb) = (col(&a, "status"), col(&b, "status"));
     let (mut seq_changed, mut status_changed) = (0u64, 0u64);
-    let mut transitions: BTreeMap<(String, String), u64> = BTreeMap::new();
+    // Keyed by name, so the transitions are listed in the order of their names.
+    let mut transitions: BTreeMap<(&str, &str), u64> = BTreeMap::new();
     for (id, ra) in &a.rows {
         let rb = &b.rows[id];
         if let (Some(ja), Some(jb)) = (sa, sb) {
@@ -356,16 +372,10 @@ pub fn compare(dir_a: &Path, dir_b: &Path) -> Result<Value, CompareError> {
                 seq_changed += 1;
             }
         }
-        if let (Some(ja), Some(jb)) = (ta, tb) {
-            if ra[ja] != rb[jb] {
+        if let (Some(x), Some(y)) = (a.statuses.get(id), b.statuses.get(id)) {
+            if x != y {
                 status_changed += 1;
-                let name = |c: &Cell| match c {
-                    Cell::Str(s) => s.clone(),
-                    _ => "null".into(),
-                };
-                *transitions
-                    .entry((name(&ra[ja]), name(&rb[jb])))
-                    .or_default() += 1;
+                *transitions.entry((x.as_str(), y.as_str())).or_default() += 1;
             }
         }
     }

@@ -74,7 +74,7 @@ pub fn evaluate_physics(
 /// A summary with status `failed` and the reason.
 pub fn failed_summary(reason: String) -> Summary {
     Summary {
-        status: Some(RunStatus::Failed.as_str().to_string()),
+        status: RunStatus::Failed,
         error: Some(reason),
         ..Summary::default()
     }

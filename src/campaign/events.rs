@@ -102,7 +102,7 @@ impl Expr {
                 _ => None,
             },
             Expr::Status { field, eq, value } => match values[*field] {
-                FieldValue::Str(Some(s)) => Some((s == value.as_str()) == *eq),
+                FieldValue::Status(s) => Some((s == *value) == *eq),
                 _ => None,
             },
             Expr::And(a, b) => match (a.eval(values), b.eval(values)) {
@@ -337,7 +337,7 @@ fn is_kw(t: Option<&Token>, kw: &str) -> bool {
 fn comparable_fields() -> String {
     SUMMARY_FIELDS
         .iter()
-        .filter(|f| matches!(f.kind, FieldKind::F64 | FieldKind::Bool) || f.name == "status")
+        .filter(|f| matches!(f.kind, FieldKind::F64 | FieldKind::Bool | FieldKind::Status))
         .map(|f| f.name)
         .collect::<Vec<_>>()
         .join(", ")
@@ -458,7 +458,7 @@ impl Parser {
                     )),
                 }
             }
-            (FieldKind::Str, Some(op)) if name == "status" => {
+            (FieldKind::Status, Some(op)) => {
                 let eq = match op {
                     Op::Eq => true,
                     Op::Ne => false,
@@ -496,9 +496,9 @@ impl Parser {
 mod tests {
     use super::*;
 
-    fn summary(status: &str, clearance: Option<f64>, margin: Option<f64>) -> Summary {
+    fn summary(status: RunStatus, clearance: Option<f64>, margin: Option<f64>) -> Summary {
         Summary {
-            status: Some(status.into()),
+            status,
             danger_clearance_m: clearance,
             tension_margin: margin,
             line_sail: margin.map(|m| m > 1.0),
@@ -510,37 +510,58 @@ mod tests {
     fn comparisons_and_connectives() {
         let e = Event::parse("strike", "danger_clearance_m < 0.1").unwrap();
         assert_eq!(e.column, "event_strike");
-        assert_eq!(e.eval(&summary("ok", Some(0.05), None)), Some(true));
-        assert_eq!(e.eval(&summary("ok", Some(0.1), None)), Some(false));
-        assert_eq!(e.eval(&summary("ok", None, None)), None);
-        assert_eq!(e.eval(&summary("ok", Some(f64::NAN), None)), None);
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, Some(0.05), None)),
+            Some(true)
+        );
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, Some(0.1), None)),
+            Some(false)
+        );
+        assert_eq!(e.eval(&summary(RunStatus::Ok, None, None)), None);
+        assert_eq!(e.eval(&summary(RunStatus::Ok, Some(f64::NAN), None)), None);
         let e = Event::parse("x", "danger_clearance_m<=0.1").unwrap();
-        assert_eq!(e.eval(&summary("ok", Some(0.1), None)), Some(true));
+        assert_eq!(e.eval(&summary(RunStatus::Ok, Some(0.1), None)), Some(true));
         let e = Event::parse("stuck", "status == 'no_exit'").unwrap();
-        assert_eq!(e.eval(&summary("no_exit", None, None)), Some(true));
-        assert_eq!(e.eval(&summary("ok", None, None)), Some(false));
+        assert_eq!(e.eval(&summary(RunStatus::NoExit, None, None)), Some(true));
+        assert_eq!(e.eval(&summary(RunStatus::Ok, None, None)), Some(false));
         let e = Event::parse("x", "status != \"ok\"").unwrap();
-        assert_eq!(e.eval(&summary("diverged", None, None)), Some(true));
+        assert_eq!(
+            e.eval(&summary(RunStatus::Diverged, None, None)),
+            Some(true)
+        );
         let e = Event::parse("sail", "line_sail").unwrap();
-        assert_eq!(e.eval(&summary("ok", None, Some(2.0))), Some(true));
+        assert_eq!(e.eval(&summary(RunStatus::Ok, None, Some(2.0))), Some(true));
         let e = Event::parse("nosail", "line_sail == false").unwrap();
-        assert_eq!(e.eval(&summary("ok", None, Some(2.0))), Some(false));
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, None, Some(2.0))),
+            Some(false)
+        );
         // and / or / not with precedence: and binds tighter than or.
         let e = Event::parse(
             "bad",
             "tension_margin < 0 or danger_clearance_m < 0.1 and not status == 'ok'",
         )
         .unwrap();
-        assert_eq!(e.eval(&summary("ok", Some(0.0), Some(1.0))), Some(false));
-        assert_eq!(e.eval(&summary("ok", Some(0.0), Some(-1.0))), Some(true));
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, Some(0.0), Some(1.0))),
+            Some(false)
+        );
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, Some(0.0), Some(-1.0))),
+            Some(true)
+        );
         let e = Event::parse(
             "bad",
             "(tension_margin < 0 or danger_clearance_m < 0.1) and status == 'ok'",
         )
         .unwrap();
-        assert_eq!(e.eval(&summary("ok", Some(0.0), Some(1.0))), Some(true));
+        assert_eq!(
+            e.eval(&summary(RunStatus::Ok, Some(0.0), Some(1.0))),
+            Some(true)
+        );
         let e = Event::parse("e", "tension_margin > -1e-3").unwrap();
-        assert_eq!(e.eval(&summary("ok", None, Some(0.0))), Some(true));
+        assert_eq!(e.eval(&summary(RunStatus::Ok, None, Some(0.0))), Some(true));
     }
 
     #[test]
@@ -548,12 +569,18 @@ mod tests {
         // false and null = false; true or null = true; true and null = null; false or null = null.
         let and = Event::parse("a", "tension_margin < 0 and danger_clearance_m < 0.1").unwrap();
         let or = Event::parse("o", "tension_margin < 0 or danger_clearance_m < 0.1").unwrap();
-        assert_eq!(and.eval(&summary("ok", None, Some(1.0))), Some(false));
-        assert_eq!(and.eval(&summary("ok", None, Some(-1.0))), None);
-        assert_eq!(or.eval(&summary("ok", None, Some(-1.0))), Some(true));
-        assert_eq!(or.eval(&summary("ok", None, Some(1.0))), None);
+        assert_eq!(
+            and.eval(&summary(RunStatus::Ok, None, Some(1.0))),
+            Some(false)
+        );
+        assert_eq!(and.eval(&summary(RunStatus::Ok, None, Some(-1.0))), None);
+        assert_eq!(
+            or.eval(&summary(RunStatus::Ok, None, Some(-1.0))),
+            Some(true)
+        );
+        assert_eq!(or.eval(&summary(RunStatus::Ok, None, Some(1.0))), None);
         let not = Event::parse("n", "not tension_margin < 0").unwrap();
-        assert_eq!(not.eval(&summary("ok", None, None)), None);
+        assert_eq!(not.eval(&summary(RunStatus::Ok, None, None)), None);
     }
 
     #[test]
@@ -600,7 +627,7 @@ mod tests {
     fn every_status_name_parses() {
         for s in RunStatus::ALL {
             let e = Event::parse("s", &format!("status == '{}'", s.as_str())).unwrap();
-            assert_eq!(e.eval(&summary(s.as_str(), None, None)), Some(true));
+            assert_eq!(e.eval(&summary(*s, None, None)), Some(true));
         }
     }
 }

@@ -23,7 +23,6 @@ use crate::campaign::resume::{scan, DoneSet};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stop::{self, StopRule, StopState};
 use crate::campaign::stop_reader::DirReader;
-use crate::run::RunStatus;
 
 /// The stop rule on the directory's complete prefix (every shard's result parts of this spec).
 pub fn dir_stop_state(
@@ -240,12 +239,7 @@ pub(crate) fn execute(
                         };
                     opts.after_run();
                     let bad = match kind {
-                        Kind::Runs => row
-                            .summary
-                            .status
-                            .as_deref()
-                            .and_then(RunStatus::from_name)
-                            .is_none_or(RunStatus::is_failure),
+                        Kind::Runs => row.summary.status.is_failure(),
                         Kind::Inputs => row.summary.error.is_some(),
                     };
                     if tx.send(row).is_err() {

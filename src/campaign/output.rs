@@ -23,6 +23,7 @@ use crate::campaign::dim::Dim;
 use crate::campaign::events::Event;
 use crate::campaign::naming::{Kind, PartName, Shard};
 use crate::campaign::spec::{CampaignSpec, Compression, SCHEMA_VERSION};
+use crate::outcome::RunStatus;
 use crate::output::table::{self, Column, ColumnData};
 use crate::summary::{FieldKind, FieldValue, Summary, SUMMARY_FIELDS};
 
@@ -96,7 +97,11 @@ fn untagged_columns(
         cols.push(Column::new(
             "status",
             "-",
-            ColumnData::Str(rows.iter().map(|r| r.summary.status.clone()).collect()),
+            ColumnData::Str(
+                rows.iter()
+                    .map(|r| Some(r.summary.status.as_str().to_string()))
+                    .collect(),
+            ),
         ));
     }
     cols.push(Column::new(
@@ -116,7 +121,7 @@ fn untagged_columns(
     }
     let values: Vec<Vec<FieldValue<'_>>> = rows.iter().map(|r| r.summary.values()).collect();
     for (f, spec_f) in SUMMARY_FIELDS.iter().enumerate() {
-        if spec_f.name == "status" || spec_f.name == "error" {
+        if spec_f.kind == FieldKind::Status || spec_f.name == "error" {
             continue;
         }
         let data = match spec_f.kind {
@@ -147,6 +152,7 @@ fn untagged_columns(
                     })
                     .collect(),
             ),
+            FieldKind::Status => unreachable!("the status column is written before the inputs"),
             FieldKind::ListF64 => ColumnData::ListF64(
                 values
                     .iter()
@@ -552,8 +558,12 @@ pub fn accumulate_stats_below(
                 .map(|a| a.to_owned());
             if let Some(a) = a {
                 for i in 0..a.len() {
-                    let k = if a.is_null(i) { "(null)" } else { a.value(i) };
-                    *stats.status_counts.entry(k.to_string()).or_insert(0) += 1;
+                    let status = RunStatus::parse_cell((!a.is_null(i)).then(|| a.value(i)))
+                        .map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;
+                    *stats
+                        .status_counts
+                        .entry(status.as_str().to_string())
+                        .or_insert(0) += 1;
                 }
             }
         }
@@ -615,5 +625,49 @@ mod tests {
         assert_eq!(Cell::ListF64(vec![1.5f64.to_bits()]).to_string(), "[1.5]");
         assert_eq!(Cell::Null.to_string(), "null");
         assert_eq!(Cell::Str("ok".into()).to_string(), "\"ok\"");
+    }
+}
+
+#[cfg(test)]
+mod status_tests {
+    use crate::campaign::stats::CampaignStats;
+    use crate::output::table::{write_parquet, Column, ColumnData};
+
+    /// A part whose status column holds `status` (one row).
+    fn part_with_status(status: Option<&str>) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "airdrop-status-{}-{}",
+            std::process::id(),
+            status.unwrap_or("null")
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("part.parquet");
+        let cols = [
+            Column::new("run_id", "", ColumnData::I64(vec![Some(0)])),
+            Column::new(
+                "status",
+                "-",
+                ColumnData::Str(vec![status.map(str::to_string)]),
+            ),
+        ];
+        write_parquet(&path, &cols, &[]).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_part_with_an_unknown_or_null_status_is_refused() {
+        let path = part_with_status(Some("no_exit"));
+        let mut stats = CampaignStats::default();
+        super::accumulate_stats(&path, &mut stats).unwrap();
+        assert_eq!(stats.status_counts.get("no_exit"), Some(&1));
+        for (bad, said) in [
+            (Some("stuck"), "unknown run status 'stuck'"),
+            (None, "null"),
+        ] {
+            let path = part_with_status(bad);
+            let e = super::accumulate_stats(&path, &mut CampaignStats::default()).unwrap_err();
+            let e = e.to_string();
+            assert!(e.contains(said) && e.contains("part.parquet"), "{e}");
+        }
     }
 }

@@ -287,6 +287,7 @@ pub const PERCENTILES: &[f64] = &[0.01, 0.05, 0.5, 0.95, 0.99];
 #[derive(Clone, Debug)]
 pub struct CampaignStats {
     pub rows: u64,
+    /// Rows by status name (`RunStatus::as_str`; a dry run's: accepted, refused).
     pub status_counts: BTreeMap<String, u64>,
     pub metrics: Vec<(&'static str, Sketch)>,
     pub line_sail: Proportion,

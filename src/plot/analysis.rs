@@ -9,7 +9,7 @@ use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
 use super::labels::{axis, capital, pretty};
-use super::outcome::{outcome_colour, outcome_order};
+use super::outcome::{outcome_order, Outcome};
 use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, PlotError};
@@ -24,7 +24,7 @@ fn column(t: &Table, name: &str) -> Vec<Option<f64>> {
 }
 
 /// One row of the scatter matrix: input values, output values, outcome.
-type MatrixRow = (Vec<Option<f64>>, Vec<Option<f64>>, String);
+type MatrixRow = (Vec<Option<f64>>, Vec<Option<f64>>, Outcome);
 
 /// Every varying input against every key output, one small panel each, the points coloured
 /// by the run's outcome (status, and line sail for ok runs).
@@ -36,7 +36,7 @@ pub struct ScatterMatrix {
 }
 
 impl ScatterMatrix {
-    pub fn new(t: &Table, inputs: &[String], outputs: &[String], outcome: &[String]) -> Self {
+    pub fn new(t: &Table, inputs: &[String], outputs: &[String], outcome: &[Outcome]) -> Self {
         let ic: Vec<_> = inputs.iter().map(|n| column(t, n)).collect();
         let oc: Vec<_> = outputs.iter().map(|n| column(t, n)).collect();
         let rows = (0..t.rows)
@@ -44,7 +44,7 @@ impl ScatterMatrix {
                 (
                     ic.iter().map(|c| c[i]).collect(),
                     oc.iter().map(|c| c[i]).collect(),
-                    outcome[i].clone(),
+                    outcome[i],
                 )
             })
             .collect();
@@ -66,12 +66,12 @@ impl ScatterMatrix {
             self.rows.len()
         );
         let area = area.titled(&title, (FAMILY, f.title)).map_err(draw_err)?;
-        let present = outcome_order(self.rows.iter().map(|r| r.2.as_str()));
+        let present = outcome_order(self.rows.iter().map(|r| r.2));
         let entries: Vec<(String, Glyph)> = present
             .iter()
             .map(|o| {
                 let n = self.rows.iter().filter(|r| r.2 == *o).count();
-                (format!("{o} ({n})"), Glyph::Dot(outcome_colour(o)))
+                (format!("{o} ({n})"), Glyph::Dot(o.colour()))
             })
             .collect();
         let (legend_row, grid) = area.split_vertically(f.legend * 3);
@@ -88,10 +88,10 @@ impl ScatterMatrix {
             let (r, c) = (k / self.inputs.len(), k % self.inputs.len());
             let (xn, xu) = &self.inputs[c];
             let (yn, yu) = &self.outputs[r];
-            let pts: Vec<(f64, f64, &str)> = self
+            let pts: Vec<(f64, f64, Outcome)> = self
                 .rows
                 .iter()
-                .filter_map(|row| Some((row.0[c]?, row.1[r]?, row.2.as_str())))
+                .filter_map(|row| Some((row.0[c]?, row.1[r]?, row.2)))
                 .collect();
             let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
             let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
@@ -117,10 +117,10 @@ impl ScatterMatrix {
                 Axis::new(yl, geometry::padded(yd.0, yd.1, 0.06), yd).column(yn),
             )?;
             for o in &present {
-                let col = outcome_colour(o);
+                let col = o.colour();
                 ctx.draw_series(
                     pts.iter()
-                        .filter(|p| p.2 == o)
+                        .filter(|p| p.2 == *o)
                         .map(|p| Circle::new((p.0, p.1), 2, col.mix(0.7).filled())),
                 )
                 .map_err(draw_err)?;

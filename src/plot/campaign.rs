@@ -10,7 +10,7 @@ use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
 use super::labels::{self, axis, capital, num, pretty};
-use super::outcome::{outcome_colour, outcome_order, outcomes};
+use super::outcome::{outcome_order, outcomes, Outcome};
 use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
@@ -168,7 +168,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
 
     let mut charts: Vec<Box<dyn Chart>> = Vec::new();
     let mut skipped = Vec::new();
-    let outcome = outcomes(&table);
+    let outcome = outcomes(&table)?;
     let mut varying_outputs = Vec::new();
     if !parts.is_empty() {
         for field in KEY_OUTPUTS {
@@ -219,7 +219,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
                 .enumerate()
                 .filter_map(|(i, (a, b))| match (a, b) {
                     (Some(a), Some(b)) if a.is_finite() && b.is_finite() => {
-                        Some((*a, *b, outcome[i].clone()))
+                        Some((*a, *b, outcome[i]))
                     }
                     _ => None,
                 })
@@ -546,7 +546,7 @@ struct Scatter {
     /// Spearman's rank correlation of the points.
     rho: Option<f64>,
     /// (x, y, outcome)
-    points: Vec<(f64, f64, String)>,
+    points: Vec<(f64, f64, Outcome)>,
 }
 
 impl Scatter {
@@ -589,9 +589,9 @@ impl Scatter {
             )
             .column(&self.y),
         )?;
-        let present = outcome_order(self.points.iter().map(|p| p.2.as_str()));
+        let present = outcome_order(self.points.iter().map(|p| p.2));
         for o in &present {
-            let c = outcome_colour(o);
+            let c = o.colour();
             let n = self.points.iter().filter(|p| p.2 == *o).count();
             let s = ctx
                 .draw_series(

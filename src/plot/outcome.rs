@@ -5,48 +5,95 @@ use plotters::prelude::*;
 
 use super::data::Table;
 use super::style;
+use super::PlotError;
+use crate::error::InputError;
+use crate::outcome::RunStatus;
 
-/// What colours a campaign's points: the run's status, and for `ok` runs whether the line
+/// What colours a campaign's point: the run's status, and for `ok` runs whether the line
 /// sailed where the campaign knows it.
-pub fn outcome_of(status: Option<&str>, sail: Option<bool>) -> String {
-    match (status, sail) {
-        (Some("ok") | None, Some(true)) => "ok, line sail".into(),
-        (Some("ok") | None, Some(false)) => "ok, no line sail".into(),
-        (Some(s), _) => s.to_string(),
-        (None, None) => "status unknown".into(),
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// An `ok` run (or a row without a status whose line sail is known), and its line sail.
+    Ok { line_sail: Option<bool> },
+    /// A run of another status.
+    Not(RunStatus),
+    /// No status and no line sail.
+    Unknown,
+}
+
+impl Outcome {
+    pub fn of(status: Option<RunStatus>, sail: Option<bool>) -> Outcome {
+        match (status, sail) {
+            (Some(RunStatus::Ok), line_sail) | (None, line_sail @ Some(_)) => {
+                Outcome::Ok { line_sail }
+            }
+            (Some(s), _) => Outcome::Not(s),
+            (None, None) => Outcome::Unknown,
+        }
+    }
+
+    /// The legend's name of the outcome.
+    pub fn label(self) -> &'static str {
+        match self {
+            Outcome::Ok { line_sail: None } => RunStatus::Ok.as_str(),
+            Outcome::Ok {
+                line_sail: Some(true),
+            } => "ok, line sail",
+            Outcome::Ok {
+                line_sail: Some(false),
+            } => "ok, no line sail",
+            Outcome::Not(s) => s.as_str(),
+            Outcome::Unknown => "status unknown",
+        }
+    }
+
+    /// The colour of the outcome: the same in every chart.
+    pub fn colour(self) -> RGBColor {
+        match self {
+            Outcome::Ok {
+                line_sail: None | Some(false),
+            } => style::SERIES[0],
+            Outcome::Ok {
+                line_sail: Some(true),
+            } => style::SERIES[3],
+            Outcome::Not(RunStatus::NoExit) => style::SERIES[1],
+            Outcome::Not(RunStatus::Diverged) => style::SERIES[4],
+            Outcome::Not(RunStatus::Failed) => style::SERIES[7],
+            Outcome::Not(RunStatus::NoStretch | RunStatus::Ok) | Outcome::Unknown => {
+                style::SERIES[5]
+            }
+        }
     }
 }
 
-/// The outcome of every row (see [`outcome_of`]).
-pub fn outcomes(t: &Table) -> Vec<String> {
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+/// The outcome of every row (see [`Outcome`]); a status the engine does not write is refused.
+pub fn outcomes(t: &Table) -> Result<Vec<Outcome>, PlotError> {
     let status = t.str("status");
     let sail = t.bool("line_sail");
     (0..t.rows)
         .map(|i| {
-            outcome_of(
-                status.as_ref().and_then(|s| s[i].as_deref()),
-                sail.as_ref().and_then(|s| s[i]),
-            )
+            let status = match &status {
+                Some(s) => Some(
+                    RunStatus::parse_cell(s[i].as_deref())
+                        .map_err(|e| PlotError::Input(InputError::new("status", "", e)))?,
+                ),
+                None => None,
+            };
+            Ok(Outcome::of(status, sail.as_ref().and_then(|s| s[i])))
         })
         .collect()
 }
 
-/// The colour of an outcome (see [`outcome_of`]): the same in every chart.
-pub fn outcome_colour(outcome: &str) -> RGBColor {
-    match outcome {
-        "ok, no line sail" | "ok" => style::SERIES[0],
-        "ok, line sail" => style::SERIES[3],
-        "no_exit" => style::SERIES[1],
-        "diverged" => style::SERIES[4],
-        "failed" => style::SERIES[7],
-        _ => style::SERIES[5],
-    }
-}
-
-/// The distinct outcomes present, in a fixed order (ok first).
-pub fn outcome_order<'a>(outcomes: impl Iterator<Item = &'a str>) -> Vec<String> {
-    let mut v: Vec<String> = outcomes.map(str::to_string).collect();
-    v.sort_by_key(|o| (!o.starts_with("ok"), o.clone()));
+/// The distinct outcomes present, in a fixed order (ok first, then by name).
+pub fn outcome_order(outcomes: impl Iterator<Item = Outcome>) -> Vec<Outcome> {
+    let mut v: Vec<Outcome> = outcomes.collect();
+    v.sort_by_key(|o| (!matches!(o, Outcome::Ok { .. }), o.label()));
     v.dedup();
     v
 }

@@ -14,6 +14,7 @@ use super::data::Table;
 use super::{labels, style, PlotError, PlotOptions};
 use crate::campaign::stats::{wilson, MAIN_METRICS, Z95};
 use crate::error::InputError;
+use crate::outcome::RunStatus;
 
 /// What the report holds, for the command's message and the tests.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,7 +70,7 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
         esc(&name)
     );
     let _ = write!(html, "<h1>Campaign report: {}</h1>", esc(&name));
-    html.push_str(&identity(&table, &md));
+    html.push_str(&identity(&table, &md)?);
     html.push_str(&summary(&table));
     html.push_str("<h2>Charts</h2>");
     let mut charts = Vec::new();
@@ -125,7 +126,7 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
     })
 }
 
-fn identity(t: &Table, md: &dyn Fn(&str) -> String) -> String {
+fn identity(t: &Table, md: &dyn Fn(&str) -> String) -> Result<String, PlotError> {
     let mut s = String::from("<h2>Campaign</h2><table>");
     for (label, key) in [
         ("campaign", "airdrop.campaign_name"),
@@ -149,9 +150,11 @@ fn identity(t: &Table, md: &dyn Fn(&str) -> String) -> String {
         t.rows
     );
     // Runs by status.
-    let mut counts: Vec<(String, usize)> = Vec::new();
+    let mut counts: Vec<(&str, usize)> = Vec::new();
     for st in t.str("status").unwrap_or_default() {
-        let st = st.unwrap_or_else(|| "(null)".into());
+        let st = RunStatus::parse_cell(st.as_deref())
+            .map_err(|e| InputError::new("status", "", e))?
+            .as_str();
         match counts.iter_mut().find(|c| c.0 == st) {
             Some(c) => c.1 += 1,
             None => counts.push((st, 1)),
@@ -160,10 +163,10 @@ fn identity(t: &Table, md: &dyn Fn(&str) -> String) -> String {
     counts.sort();
     s.push_str("<table><tr><th class=\"l\">status</th><th>runs</th></tr>");
     for (st, n) in counts {
-        let _ = write!(s, "<tr><td class=\"l\">{}</td><td>{n}</td></tr>", esc(&st));
+        let _ = write!(s, "<tr><td class=\"l\">{}</td><td>{n}</td></tr>", esc(st));
     }
     s.push_str("</table>");
-    s
+    Ok(s)
 }
 
 fn summary(t: &Table) -> String {

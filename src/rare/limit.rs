@@ -52,12 +52,7 @@ impl Limit {
 
     /// `g` of a run: `None` when the run failed (its status a failure) or has no finite value.
     pub fn g(&self, s: &Summary) -> Option<f64> {
-        let ok = s
-            .status
-            .as_deref()
-            .and_then(crate::run::RunStatus::from_name)
-            .is_some_and(|st| !st.is_failure());
-        if !ok {
+        if s.status.is_failure() {
             return None;
         }
         match s.values()[self.field] {

@@ -12,6 +12,7 @@ use parquet::arrow::ProjectionMask;
 use crate::campaign::collect::{find_parts, CollectError};
 use crate::campaign::events::Event;
 use crate::campaign::stats::MAIN_METRICS;
+use crate::outcome::RunStatus;
 use crate::sensitivity::sobol::Layout;
 use crate::summary::{FieldKind, FieldValue, SUMMARY_FIELDS};
 
@@ -198,6 +199,7 @@ pub fn read(
                     FieldKind::F64 => FieldValue::F64(None),
                     FieldKind::Bool => FieldValue::Bool(None),
                     FieldKind::Str => FieldValue::Str(None),
+                    FieldKind::Status => FieldValue::Status(RunStatus::default()),
                     FieldKind::ListF64 => FieldValue::ListF64(&[]),
                 })
                 .collect();
@@ -208,6 +210,7 @@ pub fn read(
                         Column::F64(v) => FieldValue::F64(v[i]),
                         Column::Bool(v) => FieldValue::Bool(v[i]),
                         Column::Str(v) => FieldValue::Str(v[i].as_deref()),
+                        Column::Status(v) => FieldValue::Status(v[i]),
                     };
                 }
                 out.push(e.eval_values(&values));
@@ -266,6 +269,8 @@ enum Column {
     F64(Vec<Option<f64>>),
     Bool(Vec<Option<bool>>),
     Str(Vec<Option<String>>),
+    /// The `status` column, its names parsed.
+    Status(Vec<RunStatus>),
 }
 
 fn column_names(path: &Path) -> Result<Vec<String>, CollectError> {
@@ -319,6 +324,19 @@ fn read_part(
                 let e = entry.or_insert_with(|| Column::Bool(Vec::new()));
                 if let Column::Bool(v) = e {
                     v.extend((0..n).map(|i| (!a.is_null(i)).then(|| a.value(i))));
+                }
+            } else if let (Some(a), "status") =
+                (any.downcast_ref::<StringArray>(), field.name().as_str())
+            {
+                let e = entry.or_insert_with(|| Column::Status(Vec::new()));
+                if let Column::Status(v) = e {
+                    for i in 0..n {
+                        let cell = (!a.is_null(i)).then(|| a.value(i));
+                        v.push(
+                            RunStatus::parse_cell(cell)
+                                .map_err(|e| refused(format!("{}: {e}", path.display())))?,
+                        );
+                    }
                 }
             } else if let Some(a) = any.downcast_ref::<StringArray>() {
                 let e = entry.or_insert_with(|| Column::Str(Vec::new()));

@@ -20,6 +20,7 @@ use sha2::{Digest, Sha256};
 use super::spec::{column_of_path, SurrogateSpec};
 use super::SurrogateError;
 use crate::error::InputError;
+use crate::outcome::RunStatus;
 use crate::scenario::{paths, Scenario};
 use crate::summary::SUMMARY_FIELDS;
 
@@ -56,7 +57,7 @@ pub struct Split {
 #[derive(Default)]
 struct Raw {
     run_id: Vec<u64>,
-    status: Vec<Option<String>>,
+    status: Vec<RunStatus>,
     sequence: Vec<Option<String>>,
     pitch: Vec<Option<Vec<f64>>>,
     f64_cols: BTreeMap<String, Vec<Option<f64>>>,
@@ -173,7 +174,10 @@ fn read_part(path: &Path) -> Result<(Option<String>, Raw), SurrogateError> {
         let status = col("status")
             .as_ref()
             .and_then(strings)
-            .ok_or_else(|| bad(&shown, "", "needs a Utf8 column status"))?;
+            .ok_or_else(|| bad(&shown, "", "needs a Utf8 column status"))?
+            .iter()
+            .map(|s| RunStatus::parse_cell(s.as_deref()).map_err(|e| bad(&shown, "", e)))
+            .collect::<Result<Vec<_>, _>>()?;
         let sequence = match col("status_sequence") {
             Some(a) => {
                 strings(&a).ok_or_else(|| bad(&shown, "", "column status_sequence must be Utf8"))?
@@ -353,7 +357,7 @@ pub fn load_campaign(
     let mut points: Option<usize> = spec.pitch_history_points;
     for i in order {
         let id = all.run_id[i];
-        if all.status[i].as_deref() != Some("ok") {
+        if all.status[i] != RunStatus::Ok {
             ds.rows_not_ok += 1;
             continue;
         }

@@ -16,6 +16,7 @@ use std::path::Path;
 
 use rand::{Rng, SeedableRng};
 
+use crate::outcome::RunStatus;
 use crate::output::table::{write_parquet, Column, ColumnData};
 
 /// Options of a synthetic campaign.
@@ -131,13 +132,13 @@ pub fn write_synthetic_campaign(dir: &Path, o: &SyntheticOptions) -> std::io::Re
                     .collect();
                 max_pitch.push(Some(p.iter().fold(0.0_f64, |m, v| m.max(v.abs()))));
                 cols_pitch.push(p);
-                status.push(Some("ok".to_string()));
+                status.push(Some(RunStatus::Ok.as_str().to_string()));
                 error.push(None);
                 seq.push(Some(status_sequence(k).to_string()));
                 depart.push(Some(2.0 + 1.0 / k));
             } else {
                 cols_pitch.push(Vec::new());
-                status.push(Some("no_exit".to_string()));
+                status.push(Some(RunStatus::NoExit.as_str().to_string()));
                 error.push(Some("payload still aboard at the time limit".to_string()));
                 seq.push(Some("FLAT_FLOOR".to_string()));
                 depart.push(None);
