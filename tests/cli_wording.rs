@@ -79,3 +79,24 @@ fn status_failed_runs_are_engine_failures_not_no_exit() {
     );
     assert!(text.contains("no_exit 1"), "{text}");
 }
+
+/// A failure that is not bad input exits with code 1 and prints what was being done followed by
+/// its cause (the operating system's message), on one line.
+#[test]
+fn an_io_failure_prints_what_failed_and_its_cause() {
+    let base = fresh_dir("wording-io-cause");
+    let trace = base.join("no-such-dir").join("t.parquet");
+    let o = Command::new(BIN)
+        .args(["simulate", "--trace"])
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("error: writing trace {}: ", trace.display())),
+        "{err}"
+    );
+    // The cause: ENOENT, as the operating system words it.
+    assert!(err.contains("(os error 2)"), "{err}");
+}

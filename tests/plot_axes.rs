@@ -11,11 +11,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use airdrop_mc::error::Error;
 use airdrop_mc::plot::campaign::split_inputs;
 use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::frame::{problems, Panel};
 use airdrop_mc::plot::outcome::outcomes;
-use airdrop_mc::plot::{self, panels_of, Format, PlotError, PlotOptions};
+use airdrop_mc::plot::{self, panels_of, Format, PlotOptions};
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
 
@@ -189,7 +190,7 @@ fn line_sail_vs_wind_gust_band_top_fixed_input_is_never_an_axis() {
         ..PlotOptions::default()
     };
     match plot::plan(&data().join("hc300"), &opts) {
-        Err(PlotError::Input(e)) => assert!(e.to_string().contains("fixed input")),
+        Err(Error::Input(e)) => assert!(e.to_string().contains("fixed input")),
         other => panic!("not refused: {:?}", other.map(|p| p.skipped)),
     }
 }

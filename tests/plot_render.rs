@@ -5,6 +5,7 @@
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
+use airdrop_mc::error::Error;
 use airdrop_mc::model::extraction::ExtractionTraceRow;
 use airdrop_mc::model::line::LineTraceRow;
 use airdrop_mc::output::table::{write_parquet, Column, ColumnData};
@@ -12,7 +13,7 @@ use airdrop_mc::output::trace::write_trace;
 use airdrop_mc::plot::data::Table;
 use airdrop_mc::plot::geometry::PayloadBox;
 use airdrop_mc::plot::trace_data::TraceData;
-use airdrop_mc::plot::{self, Format, PlotError, PlotOptions};
+use airdrop_mc::plot::{self, Format, PlotOptions};
 use airdrop_mc::run::RunTrace;
 use airdrop_mc::scenario::Scenario;
 
@@ -510,7 +511,7 @@ fn sweep_from_traces_alone() {
         ..PlotOptions::default()
     };
     match plot::plot(&dir, &dir.join("other"), &opts) {
-        Err(PlotError::Input(e)) => assert_eq!(e.path, "--colour-by"),
+        Err(Error::Input(e)) => assert_eq!(e.path, "--colour-by"),
         other => panic!("expected an input error, got {other:?}"),
     }
     assert!(!dir.join("other").exists());
@@ -527,7 +528,7 @@ fn bad_inputs_are_refused_before_anything_is_written() {
         ..PlotOptions::default()
     };
     match plot::plot(&dir, &out, &opts) {
-        Err(PlotError::Input(e)) => {
+        Err(Error::Input(e)) => {
             assert_eq!(e.path, "--scatter");
             assert_eq!(e.value, "no_such_column");
             assert!(
@@ -546,7 +547,7 @@ fn bad_inputs_are_refused_before_anything_is_written() {
         ..PlotOptions::default()
     };
     match plot::plot(&trace, &out, &opts) {
-        Err(PlotError::Input(e)) => assert_eq!(e.path, "--at"),
+        Err(Error::Input(e)) => assert_eq!(e.path, "--at"),
         other => panic!("expected an input error, got {other:?}"),
     }
     assert!(!out.exists());
@@ -556,7 +557,7 @@ fn bad_inputs_are_refused_before_anything_is_written() {
         ..PlotOptions::default()
     };
     match plot::plot(&trace, &out, &opts) {
-        Err(PlotError::Input(e)) => assert_eq!(e.path, "--bins"),
+        Err(Error::Input(e)) => assert_eq!(e.path, "--bins"),
         other => panic!("expected an input error, got {other:?}"),
     }
     let opts = PlotOptions {
@@ -564,14 +565,14 @@ fn bad_inputs_are_refused_before_anything_is_written() {
         ..PlotOptions::default()
     };
     match plot::plot(&dir, &out, &opts) {
-        Err(PlotError::Input(e)) => assert_eq!(e.path, "--line-at"),
+        Err(Error::Input(e)) => assert_eq!(e.path, "--line-at"),
         other => panic!("expected an input error, got {other:?}"),
     }
     assert!(!out.exists());
     let empty = scratch("refuse-empty");
     assert!(matches!(
         plot::plot(&empty, &out, &PlotOptions::default()),
-        Err(PlotError::Input(_))
+        Err(Error::Input(_))
     ));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&empty);

@@ -3,12 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use airdrop_mc::error::Error;
 use airdrop_mc::output::table::{write_parquet, Column, ColumnData};
 use airdrop_mc::surrogate::data::{load_campaign, scenario_path_of_column};
 use airdrop_mc::surrogate::model::{predict, train_models, SurrogateModel};
 use airdrop_mc::surrogate::spec::SurrogateSpec;
 use airdrop_mc::surrogate::synthetic::{write_synthetic_campaign, SyntheticOptions};
-use airdrop_mc::surrogate::SurrogateError;
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!(
@@ -32,9 +32,9 @@ fn trained() -> &'static (PathBuf, SurrogateModel) {
     })
 }
 
-fn input_error(r: Result<impl std::fmt::Debug, SurrogateError>) -> airdrop_mc::error::InputError {
+fn input_error(r: Result<impl std::fmt::Debug, Error>) -> airdrop_mc::error::InputError {
     match r {
-        Err(SurrogateError::Input(e)) => e,
+        Err(Error::Input(e)) => e,
         other => panic!("expected an input error, got {other:?}"),
     }
 }

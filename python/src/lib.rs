@@ -4,7 +4,7 @@
 //! so a value from Python is the value the command line prints.
 
 use std::fs::File;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -19,9 +19,8 @@ use pyo3::prelude::*;
 use airdrop_mc::campaign::listing::list_dir;
 use airdrop_mc::campaign::naming::Kind;
 use airdrop_mc::campaign::spec::Overrides;
-use airdrop_mc::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
-use airdrop_mc::cli::CliError;
-use airdrop_mc::error::InputError as EngineInputError;
+use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
+use airdrop_mc::error::{Error, InputError as EngineInputError};
 use airdrop_mc::model::Model;
 use airdrop_mc::run::{run as run_one, RunTrace, Workspace};
 use airdrop_mc::surrogate::spec::SurrogateSpec;
@@ -45,18 +44,13 @@ fn input_error(py: Python<'_>, e: &EngineInputError) -> PyErr {
     err
 }
 
-/// A command's error as the Python exception the CLI's exit code stands for.
-fn cli_error(py: Python<'_>, e: CliError) -> PyErr {
-    match e {
-        CliError::Input(e) => input_error(py, &e),
-        CliError::Io(s) => PyOSError::new_err(s),
-    }
-}
-
-fn campaign_error(py: Python<'_>, e: CampaignError) -> PyErr {
-    match e {
-        CampaignError::Refused(e) => input_error(py, &e),
-        CampaignError::Io(s) => PyOSError::new_err(s),
+/// An engine error as the Python exception the CLI's exit code stands for: bad input (exit
+/// code 2) raises InputError with its path, value and rule; any other failure OSError with the
+/// message and every cause behind it, as the command line prints them.
+fn engine_error(py: Python<'_>, e: Error) -> PyErr {
+    match e.as_input() {
+        Some(input) => input_error(py, &input),
+        None => PyOSError::new_err(e.report()),
     }
 }
 
@@ -156,7 +150,7 @@ fn run(
     let result = py
         .allow_threads(|| worker.join())
         .map_err(|_| PyOSError::new_err("the campaign thread panicked"))?;
-    let report = result.map_err(|e| campaign_error(py, e))?;
+    let report = result.map_err(|e| engine_error(py, e.into()))?;
     if let Some(e) = interrupted {
         if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             return Err(PyKeyboardInterrupt::new_err(format!(
@@ -190,9 +184,7 @@ fn run(
 /// file metadata (spec, its hash, versions).
 #[pyfunction]
 fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
-    let io =
-        |p: &Path, e: &dyn std::fmt::Display| PyOSError::new_err(format!("{}: {e}", p.display()));
-    let listing = list_dir(&dir).map_err(|e| io(&dir, &e))?;
+    let listing = list_dir(&dir).map_err(|e| engine_error(py, Error::io("reading", &dir, e)))?;
     let mut parts: Vec<PathBuf> = listing
         .parts
         .iter()
@@ -214,33 +206,34 @@ fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
         ));
     }
     let (schema, batches) = py
-        .allow_threads(|| -> Result<_, String> {
+        .allow_threads(|| -> airdrop_mc::error::Result<_> {
             let mut schema = None;
             let mut batches: Vec<RecordBatch> = Vec::new();
             for p in &parts {
-                let f = File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+                let f = File::open(p).map_err(|e| Error::io("reading", p, e))?;
                 let b = ParquetRecordBatchReaderBuilder::try_new(f)
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                    .map_err(|e| Error::parquet("reading", p, e))?;
                 let s = b.schema().clone();
                 let first = schema.get_or_insert_with(|| s.clone());
                 if first.fields() != s.fields() {
-                    return Err(format!(
+                    return Err(Error::BadCampaign(format!(
                         "{}: its columns differ from the first part's: not one campaign",
                         p.display()
-                    ));
+                    )));
                 }
-                let reader = b.build().map_err(|e| format!("{}: {e}", p.display()))?;
+                let reading = || format!("reading {}", p.display());
+                let reader = b.build().map_err(|e| Error::parquet("reading", p, e))?;
                 for batch in reader {
-                    let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                    let batch = batch.map_err(|e| Error::arrow(reading(), e))?;
                     // One schema for the stream (parts differ only in file metadata, e.g. shard).
                     let batch = RecordBatch::try_new(first.clone(), batch.columns().to_vec())
-                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                        .map_err(|e| Error::arrow(reading(), e))?;
                     batches.push(batch);
                 }
             }
             Ok((schema.expect("at least one part"), batches))
         })
-        .map_err(PyOSError::new_err)?;
+        .map_err(|e| engine_error(py, e.refusing_input_as("out")))?;
     let reader = RecordBatchIterator::new(batches.into_iter().map(Ok), schema);
     let reader: Box<dyn RecordBatchReader + Send> = Box::new(reader);
     reader.into_pyarrow(py)
@@ -252,7 +245,7 @@ fn read_parts(py: Python<'_>, dir: PathBuf) -> PyResult<PyObject> {
 fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     let j = py
         .allow_threads(|| airdrop_mc::cli::status::status_json(&dir))
-        .map_err(|e| cli_error(py, e))?;
+        .map_err(|e| engine_error(py, e))?;
     Ok(j.to_string())
 }
 
@@ -263,7 +256,7 @@ fn status(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
 fn compare(py: Python<'_>, dir_a: PathBuf, dir_b: PathBuf) -> PyResult<String> {
     let j = py
         .allow_threads(|| airdrop_mc::cli::compare::compare_json(&dir_a, &dir_b))
-        .map_err(|e| cli_error(py, e))?;
+        .map_err(|e| engine_error(py, e))?;
     Ok(j.to_string())
 }
 
@@ -286,7 +279,7 @@ fn sensitivity(
                 airdrop_mc::sensitivity::Options::default(),
             )
         })
-        .map_err(|e| cli_error(py, e))?;
+        .map_err(|e| engine_error(py, e))?;
     serde_json::to_string(&a).map_err(|e| PyOSError::new_err(e.to_string()))
 }
 

@@ -22,33 +22,9 @@ use crate::campaign::spec::Overrides;
 use crate::campaign::stats::{CampaignStats, ExactValues};
 use crate::campaign::stop::{self, StopState};
 use crate::campaign::stop_reader::DirReader;
+use crate::error::{Error, Result};
 use crate::outcome::RunStatus;
 use crate::output::table::{tmp_path, writer_properties_compressed};
-
-/// Why a set of files cannot be read as one campaign.
-#[derive(Debug)]
-pub enum CollectError {
-    /// The input is not a campaign (no parts, foreign files, mixed campaigns): exit code 2.
-    Refused(String),
-    /// Reading or writing failed: exit code 1.
-    Io(String),
-    /// A part's rows do not match its checksum (`status`: exit code 1, the campaign is not
-    /// whole; `merge`: exit code 2, the input is refused).
-    Damaged(String),
-}
-
-/// A read error of `path`, told apart when it is a checksum refusal.
-fn read_err(path: &Path, e: std::io::Error) -> CollectError {
-    if checksum::is_damage(&e) {
-        CollectError::Damaged(e.to_string())
-    } else {
-        io_err(path, e)
-    }
-}
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> CollectError {
-    CollectError::Io(format!("{}: {e}", path.display()))
-}
 
 /// The part files of one campaign, checked to belong together.
 #[derive(Clone, Debug)]
@@ -64,11 +40,11 @@ pub struct Parts {
 
 /// Find the result parts of `input` (a campaign directory or one `.parquet` file) and check that
 /// they are all results of one campaign (one spec hash).
-pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
+pub fn find_parts(input: &Path) -> Result<Parts> {
     let files: Vec<PathBuf> = if input.is_dir() {
-        let listing = list_dir(input).map_err(|e| io_err(input, e))?;
+        let listing = list_dir(input).map_err(|e| Error::io("reading", input, e))?;
         if let Some(f) = listing.foreign.first() {
-            return Err(CollectError::Refused(format!(
+            return Err(Error::BadCampaign(format!(
                 "{}: {} is not a part file of a campaign (expected part-<hash>-s<K>of<N>-<id>.parquet)",
                 input.display(),
                 f.display()
@@ -78,21 +54,21 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
     } else if input.is_file() {
         vec![input.to_path_buf()]
     } else {
-        return Err(CollectError::Refused(format!(
+        return Err(Error::BadCampaign(format!(
             "{}: no such directory or file",
             input.display()
         )));
     };
     if files.is_empty() {
-        return Err(CollectError::Refused(format!(
+        return Err(Error::BadCampaign(format!(
             "{}: holds no result parts (part-*.parquet) of a campaign",
             input.display()
         )));
     }
-    let metadata = read_metadata(&files[0]).map_err(|e| io_err(&files[0], e))?;
+    let metadata = read_metadata(&files[0]).map_err(|e| Error::io("reading", &files[0], e))?;
     let get = |md: &HashMap<String, String>, k: &str, f: &Path| {
         md.get(k).cloned().ok_or_else(|| {
-            CollectError::Refused(format!(
+            Error::BadCampaign(format!(
                 "{}: no `{k}` metadata: not written by airdrop run",
                 f.display()
             ))
@@ -102,9 +78,9 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
     let campaign_name = get(&metadata, "airdrop.campaign_name", &files[0])?;
     let runs: u64 = get(&metadata, "airdrop.runs", &files[0])?
         .parse()
-        .map_err(|_| CollectError::Refused(format!("{}: bad airdrop.runs", files[0].display())))?;
+        .map_err(|_| Error::BadCampaign(format!("{}: bad airdrop.runs", files[0].display())))?;
     if get(&metadata, "airdrop.kind", &files[0])? != Kind::Runs.as_str() {
-        return Err(CollectError::Refused(format!(
+        return Err(Error::BadCampaign(format!(
             "{}: holds sampled inputs of a dry run, not results",
             files[0].display()
         )));
@@ -112,13 +88,13 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
     // A grown campaign's later parts record the larger run count: the campaign has the largest.
     let mut runs = runs;
     for f in &files[1..] {
-        let md = read_metadata(f).map_err(|e| io_err(f, e))?;
+        let md = read_metadata(f).map_err(|e| Error::io("reading", f, e))?;
         if let Some(r) = md.get("airdrop.runs").and_then(|r| r.parse::<u64>().ok()) {
             runs = runs.max(r);
         }
         let h = get(&md, "airdrop.spec_hash", f)?;
         if h != spec_hash {
-            return Err(CollectError::Refused(format!(
+            return Err(Error::BadCampaign(format!(
                 "{}: parts of different campaigns: {} has spec hash {} but {} has {}",
                 input.display(),
                 files[0].display(),
@@ -218,20 +194,18 @@ pub struct FailedRun {
 
 /// Read every part of `parts`: completeness, failed runs, statistics and the content hash.
 /// Memory follows the rows on disk, not the number of runs the metadata claims.
-pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats), CollectError> {
+pub fn completeness(parts: &Parts) -> Result<(Completeness, CampaignStats)> {
     completeness_exact(parts).map(|(c, s, _)| (c, s))
 }
 
 /// [`completeness`], also keeping every value of the double summary fields (exact percentiles).
-pub fn completeness_exact(
-    parts: &Parts,
-) -> Result<(Completeness, CampaignStats, ExactValues), CollectError> {
+pub fn completeness_exact(parts: &Parts) -> Result<(Completeness, CampaignStats, ExactValues)> {
     let stop = stop_state(parts)?;
     let limit = stop.as_ref().and_then(|s| s.stop_at);
     // A finished subset simulation's result is the runs of its levels, not max_levels'.
     let subset_runs = match parts.metadata.get("airdrop.campaign_spec") {
         Some(text) => crate::rare::campaign::finished_subset_runs(text, &parts.files)
-            .map_err(|e| CollectError::Refused(e.to_string()))?,
+            .map_err(|e| Error::BadCampaign(e.to_string()))?,
         None => None,
     };
     let runs = limit.or(subset_runs).unwrap_or(parts.runs);
@@ -247,11 +221,12 @@ pub fn completeness_exact(
     // (run_id, cells) of every row, for the content hash.
     let mut table: Vec<(u64, Vec<(String, Cell)>)> = Vec::new();
     for f in &parts.files {
-        output::accumulate_stats_below(f, &mut stats, limit).map_err(|e| io_err(f, e))?;
-        let (names, cells) = output::read_cells(f).map_err(|e| read_err(f, e))?;
+        output::accumulate_stats_below(f, &mut stats, limit)
+            .map_err(|e| Error::io("reading", f, e))?;
+        let (names, cells) = output::read_cells(f).map_err(|e| Error::reading_part(f, e))?;
         let col = |n: &str| names.iter().position(|x| x == n);
         let (Some(id_col), Some(status_col)) = (col("run_id"), col("status")) else {
-            return Err(CollectError::Refused(format!(
+            return Err(Error::BadCampaign(format!(
                 "{}: no run_id or status column",
                 f.display()
             )));
@@ -279,7 +254,7 @@ pub fn completeness_exact(
                 Cell::U64(v) => *v,
                 Cell::I64(v) if *v >= 0 => *v as u64,
                 other => {
-                    return Err(CollectError::Refused(format!(
+                    return Err(Error::BadCampaign(format!(
                         "{}: run_id {other:?} is not a run id",
                         f.display()
                     )))
@@ -354,7 +329,7 @@ pub fn completeness_exact(
 }
 
 /// The `[stop]` rule of the campaign (from the recorded spec and overrides) on these parts.
-pub fn stop_state(parts: &Parts) -> Result<Option<StopState>, CollectError> {
+pub fn stop_state(parts: &Parts) -> Result<Option<StopState>> {
     let Some(text) = parts.metadata.get("airdrop.campaign_spec") else {
         return Ok(None);
     };
@@ -364,31 +339,36 @@ pub fn stop_state(parts: &Parts) -> Result<Option<StopState>, CollectError> {
         .and_then(|o| serde_json::from_str::<Overrides>(o).ok())
         .and_then(|o| o.runs);
     let rule = stop::from_campaign_toml(text, "airdrop.campaign_spec", runs_override)
-        .map_err(|e| CollectError::Refused(format!("the recorded campaign spec: {e}")))?;
+        .map_err(|e| Error::BadCampaign(format!("the recorded campaign spec: {e}")))?;
     let Some(rule) = rule else {
         return Ok(None);
     };
     let data = DirReader::default()
         .read(&rule, &parts.files)
-        .map_err(|e| CollectError::Io(e.to_string()))?;
+        .map_err(|e| {
+            let dir = parts.files[0].parent().unwrap_or(Path::new("."));
+            Error::reading_part(dir, e)
+        })?;
     Ok(Some(stop::state(&rule, &data)))
 }
 
 /// Write every row of `parts` into one Parquet file at `out`, sorted by run_id, with the first
 /// part's schema (field units) and key-value metadata (`airdrop.shard` becomes `merged`).
 /// Rows that appear more than once must be identical; one copy is kept.
-pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
+pub fn merge(parts: &Parts, out: &Path) -> Result<u64> {
     let mut schema: Option<Arc<Schema>> = None;
     let mut batches: Vec<RecordBatch> = Vec::new();
     for f in &parts.files {
-        let b = ParquetRecordBatchReaderBuilder::try_new(File::open(f).map_err(|e| io_err(f, e))?)
-            .map_err(|e| io_err(f, e))?;
+        let b = ParquetRecordBatchReaderBuilder::try_new(
+            File::open(f).map_err(|e| Error::io("reading", f, e))?,
+        )
+        .map_err(|e| Error::parquet("reading", f, e))?;
         let s = b.schema().clone();
         match &schema {
             None => schema = Some(s.clone()),
             Some(first) => {
                 if first.fields() != s.fields() {
-                    return Err(CollectError::Refused(format!(
+                    return Err(Error::BadCampaign(format!(
                         "{}: its columns differ from {}",
                         f.display(),
                         parts.files[0].display()
@@ -396,29 +376,29 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
                 }
             }
         }
-        let footer = read_metadata(f).map_err(|e| io_err(f, e))?;
+        let footer = read_metadata(f).map_err(|e| Error::io("reading", f, e))?;
         let mut hasher = RowsHasher::new(&s);
-        for batch in b.build().map_err(|e| io_err(f, e))? {
-            let batch = batch.map_err(|e| io_err(f, e))?;
-            hasher.update(&batch).map_err(|e| io_err(f, e))?;
+        for batch in b.build().map_err(|e| Error::parquet("reading", f, e))? {
+            let batch = batch.map_err(|e| Error::arrow(format!("reading {}", f.display()), e))?;
+            hasher
+                .update(&batch)
+                .map_err(|e| Error::io("checksumming", f, e))?;
             batches.push(batch);
         }
-        checksum::check(f, &footer, hasher.finish()).map_err(|e| read_err(f, e))?;
+        checksum::check(f, &footer, hasher.finish()).map_err(|e| Error::reading_part(f, e))?;
     }
     let schema = schema.expect("find_parts returns at least one file");
     let all = arrow_select::concat::concat_batches(&schema, &batches)
-        .map_err(|e| CollectError::Io(e.to_string()))?;
+        .map_err(|e| Error::arrow("joining the parts", e))?;
     let id_col = all
         .column_by_name("run_id")
-        .ok_or_else(|| CollectError::Refused("no run_id column".into()))?;
+        .ok_or_else(|| Error::BadCampaign("no run_id column".into()))?;
     let ids: Vec<u64> = if let Some(a) = id_col.as_any().downcast_ref::<UInt64Array>() {
         a.values().to_vec()
     } else if let Some(a) = id_col.as_any().downcast_ref::<Int64Array>() {
         a.values().iter().map(|&v| v as u64).collect()
     } else {
-        return Err(CollectError::Refused(
-            "run_id is not an integer column".into(),
-        ));
+        return Err(Error::BadCampaign("run_id is not an integer column".into()));
     };
     // A stopped campaign's result is run_ids 0..n.
     let limit = stop_state(parts)?
@@ -436,7 +416,7 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
                 let a = all.slice(last as usize, 1);
                 let b = all.slice(i as usize, 1);
                 if a != b {
-                    return Err(CollectError::Refused(format!(
+                    return Err(Error::BadCampaign(format!(
                         "run_id {} appears twice with different rows",
                         ids[i as usize]
                     )));
@@ -448,7 +428,7 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
     }
     let indices = arrow_array::UInt32Array::from(keep);
     let sorted = arrow_select::take::take_record_batch(&all, &indices)
-        .map_err(|e| CollectError::Io(e.to_string()))?;
+        .map_err(|e| Error::arrow("sorting the rows by run_id", e))?;
     let mut md: Vec<(String, String)> = parts
         .metadata
         .iter()
@@ -465,11 +445,11 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
     md.retain(|(k, _)| k != checksum::KEY);
     md.push((
         checksum::KEY.into(),
-        checksum::of_batch(&sorted).map_err(|e| CollectError::Io(e.to_string()))?,
+        checksum::of_batch(&sorted).map_err(|e| Error::io("checksumming the rows for", out, e))?,
     ));
     let tmp = tmp_path(out);
-    let result = (|| -> Result<(), CollectError> {
-        let file = File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    let result = (|| -> Result<()> {
+        let file = File::create(&tmp).map_err(|e| Error::io("writing", &tmp, e))?;
         let mut w = ArrowWriter::try_new(
             file,
             schema.clone(),
@@ -478,11 +458,14 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
                 parquet::basic::Compression::ZSTD(Default::default()),
             )),
         )
-        .map_err(|e| io_err(&tmp, e))?;
-        w.write(&sorted).map_err(|e| io_err(&tmp, e))?;
-        let file = w.into_inner().map_err(|e| io_err(&tmp, e))?;
-        file.sync_all().map_err(|e| io_err(&tmp, e))?;
-        std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))
+        .map_err(|e| Error::parquet("writing", &tmp, e))?;
+        w.write(&sorted)
+            .map_err(|e| Error::parquet("writing", &tmp, e))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| Error::parquet("writing", &tmp, e))?;
+        file.sync_all().map_err(|e| Error::io("writing", &tmp, e))?;
+        std::fs::rename(&tmp, out).map_err(|e| Error::io("writing", out, e))
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -491,13 +474,14 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
 }
 
 /// The status column of a merged file, for tests.
-pub fn statuses(path: &Path) -> Result<Vec<String>, CollectError> {
-    let b =
-        ParquetRecordBatchReaderBuilder::try_new(File::open(path).map_err(|e| io_err(path, e))?)
-            .map_err(|e| io_err(path, e))?;
+pub fn statuses(path: &Path) -> Result<Vec<String>> {
+    let b = ParquetRecordBatchReaderBuilder::try_new(
+        File::open(path).map_err(|e| Error::io("reading", path, e))?,
+    )
+    .map_err(|e| Error::parquet("reading", path, e))?;
     let mut out = Vec::new();
-    for batch in b.build().map_err(|e| io_err(path, e))? {
-        let batch = batch.map_err(|e| io_err(path, e))?;
+    for batch in b.build().map_err(|e| Error::parquet("reading", path, e))? {
+        let batch = batch.map_err(|e| Error::arrow(format!("reading {}", path.display()), e))?;
         if let Some(a) = batch
             .column_by_name("status")
             .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())

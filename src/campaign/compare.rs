@@ -20,31 +20,14 @@ use std::path::Path;
 use serde_json::{json, Value};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-use crate::campaign::collect::{completeness, find_parts, CollectError, Parts};
+use crate::campaign::collect::{completeness, find_parts, Parts};
 use crate::campaign::output::{read_cells, Cell};
 use crate::campaign::stats::wilson;
+use crate::error::{Error, Result};
 use crate::summary::{FieldKind, SUMMARY_FIELDS};
 
 /// Confidence of the intervals.
 pub const CONFIDENCE: f64 = 0.95;
-
-/// Why two campaigns cannot be compared.
-#[derive(Debug)]
-pub enum CompareError {
-    /// They do not pair, or an input is not a campaign: exit code 2.
-    Refused(String),
-    /// Reading failed: exit code 1.
-    Io(String),
-}
-
-impl From<CollectError> for CompareError {
-    fn from(e: CollectError) -> Self {
-        match e {
-            CollectError::Refused(s) | CollectError::Damaged(s) => CompareError::Refused(s),
-            CollectError::Io(s) => CompareError::Io(s),
-        }
-    }
-}
 
 /// A dispersed input as the metadata records it.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,20 +49,20 @@ struct Side {
     rows: BTreeMap<u64, Vec<Cell>>,
 }
 
-fn meta(p: &Parts, key: &str, dir: &Path) -> Result<String, CompareError> {
+fn meta(p: &Parts, key: &str, dir: &Path) -> Result<String> {
     p.metadata.get(key).cloned().ok_or_else(|| {
-        CompareError::Refused(format!(
+        Error::BadCampaign(format!(
             "{}: no `{key}` metadata: not written by airdrop run",
             dir.display()
         ))
     })
 }
 
-fn load(dir: &Path) -> Result<Side, CompareError> {
+fn load(dir: &Path) -> Result<Side> {
     let parts = find_parts(dir)?;
     let (c, _) = completeness(&parts)?;
     if !c.complete {
-        return Err(CompareError::Refused(format!(
+        return Err(Error::BadCampaign(format!(
             "{} is not complete ({} of {} run_ids missing, {} duplicated, {} unexpected; see airdrop status): a paired comparison needs every run",
             dir.display(),
             c.missing_count,
@@ -90,9 +73,7 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
     }
     let dispersed_json = meta(&parts, "airdrop.dispersed", dir)?;
     let dispersed: Vec<Dispersed> = serde_json::from_str::<Vec<Value>>(&dispersed_json)
-        .map_err(|e| {
-            CompareError::Refused(format!("{}: bad airdrop.dispersed: {e}", dir.display()))
-        })?
+        .map_err(|e| Error::BadCampaign(format!("{}: bad airdrop.dispersed: {e}", dir.display())))?
         .iter()
         .map(|d| Dispersed {
             path: d["path"].as_str().unwrap_or_default().to_string(),
@@ -103,16 +84,15 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
     let mut columns: Option<Vec<String>> = None;
     let mut rows = BTreeMap::new();
     for f in &parts.files {
-        let (names, cells) =
-            read_cells(f).map_err(|e| CompareError::Io(format!("{}: {e}", f.display())))?;
+        let (names, cells) = read_cells(f).map_err(|e| Error::reading_part(f, e))?;
         let id_col = names
             .iter()
             .position(|n| n == "run_id")
-            .ok_or_else(|| CompareError::Refused(format!("{}: no run_id column", f.display())))?;
+            .ok_or_else(|| Error::BadCampaign(format!("{}: no run_id column", f.display())))?;
         match &columns {
             None => columns = Some(names.clone()),
             Some(c) if *c != names => {
-                return Err(CompareError::Refused(format!(
+                return Err(Error::BadCampaign(format!(
                     "{}: its columns differ from the other parts'",
                     f.display()
                 )))
@@ -142,12 +122,12 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
     })
 }
 
-fn refuse(why: String) -> CompareError {
-    CompareError::Refused(format!("the campaigns do not pair: {why}"))
+fn refuse(why: String) -> Error {
+    Error::Unpaired(why)
 }
 
 /// The checks of the metadata; returns the inputs both disperse (A's entry, B's entry).
-fn check_designs(a: &Side, b: &Side) -> Result<Vec<(Dispersed, Dispersed)>, CompareError> {
+fn check_designs(a: &Side, b: &Side) -> Result<Vec<(Dispersed, Dispersed)>> {
     if a.sampler != b.sampler {
         return Err(refuse(format!(
             "sampler {} against {} (a run_id names another point of another design)",
@@ -200,7 +180,7 @@ fn check_designs(a: &Side, b: &Side) -> Result<Vec<(Dispersed, Dispersed)>, Comp
 
 /// The row-by-row check: the same run seed, and every shared input with the same distribution
 /// bit-identical.
-fn check_rows(a: &Side, b: &Side, shared: &[(Dispersed, Dispersed)]) -> Result<(), CompareError> {
+fn check_rows(a: &Side, b: &Side, shared: &[(Dispersed, Dispersed)]) -> Result<()> {
     let col = |s: &Side, name: &str| s.columns.iter().position(|c| c == name);
     let mut pairs = vec![("seed".to_string(), col(a, "seed"), col(b, "seed"))];
     for (da, db) in shared
@@ -285,7 +265,7 @@ impl Paired {
 }
 
 /// Compare two complete campaign directories; the JSON object `airdrop compare --json` prints.
-pub fn compare(dir_a: &Path, dir_b: &Path) -> Result<Value, CompareError> {
+pub fn compare(dir_a: &Path, dir_b: &Path) -> Result<Value> {
     let a = load(dir_a)?;
     let b = load(dir_b)?;
     let shared = check_designs(&a, &b)?;

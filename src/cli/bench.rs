@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
 use crate::bench::{cpu_model, measure, measure_parallel, regressions, Effort};
 use crate::campaign::Physics;
+use crate::error::Error;
 use crate::error::InputError;
 
 /// A figure this many times slower than the baseline (in reference units) fails `--check`:
@@ -38,7 +38,7 @@ pub struct BenchArgs {
     pub parallel_only: bool,
 }
 
-pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
+pub fn bench(a: &BenchArgs) -> Result<(), Error> {
     // Read the baseline first: a bad file is refused before minutes of measuring.
     let baseline = match &a.check {
         None => None,
@@ -64,8 +64,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
             effort.parallel_campaign_runs(),
             effort.parallel_quartets(),
             &Physics,
-        )
-        .map_err(|e| CliError::Io(e.to_string()))?;
+        )?;
         if a.json {
             let mut v = report.to_json();
             v["cpu"] = cpu_model().into();
@@ -82,7 +81,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    let report = measure(effort).map_err(|e| CliError::Io(e.to_string()))?;
+    let report = measure(effort)?;
     if a.json {
         println!("{}", report.to_json());
     } else {
@@ -92,7 +91,7 @@ pub fn bench(a: &BenchArgs) -> Result<(), CliError> {
         let bad = regressions(&report, b, REGRESSION_FACTOR)
             .map_err(|rule| InputError::new("--check", p.display(), rule))?;
         if !bad.is_empty() {
-            return Err(CliError::Io(format!(
+            return Err(Error::Check(format!(
                 "performance regression against {}:\n  {}",
                 p.display(),
                 bad.join("\n  ")

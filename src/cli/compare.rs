@@ -7,9 +7,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
-use crate::campaign::compare::{compare as compare_dirs, render, CompareError};
-use crate::error::InputError;
+use crate::campaign::compare::{compare as compare_dirs, render};
+use crate::error::Error;
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
@@ -25,17 +24,11 @@ pub struct CompareArgs {
 }
 
 /// What `compare --json` prints (the Python package's `compare` returns it too).
-pub fn compare_json(
-    a: &std::path::Path,
-    b: &std::path::Path,
-) -> Result<serde_json::Value, CliError> {
-    compare_dirs(a, b).map_err(|e| match e {
-        CompareError::Refused(s) => CliError::Input(InputError::new("DIR_A DIR_B", "", s)),
-        CompareError::Io(s) => CliError::Io(s),
-    })
+pub fn compare_json(a: &std::path::Path, b: &std::path::Path) -> Result<serde_json::Value, Error> {
+    compare_dirs(a, b).map_err(|e| e.refusing_damage_as("DIR_A DIR_B"))
 }
 
-pub fn compare(a: &CompareArgs) -> Result<(), CliError> {
+pub fn compare(a: &CompareArgs) -> Result<(), Error> {
     let j = compare_json(&a.dir_a, &a.dir_b)?;
     if a.json {
         println!("{j}");

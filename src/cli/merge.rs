@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::status::{collect_error, collect_error_refusing_damage};
-use super::CliError;
 use crate::campaign::collect::{completeness, find_parts, merge as merge_parts};
+use crate::error::Error;
 use crate::error::InputError;
 
 #[derive(Args, Debug)]
@@ -21,7 +21,7 @@ pub struct MergeArgs {
 
 /// Refuse an output inside the campaign directory: readers take `DIR/*.parquet`, so a merged
 /// file there counts every run twice, and a name like a part's would replace that part.
-fn refuse_out_inside(dir: &Path, out: &Path) -> Result<(), CliError> {
+fn refuse_out_inside(dir: &Path, out: &Path) -> Result<(), Error> {
     if !dir.is_dir() {
         return Ok(());
     }
@@ -37,7 +37,7 @@ fn refuse_out_inside(dir: &Path, out: &Path) -> Result<(), CliError> {
         return Ok(()); // the write itself reports a missing parent
     };
     if parent_c.starts_with(&dir_c) {
-        return Err(CliError::Input(InputError::new(
+        return Err(Error::Input(InputError::new(
             "--out",
             out.display(),
             format!(
@@ -50,7 +50,7 @@ fn refuse_out_inside(dir: &Path, out: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-pub fn merge(a: &MergeArgs) -> Result<(), CliError> {
+pub fn merge(a: &MergeArgs) -> Result<(), Error> {
     refuse_out_inside(&a.dir, &a.out)?;
     let parts = find_parts(&a.dir).map_err(collect_error)?;
     let (c, _) = completeness(&parts).map_err(collect_error_refusing_damage)?;

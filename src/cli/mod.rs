@@ -79,29 +79,11 @@ pub fn main() -> i32 {
     };
     match result {
         Ok(()) => 0,
-        Err(CliError::Input(e)) => {
-            eprintln!("error: {e}");
-            EXIT_BAD_INPUT
+        Err(e) => {
+            // The message and every cause behind it, on one line.
+            eprintln!("error: {}", e.report());
+            e.exit_code()
         }
-        Err(CliError::Io(e)) => {
-            eprintln!("error: {e}");
-            1
-        }
-    }
-}
-
-/// Errors a subcommand can end with.
-#[derive(Debug)]
-pub enum CliError {
-    /// Bad input: exit code 2.
-    Input(InputError),
-    /// I/O or other runtime failure: exit code 1.
-    Io(String),
-}
-
-impl From<InputError> for CliError {
-    fn from(e: InputError) -> Self {
-        CliError::Input(e)
     }
 }
 

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use super::CliError;
+use crate::error::Error;
 use crate::error::InputError;
-use crate::plot::{self, Format, LineFrame, PlotError, PlotOptions};
+use crate::plot::{self, Format, LineFrame, PlotOptions};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum FormatArg {
@@ -100,12 +100,9 @@ impl PlotArgs {
     }
 }
 
-pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
+pub fn plot(a: &PlotArgs) -> Result<(), Error> {
     let opts = a.options()?;
-    let report = plot::plot(&a.input, &a.out, &opts).map_err(|e| match e {
-        PlotError::Input(e) => CliError::Input(e),
-        other => CliError::Io(other.to_string()),
-    })?;
+    let report = plot::plot(&a.input, &a.out, &opts)?;
     for s in &report.skipped {
         eprintln!("note: not drawn: {s}");
     }
@@ -115,7 +112,7 @@ pub fn plot(a: &PlotArgs) -> Result<(), CliError> {
             Some(why) => format!("holds nothing any chart can be drawn from: {why}"),
             None => "holds nothing any chart can be drawn from (see the notes above)".into(),
         };
-        return Err(CliError::Input(InputError::new(
+        return Err(Error::Input(InputError::new(
             "INPUT",
             a.input.display(),
             rule,

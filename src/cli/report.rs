@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
-use crate::plot::{self, PlotError, PlotOptions};
+use crate::error::Error;
+use crate::plot::{self, PlotOptions};
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
@@ -23,16 +23,13 @@ pub struct ReportArgs {
     pub height: u32,
 }
 
-pub fn report(a: &ReportArgs) -> Result<(), CliError> {
+pub fn report(a: &ReportArgs) -> Result<(), Error> {
     let opts = PlotOptions {
         width_px: a.width,
         height_px: a.height,
         ..PlotOptions::default()
     };
-    let w = plot::report::report(&a.dir, &a.out, &opts).map_err(|e| match e {
-        PlotError::Input(e) => CliError::Input(e),
-        other => CliError::Io(other.to_string()),
-    })?;
+    let w = plot::report::report(&a.dir, &a.out, &opts)?;
     for s in &w.notes {
         eprintln!("note: not drawn: {s}");
     }

@@ -6,12 +6,12 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
 use crate::campaign::engine::evaluate_physics;
 use crate::campaign::naming::Kind;
 use crate::campaign::output::{self, Cell, Row};
 use crate::campaign::spec::apply;
 use crate::campaign::{Engine, Physics};
+use crate::error::Error;
 use crate::error::InputError;
 use crate::run::{RunRecorder, RunTrace, Workspace};
 use crate::scenario::Scenario;
@@ -40,14 +40,14 @@ pub type Recorded = (
     std::collections::HashMap<String, String>,
 );
 
-pub fn find_row(dir: &std::path::Path, run_id: u64) -> Result<Recorded, CliError> {
-    let listing = crate::campaign::listing::list_dir(dir)
-        .map_err(|e| CliError::Io(format!("reading {}: {e}", dir.display())))?;
+pub fn find_row(dir: &std::path::Path, run_id: u64) -> Result<Recorded, Error> {
+    let listing =
+        crate::campaign::listing::list_dir(dir).map_err(|e| Error::io("reading", dir, e))?;
     for (path, pn) in &listing.parts {
         if pn.kind != Kind::Runs {
             continue;
         }
-        let io = |e: std::io::Error| CliError::Io(format!("reading {}: {e}", path.display()));
+        let io = |e| Error::io("reading", path, e);
         let ids = output::read_run_ids(path).map_err(io)?;
         if let Some(i) = ids.iter().position(|id| *id == run_id) {
             let (names, mut rows) = output::read_cells(path).map_err(io)?;
@@ -63,9 +63,9 @@ pub fn find_row(dir: &std::path::Path, run_id: u64) -> Result<Recorded, CliError
     .into())
 }
 
-pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
+pub fn rerun(a: &RerunArgs) -> Result<(), Error> {
     let (path, names, cells, md) = find_row(&a.dir, a.run_id)?;
-    let bad = |what: &str| CliError::Io(format!("{}: {what}", path.display()));
+    let bad = |what: &str| Error::BadCampaign(format!("{}: {what}", path.display()));
     let base_text = md
         .get("airdrop.base_scenario")
         .ok_or_else(|| bad("no airdrop.base_scenario metadata"))?;
@@ -131,7 +131,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
             crate::output::trace::summary_metadata(&summary),
         ];
         crate::output::trace::write_run_trace(tp, trace, s, seed, &extra)
-            .map_err(|e| CliError::Io(format!("writing trace {}: {e}", tp.display())))?;
+            .map_err(|e| Error::io("writing trace", tp, e))?;
     }
     let row = Row {
         run_id: a.run_id,
@@ -167,7 +167,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         );
         Ok(())
     } else {
-        Err(CliError::Io(format!(
+        Err(Error::Check(format!(
             "run {} rerun differs from the recorded row in {}:\n{}",
             a.run_id,
             path.display(),

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
 use crate::campaign::spec::Overrides;
-use crate::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics, Shard};
+use crate::campaign::{run_campaign, CampaignSpec, Options, Physics, Shard};
+use crate::error::Error;
 use crate::error::InputError;
 use crate::surrogate::spec::SurrogateSpec;
 
@@ -50,7 +50,7 @@ pub struct RunArgs {
     pub set: Vec<String>,
 }
 
-pub fn run(a: &RunArgs) -> Result<(), CliError> {
+pub fn run(a: &RunArgs) -> Result<(), Error> {
     let ov = Overrides {
         runs: a.runs,
         set: a.set.clone(),
@@ -91,10 +91,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     {
         opts.test_hooks = crate::campaign::test_hooks::TestHooks::from_env()?;
     }
-    let report = run_campaign(&spec, &opts, &Physics).map_err(|e| match e {
-        CampaignError::Refused(e) => CliError::Input(e),
-        CampaignError::Io(s) => CliError::Io(s),
-    })?;
+    let report = run_campaign(&spec, &opts, &Physics)?;
     for w in &report.warnings {
         eprintln!("{w}");
     }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::status::collect_error;
-use super::CliError;
+use crate::error::Error;
 use crate::error::InputError;
 use crate::sensitivity::analysis::{analyze, Analysis};
 use crate::sensitivity::{bootstrap, data, table, Options};
@@ -49,7 +49,7 @@ pub fn sensitivity_of(
     event: Option<&str>,
     require_sobol: bool,
     opts: Options,
-) -> Result<Analysis, CliError> {
+) -> Result<Analysis, Error> {
     if !(10..=100_000).contains(&opts.replicates) {
         return Err(InputError::new(
             "--bootstrap",
@@ -63,7 +63,7 @@ pub fn sensitivity_of(
         .map_err(|why| InputError::new("DIR", dir.display(), why).into())
 }
 
-pub fn sensitivity(a: &SensitivityArgs) -> Result<(), CliError> {
+pub fn sensitivity(a: &SensitivityArgs) -> Result<(), Error> {
     if let Some(out) = &a.out {
         if out.extension().and_then(|e| e.to_str()) != Some("parquet") {
             return Err(
@@ -83,17 +83,18 @@ pub fn sensitivity(a: &SensitivityArgs) -> Result<(), CliError> {
         opts,
     )?;
     if let Some(out) = &a.out {
-        table::write(out, &analysis)
-            .map_err(|e| CliError::Io(format!("{}: {e}", out.display())))?;
+        table::write(out, &analysis).map_err(|e| Error::io("writing", out, e))?;
     }
     let text = if a.json {
-        serde_json::to_string_pretty(&analysis).map_err(|e| CliError::Io(e.to_string()))? + "\n"
+        serde_json::to_string_pretty(&analysis)
+            .map_err(|e| Error::json("writing the analysis", e))?
+            + "\n"
     } else {
         table::render(&analysis)
     };
     let mut stdout = std::io::stdout().lock();
     match stdout.write_all(text.as_bytes()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.map_err(|e| CliError::Io(e.to_string())),
+        r => r.map_err(|e| Error::io("writing", "standard output", e)),
     }
 }

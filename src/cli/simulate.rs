@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{load_scenario, CliError};
+use super::load_scenario;
+use crate::error::Error;
 use crate::model::Model;
 use crate::run::{run, RunTrace, Workspace};
 
@@ -29,7 +30,7 @@ pub struct SimulateArgs {
     pub trace_every: usize,
 }
 
-pub fn simulate(a: &SimulateArgs) -> Result<(), CliError> {
+pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
     let scenario = load_scenario(a.scenario.as_deref(), &a.set)?;
     let model = Model::build(&scenario)?;
     if a.trace_every == 0 {
@@ -46,7 +47,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<(), CliError> {
             a.seed,
             &[crate::output::trace::summary_metadata(&summary)],
         )
-        .map_err(|e| CliError::Io(format!("writing trace {}: {e}", path.display())))?;
+        .map_err(|e| Error::io("writing trace", path, e))?;
     }
     if a.json {
         println!("{}", summary.to_json());

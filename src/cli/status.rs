@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::CliError;
-use crate::campaign::collect::{completeness_exact, find_parts, CollectError, Completeness};
+use crate::campaign::collect::{completeness_exact, find_parts, Completeness};
+use crate::error::Error;
 
 #[derive(Args, Debug)]
 pub struct StatusArgs {
@@ -22,20 +22,16 @@ pub struct StatusArgs {
     pub json: bool,
 }
 
-pub(crate) fn collect_error(e: CollectError) -> CliError {
-    match e {
-        CollectError::Refused(s) => CliError::Input(crate::error::InputError::new("DIR", "", s)),
-        CollectError::Io(s) | CollectError::Damaged(s) => CliError::Io(s),
-    }
+/// A directory that is not a campaign is refused as `DIR` (exit code 2); a damaged part or a
+/// read failure is not (exit code 1: the campaign is not whole).
+pub(crate) fn collect_error(e: Error) -> Error {
+    e.refusing_input_as("DIR")
 }
 
 /// [`collect_error`] for commands that write from the parts (`merge`): a damaged part is
-/// refused input (exit code 2), not a read failure.
-pub(crate) fn collect_error_refusing_damage(e: CollectError) -> CliError {
-    match e {
-        CollectError::Damaged(s) => collect_error(CollectError::Refused(s)),
-        other => collect_error(other),
-    }
+/// refused input too (exit code 2), not a read failure.
+pub(crate) fn collect_error_refusing_damage(e: Error) -> Error {
+    e.refusing_damage_as("DIR")
 }
 
 /// Show at most this many ids per list in the text output (all of them are in --json).
@@ -69,7 +65,7 @@ fn list_missing(c: &Completeness) -> String {
 }
 
 /// What `status --json` prints (the Python package's `status` returns it too).
-pub fn status_json(dir: &std::path::Path) -> Result<serde_json::Value, CliError> {
+pub fn status_json(dir: &std::path::Path) -> Result<serde_json::Value, Error> {
     let parts = find_parts(dir).map_err(collect_error)?;
     let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
     completeness_json(&c, &stats, &exact)
@@ -79,15 +75,15 @@ fn completeness_json(
     c: &Completeness,
     stats: &crate::campaign::stats::CampaignStats,
     exact: &crate::campaign::stats::ExactValues,
-) -> Result<serde_json::Value, CliError> {
-    let mut j = serde_json::to_value(c).map_err(|e| CliError::Io(e.to_string()))?;
+) -> Result<serde_json::Value, Error> {
+    let mut j = serde_json::to_value(c).map_err(|e| Error::json("the completeness", e))?;
     j["summary"] = stats.to_json(exact);
     j["summary"]["stop"] =
-        serde_json::to_value(&c.stop).map_err(|e| CliError::Io(e.to_string()))?;
+        serde_json::to_value(&c.stop).map_err(|e| Error::json("the stop rule's state", e))?;
     Ok(j)
 }
 
-pub fn status(a: &StatusArgs) -> Result<(), CliError> {
+pub fn status(a: &StatusArgs) -> Result<(), Error> {
     let parts = find_parts(&a.dir).map_err(collect_error)?;
     let (c, stats, exact) = completeness_exact(&parts).map_err(collect_error)?;
     if a.json {
@@ -138,7 +134,7 @@ pub fn status(a: &StatusArgs) -> Result<(), CliError> {
     if c.complete {
         Ok(())
     } else {
-        Err(CliError::Io(format!(
+        Err(Error::Check(format!(
             "campaign incomplete: {} missing, {} duplicated, {} unexpected run_ids",
             c.missing_count,
             c.duplicate_run_ids.len(),

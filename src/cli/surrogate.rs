@@ -5,12 +5,11 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 
-use super::CliError;
+use crate::error::Error;
 use crate::error::InputError;
 use crate::surrogate::data::load_campaign;
 use crate::surrogate::model::{evaluate, predict, train_models, SurrogateModel};
 use crate::surrogate::synthetic::{write_synthetic_campaign, SyntheticOptions};
-use crate::surrogate::SurrogateError;
 
 #[derive(Args, Debug)]
 pub struct SurrogateArgs {
@@ -77,15 +76,6 @@ pub struct SyntheticArgs {
     pub seed: u64,
 }
 
-impl From<SurrogateError> for CliError {
-    fn from(e: SurrogateError) -> Self {
-        match e {
-            SurrogateError::Input(e) => CliError::Input(e),
-            SurrogateError::Io(s) => CliError::Io(s),
-        }
-    }
-}
-
 fn check_out_dir(out: &Path) -> Result<(), InputError> {
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty());
     if let Some(p) = parent {
@@ -116,7 +106,7 @@ fn assignment(a: &str) -> Result<(String, f64), InputError> {
     Ok((path.to_string(), v))
 }
 
-pub fn surrogate(a: &SurrogateArgs) -> Result<(), CliError> {
+pub fn surrogate(a: &SurrogateArgs) -> Result<(), Error> {
     match &a.command {
         SurrogateCommand::Train(t) => {
             check_out_dir(&t.out)?;
@@ -200,8 +190,7 @@ pub fn surrogate(a: &SurrogateArgs) -> Result<(), CliError> {
                 seed: s.seed,
                 ..SyntheticOptions::default()
             };
-            write_synthetic_campaign(&s.dir, &o)
-                .map_err(|e| CliError::Io(format!("writing {}: {e}", s.dir.display())))?;
+            write_synthetic_campaign(&s.dir, &o).map_err(|e| Error::io("writing", &s.dir, e))?;
             println!(
                 "wrote a synthetic traction sweep of {} runs to {}",
                 s.runs,

@@ -8,11 +8,12 @@ use plotters::prelude::*;
 use super::data::Table;
 use super::frame::Axis;
 use super::geometry::{self, Z_95};
+use super::impl_chart;
 use super::labels::{axis, capital, pretty};
 use super::outcome::{outcome_colour, outcome_order};
 use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
-use super::{impl_chart, PlotError};
+use crate::error::Error;
 
 /// Row-aligned values of a column (`None` where null or not finite).
 fn column(t: &Table, name: &str) -> Vec<Option<f64>> {
@@ -59,7 +60,7 @@ impl ScatterMatrix {
         "scatter_matrix".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let title = format!(
             "Varying inputs against key outputs ({} runs)",
@@ -170,7 +171,7 @@ impl StatusSequences {
         "status_sequences".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let k = self.counts.len();
         let top = self.counts.first().map_or(1, |c| c.1) as f64;
@@ -312,7 +313,7 @@ impl OutcomeMap {
         format!("outcome_map_{}", self.event)
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let runs: usize = self.cells.iter().map(|c| c.runs).sum();
         let hits: usize = self.cells.iter().map(|c| c.hits).sum();

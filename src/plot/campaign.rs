@@ -13,7 +13,8 @@ use super::labels::{self, axis, capital, num, pretty};
 use super::outcome::{outcome_colour, outcome_order, outcomes};
 use super::stats::strongest_input;
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
-use super::{impl_chart, slug, sweep, Chart, Plan, PlotError, PlotOptions};
+use super::{impl_chart, slug, sweep, Chart, Plan, PlotOptions};
+use crate::error::Error;
 use crate::error::InputError;
 use crate::summary::SUMMARY_FIELDS;
 
@@ -42,18 +43,18 @@ pub fn dispersed_inputs(t: &Table) -> Vec<String> {
 
 /// The directory's `*.parquet` files and its kept traces, in name order (a directory that does
 /// not exist holds neither).
-fn campaign_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), PlotError> {
+fn campaign_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), Error> {
     match crate::campaign::listing::list_dir(dir) {
         Ok(l) => Ok((
             l.parquet_files(),
             l.traces.into_iter().map(|(p, _)| p).collect(),
         )),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok((Vec::new(), Vec::new())),
-        Err(e) => Err(PlotError::Io(format!("reading {}: {e}", dir.display()))),
+        Err(e) => Err(Error::io("reading", dir, e)),
     }
 }
 
-fn need_numeric(t: &Table, option: &str, name: &str) -> Result<(), PlotError> {
+fn need_numeric(t: &Table, option: &str, name: &str) -> Result<(), Error> {
     if t.f64(name).is_some() {
         return Ok(());
     }
@@ -121,7 +122,7 @@ fn thresholds(t: &Table, field: &str) -> Vec<(f64, String)> {
 }
 
 /// Every part of a campaign directory, concatenated by column name.
-pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
+pub fn read_campaign(dir: &Path) -> Result<Table, Error> {
     let tables = campaign_files(dir)?
         .0
         .iter()
@@ -130,7 +131,7 @@ pub fn read_campaign(dir: &Path) -> Result<Table, PlotError> {
     Ok(Table::concat(tables))
 }
 
-pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
+pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, Error> {
     let (parts, traces) = campaign_files(dir)?;
     if parts.is_empty() && traces.is_empty() {
         return Err(InputError::new(
@@ -384,14 +385,14 @@ impl Histogram {
         format!("hist_{}", slug(&self.dist.field))
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.dist;
         let bins = self
             .bins
             .unwrap_or_else(|| geometry::default_bins(d.values.len()));
         let (edges, w, counts) = geometry::histogram(&d.values, bins)
-            .ok_or_else(|| PlotError::Draw("histogram of no values".into()))?;
+            .ok_or_else(|| Error::Draw("histogram of no values".into()))?;
         let top = *counts.iter().max().unwrap_or(&1) as f64;
         let xd = (edges[0], edges[edges.len() - 1] + w);
         let xr = geometry::padded(xd.0, xd.1, 0.02);
@@ -459,7 +460,7 @@ impl Cdf {
         format!("cdf_{}", slug(&self.dist.field))
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.dist;
         let e = geometry::ecdf(&d.values);
@@ -554,7 +555,7 @@ impl Scatter {
         format!("scatter_{}_vs_{}", slug(&self.y), slug(&self.x))
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let xs: Vec<f64> = self.points.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = self.points.iter().map(|p| p.1).collect();
@@ -635,7 +636,7 @@ impl SailProbability {
         format!("line_sail_vs_{}", slug(&self.x))
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let lo = self.bins.first().map_or(0.0, |b| b.lo);
         let hi = self.bins.last().map_or(1.0, |b| b.hi);

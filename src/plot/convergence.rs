@@ -13,10 +13,11 @@ use crate::campaign::events::COLUMN_PREFIX;
 use crate::campaign::output::{read_cells, Cell};
 use crate::campaign::stats::{exact_quantile, wilson, Z95};
 use crate::campaign::stop::quantile_interval;
+use crate::error::Error;
 use crate::plot::frame::Axis;
 use crate::plot::labels::{axis, num, pretty};
 use crate::plot::style::{self, draw_err, Fonts};
-use crate::plot::{impl_chart, slug, Chart, Plan, PlotError};
+use crate::plot::{impl_chart, slug, Chart, Plan};
 
 /// Number of points along each curve.
 const POINTS: usize = 120;
@@ -86,7 +87,7 @@ impl Convergence {
         self.file.clone()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let pts = &self.curve.points;
         let (first, last) = match (pts.first(), pts.last()) {
@@ -181,21 +182,21 @@ impl_chart!(Convergence);
 
 /// The convergence charts of a campaign directory (none when it holds no result parts), and
 /// what was skipped with the reason.
-pub fn plan(dir: &Path) -> Result<Plan, PlotError> {
+pub fn plan(dir: &Path) -> Result<Plan, Error> {
     let Ok(parts) = find_parts(dir) else {
         return Ok(Plan {
             charts: Vec::new(),
             skipped: vec!["convergence_*: no result parts".into()],
         });
     };
-    let stop = stop_state(&parts).map_err(|e| PlotError::Io(format!("{e:?}")))?;
+    let stop = stop_state(&parts)?;
     let stop_at = stop.as_ref().and_then(|s| s.stop_at);
     // Every row in run_id order; the curves use the leading run_ids present (and no further
     // than the stop point).
     let mut names: Vec<String> = Vec::new();
     let mut rows: Vec<(u64, Vec<Cell>)> = Vec::new();
     for f in &parts.files {
-        let (n, r) = read_cells(f).map_err(|e| PlotError::Io(format!("{}: {e}", f.display())))?;
+        let (n, r) = read_cells(f).map_err(|e| Error::reading_part(f, e))?;
         let id = n.iter().position(|c| c == "run_id").unwrap_or(0);
         if names.is_empty() {
             names = n;

@@ -15,7 +15,7 @@ use arrow_array::{
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
-use super::PlotError;
+use crate::error::Error;
 
 /// One column's values; nulls are `None`.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,11 +102,15 @@ pub struct Table {
 
 impl Table {
     /// Read a whole Parquet file.
-    pub fn read(path: &Path) -> Result<Table, PlotError> {
-        let io = |e: &dyn std::fmt::Display| PlotError::Io(format!("{}: {e}", path.display()));
-        let file = File::open(path).map_err(|e| io(&e))?;
+    pub fn read(path: &Path) -> Result<Table, Error> {
+        let parquet = |source| Error::Parquet {
+            action: "reading",
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = File::open(path).map_err(|e| Error::io("", path, e))?;
         let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| {
-            PlotError::Input(crate::error::InputError::new(
+            Error::Input(crate::error::InputError::new(
                 path.display().to_string(),
                 "",
                 format!("is not a readable Parquet file: {e}"),
@@ -141,10 +145,13 @@ impl Table {
                 })
             })
             .collect();
-        let reader = builder.build().map_err(|e| io(&e))?;
+        let reader = builder.build().map_err(parquet)?;
         let mut rows = 0;
         for batch in reader {
-            let batch = batch.map_err(|e| io(&e))?;
+            let batch = batch.map_err(|e| Error::Arrow {
+                what: format!("reading {}", path.display()),
+                source: e,
+            })?;
             rows += batch.num_rows();
             for (i, col) in columns.iter_mut().enumerate() {
                 if let Some(col) = col {

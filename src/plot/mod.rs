@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 
 /// Image format of the charts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -105,41 +105,12 @@ impl Default for PlotOptions {
     }
 }
 
-/// Why plotting stopped.
-#[derive(Debug)]
-pub enum PlotError {
-    /// Bad input (file, column name, option): exit code 2.
-    Input(InputError),
-    /// Reading or writing failed.
-    Io(String),
-    /// plotters failed to draw.
-    Draw(String),
-}
-
-impl std::fmt::Display for PlotError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PlotError::Input(e) => write!(f, "{e}"),
-            PlotError::Io(e) => write!(f, "{e}"),
-            PlotError::Draw(e) => write!(f, "drawing failed: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for PlotError {}
-
-impl From<InputError> for PlotError {
-    fn from(e: InputError) -> Self {
-        PlotError::Input(e)
-    }
-}
-
 /// One chart: a file stem and a drawing on a backend-independent area.
 pub trait Chart {
     /// File name without extension (e.g. `bay`, `hist_max_pitch_deg`).
     fn name(&self) -> String;
-    fn draw_png(&self, area: &DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>;
-    fn draw_svg(&self, area: &DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>;
+    fn draw_png(&self, area: &DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), Error>;
+    fn draw_svg(&self, area: &DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), Error>;
 }
 
 /// Implement [`Chart`] for a type with `fn name(&self) -> String` and a generic
@@ -156,7 +127,7 @@ macro_rules! impl_chart {
                     plotters::backend::BitMapBackend<'_>,
                     plotters::coord::Shift,
                 >,
-            ) -> Result<(), $crate::plot::PlotError> {
+            ) -> Result<(), $crate::error::Error> {
                 self.draw(area)
             }
             fn draw_svg(
@@ -165,7 +136,7 @@ macro_rules! impl_chart {
                     plotters::backend::SVGBackend<'_>,
                     plotters::coord::Shift,
                 >,
-            ) -> Result<(), $crate::plot::PlotError> {
+            ) -> Result<(), $crate::error::Error> {
                 self.draw(area)
             }
         }
@@ -188,7 +159,7 @@ pub struct Plan {
 }
 
 /// Plan the charts for `input` (a trace file or a campaign directory), checking every option.
-pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
+pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, Error> {
     check_options(opts)?;
     if input.is_dir() {
         refuse_options(
@@ -228,7 +199,7 @@ pub fn plan(input: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
 }
 
 /// An option given for the other kind of input is refused rather than silently ignored.
-fn refuse_options(given: &[(&str, bool)], rule: &str) -> Result<(), PlotError> {
+fn refuse_options(given: &[(&str, bool)], rule: &str) -> Result<(), Error> {
     match given.iter().find(|(_, g)| *g) {
         Some((name, _)) => Err(InputError::new(*name, "(given)", rule).into()),
         None => Ok(()),
@@ -238,7 +209,7 @@ fn refuse_options(given: &[(&str, bool)], rule: &str) -> Result<(), PlotError> {
 /// The most bins of a histogram or of the line-sail probability.
 pub const MAX_BINS: usize = 1000;
 
-fn check_options(opts: &PlotOptions) -> Result<(), PlotError> {
+fn check_options(opts: &PlotOptions) -> Result<(), Error> {
     // Below ~300 px the label areas eat the plot; above 10000 px a PNG is over 300 MB.
     for (name, v) in [("--width", opts.width_px), ("--height", opts.height_px)] {
         if !(300..=10_000).contains(&v) {
@@ -267,10 +238,9 @@ fn check_options(opts: &PlotOptions) -> Result<(), PlotError> {
 }
 
 /// Draw every chart `input` supports into `out_dir` (created if needed).
-pub fn plot(input: &Path, out_dir: &Path, opts: &PlotOptions) -> Result<Report, PlotError> {
+pub fn plot(input: &Path, out_dir: &Path, opts: &PlotOptions) -> Result<Report, Error> {
     let plan = plan(input, opts)?;
-    std::fs::create_dir_all(out_dir)
-        .map_err(|e| PlotError::Io(format!("creating {}: {e}", out_dir.display())))?;
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::io("creating", out_dir, e))?;
     let mut report = Report {
         written: Vec::new(),
         skipped: plan.skipped,
@@ -283,7 +253,7 @@ pub fn plot(input: &Path, out_dir: &Path, opts: &PlotOptions) -> Result<Report, 
 
 /// Render one chart to `DIR/NAME.EXT` through a temporary file, so a failed drawing leaves no
 /// partial image under the final name.
-pub fn render(chart: &dyn Chart, out_dir: &Path, opts: &PlotOptions) -> Result<PathBuf, PlotError> {
+pub fn render(chart: &dyn Chart, out_dir: &Path, opts: &PlotOptions) -> Result<PathBuf, Error> {
     style::ensure_fonts();
     let ext = opts.format.extension();
     let name = chart.name();
@@ -305,10 +275,8 @@ pub fn render(chart: &dyn Chart, out_dir: &Path, opts: &PlotOptions) -> Result<P
             root.present().map_err(style::draw_err)
         }
     })();
-    let result = result.and_then(|()| {
-        std::fs::rename(&tmp, &path)
-            .map_err(|e| PlotError::Io(format!("writing {}: {e}", path.display())))
-    });
+    let result = result
+        .and_then(|()| std::fs::rename(&tmp, &path).map_err(|e| Error::io("writing", &path, e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -317,7 +285,7 @@ pub fn render(chart: &dyn Chart, out_dir: &Path, opts: &PlotOptions) -> Result<P
 
 /// Draw `chart` in memory at the options' size and return the panels it drew (their axes
 /// as computed; see `frame`), for the axis checks.
-pub fn panels_of(chart: &dyn Chart, opts: &PlotOptions) -> Result<Vec<frame::Panel>, PlotError> {
+pub fn panels_of(chart: &dyn Chart, opts: &PlotOptions) -> Result<Vec<frame::Panel>, Error> {
     style::ensure_fonts();
     let (w, h) = (opts.width_px, opts.height_px);
     let rec = frame::Recorder::start();

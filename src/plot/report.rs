@@ -11,8 +11,9 @@ use plotters::prelude::*;
 
 use super::campaign::read_campaign;
 use super::data::Table;
-use super::{labels, style, PlotError, PlotOptions};
+use super::{labels, style, PlotOptions};
 use crate::campaign::stats::{wilson, MAIN_METRICS, Z95};
+use crate::error::Error;
 use crate::error::InputError;
 
 /// What the report holds, for the command's message and the tests.
@@ -45,7 +46,7 @@ figcaption{font-size:.9em;color:#555}.notes li{color:#555}";
 
 /// Write the report of the campaign in `dir` to `out` (atomically: a temporary name, then a
 /// rename).
-pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, PlotError> {
+pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Error> {
     if !dir.is_dir() {
         return Err(InputError::new("DIR", dir.display(), "must be a campaign directory").into());
     }
@@ -116,7 +117,7 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
         .and_then(|()| std::fs::rename(&tmp, out))
         .map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            PlotError::Io(format!("writing {}: {e}", out.display()))
+            Error::io("writing", out, e)
         })?;
     Ok(Written {
         charts,

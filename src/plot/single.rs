@@ -11,20 +11,21 @@ use super::geometry::{self, Bow, PayloadBox};
 use super::labels::{axis, num};
 use super::style::{self, draw_err, Fonts, Glyph, FAMILY};
 use super::trace_data::{P1Row, P2Frame, TraceData};
-use super::{impl_chart, Chart, LineFrame, Plan, PlotError, PlotOptions};
+use super::{impl_chart, Chart, LineFrame, Plan, PlotOptions};
+use crate::error::Error;
 use crate::error::InputError;
 use crate::scenario::Bay;
 
 /// At most this many payload outlines or line shapes by default (more crowd the legend).
 const DEFAULT_INSTANTS: usize = 8;
 
-pub fn plan(path: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
+pub fn plan(path: &Path, opts: &PlotOptions) -> Result<Plan, Error> {
     let data = Arc::new(TraceData::read(path)?);
     plan_trace(data, opts)
 }
 
 /// The single-run charts a trace supports.
-pub fn plan_trace(data: Arc<TraceData>, opts: &PlotOptions) -> Result<Plan, PlotError> {
+pub fn plan_trace(data: Arc<TraceData>, opts: &PlotOptions) -> Result<Plan, Error> {
     let mut charts: Vec<Box<dyn Chart>> = Vec::new();
     let mut skipped = Vec::new();
     let title_tag = data
@@ -166,7 +167,7 @@ fn pick_instants(
     times: &[f64],
     requested: &[f64],
     default: Vec<usize>,
-) -> Result<Vec<usize>, PlotError> {
+) -> Result<Vec<usize>, Error> {
     if requested.is_empty() {
         return Ok(default);
     }
@@ -266,7 +267,7 @@ impl BayChart {
         "bay".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.data;
         let bay = &self.bay;
@@ -344,7 +345,7 @@ impl BayChart {
                     .flat_map(|r| r.danger_m.iter().flatten().map(|p| p[1])),
             );
         let (Some(xd), Some(yd)) = (finite_range(xs), finite_range(ys)) else {
-            return Err(PlotError::Draw("bay: no finite coordinates".into()));
+            return Err(Error::Draw("bay: no finite coordinates".into()));
         };
         // Room above the data for the closest-approach label.
         let xr = geometry::padded(xd.0, xd.1, 0.03);
@@ -432,7 +433,7 @@ fn status_lines<DB: DrawingBackend>(
     changes: &[(f64, String)],
     yr: (f64, f64),
     names: bool,
-) -> Result<(), PlotError> {
+) -> Result<(), Error> {
     let c = RGBColor(90, 90, 90);
     for (k, (t, name)) in changes.iter().enumerate() {
         ctx.draw_series(DashedLineSeries::new(
@@ -468,7 +469,7 @@ impl PitchChart {
         "pitch".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.data;
         let area = area
@@ -557,7 +558,7 @@ impl PhasePlaneChart {
         "phase_plane".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.data;
         let pts: Vec<(f64, f64)> = d
@@ -681,7 +682,7 @@ impl LineShapesChart {
         }
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let d = &self.data;
         let stretch = d.summary_f64("line_stretch_time_s");
@@ -834,7 +835,7 @@ impl TensionChart {
         Some(f64::from(s.line.count) * s.line.breaking_force_n)
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         // In kN: line tensions are tens to hundreds of kN.
         let s: Vec<(f64, f64)> = self
@@ -899,7 +900,7 @@ impl OverloadChart {
         "overload".into()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let area = area
             .titled(&self.title, (FAMILY, f.title))

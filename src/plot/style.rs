@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::frame::{self, Axis, Panel};
 use super::labels::num;
-use super::PlotError;
+use crate::error::Error;
 
 /// DejaVu Sans (Bitstream Vera licence, see assets/fonts/LICENSE-DejaVu.txt), bundled so text
 /// renders the same on a headless machine with no system fonts.
@@ -100,8 +100,10 @@ pub fn ordered_colours(n: usize) -> Vec<RGBColor> {
 
 pub type Ctx<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-pub fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
-    PlotError::Draw(e.to_string())
+/// A plotters failure as [`Error::Draw`]. The drawing code is generic over the backend, whose
+/// error type is not known to be `'static`, so the cause is kept as its message chain.
+pub fn draw_err<E: std::error::Error>(e: E) -> Error {
+    Error::Draw(crate::error::report(&e).into())
 }
 
 /// A chart on `area` with a title and f64 axes over the given ranges.
@@ -111,7 +113,7 @@ pub fn build<'a, DB: DrawingBackend>(
     title: &str,
     x: (f64, f64),
     y: (f64, f64),
-) -> Result<Ctx<'a, DB>, PlotError> {
+) -> Result<Ctx<'a, DB>, Error> {
     let (w, h) = area.dim_in_pixel();
     let mut b = ChartBuilder::on(area);
     if !title.is_empty() {
@@ -156,7 +158,7 @@ pub fn mesh<DB: DrawingBackend>(
     f: Fonts,
     x_desc: &str,
     y_desc: &str,
-) -> Result<(usize, usize), PlotError> {
+) -> Result<(usize, usize), Error> {
     let (nx, ny) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
     let (xr, yr) = (ctx.x_range(), ctx.y_range());
     let nx = enough_labels((xr.start, xr.end), nx);
@@ -185,7 +187,7 @@ pub fn panel<'a, DB: DrawingBackend>(
     title: &str,
     mut x: Axis,
     mut y: Axis,
-) -> Result<Ctx<'a, DB>, PlotError> {
+) -> Result<Ctx<'a, DB>, Error> {
     let mut ctx = build(area, f, title, x.range, y.range)?;
     let (nx, ny) = mesh(&mut ctx, f, &x.label, &y.label)?;
     let pixels = ctx.plotting_area().dim_in_pixel();
@@ -209,7 +211,7 @@ pub fn category_panel<'a, DB: DrawingBackend>(
     title: &str,
     mut x: Axis,
     k: usize,
-) -> Result<Ctx<'a, DB>, PlotError> {
+) -> Result<Ctx<'a, DB>, Error> {
     let y = Axis::categories("", k);
     let mut ctx = build(area, f, title, x.range, y.range)?;
     let (nx, _) = label_counts(ctx.plotting_area().dim_in_pixel(), f);
@@ -244,7 +246,7 @@ pub fn legend<'a, DB: DrawingBackend + 'a>(
     ctx: &mut Ctx<'a, DB>,
     fonts: Fonts,
     pos: SeriesLabelPosition,
-) -> Result<(), PlotError> {
+) -> Result<(), Error> {
     ctx.configure_series_labels()
         .position(pos)
         .background_style(WHITE.mix(0.85))
@@ -279,7 +281,7 @@ pub fn with_side_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     f: Fonts,
     entries: &[(String, Glyph)],
-) -> Result<DrawingArea<DB, Shift>, PlotError> {
+) -> Result<DrawingArea<DB, Shift>, Error> {
     let (w, _) = area.dim_in_pixel();
     let legend_w = (legend_column_width(area, f, entries)? + f.tick).min(w * 2 / 5);
     let (chart, side) = area.split_horizontally(w - legend_w);
@@ -292,7 +294,7 @@ fn legend_column_width<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     f: Fonts,
     entries: &[(String, Glyph)],
-) -> Result<u32, PlotError> {
+) -> Result<u32, Error> {
     let font = text_style(f.legend, BLACK);
     let mut text_w = 0u32;
     for (label, _) in entries {
@@ -309,7 +311,7 @@ pub fn draw_legend<DB: DrawingBackend>(
     f: Fonts,
     entries: &[(String, Glyph)],
     max_columns: usize,
-) -> Result<(), PlotError> {
+) -> Result<(), Error> {
     if entries.is_empty() {
         return Ok(());
     }
@@ -435,7 +437,7 @@ pub fn colour_bar<DB: DrawingBackend>(
     desc: &str,
     lo: f64,
     hi: f64,
-) -> Result<(), PlotError> {
+) -> Result<(), Error> {
     let (lo_r, hi_r) = if hi > lo {
         (lo, hi)
     } else {

@@ -13,7 +13,8 @@ use super::geometry;
 use super::labels::{self, axis, pretty};
 use super::style::{self, draw_err, Fonts, FAMILY};
 use super::trace_data::TraceData;
-use super::{impl_chart, Chart, Plan, PlotError, PlotOptions};
+use super::{impl_chart, Chart, Plan, PlotOptions};
+use crate::error::Error;
 use crate::error::InputError;
 use crate::scenario::{paths, Bay};
 
@@ -59,7 +60,7 @@ pub fn plan(
     table: &Table,
     inputs: &[String],
     opts: &PlotOptions,
-) -> Result<Plan, PlotError> {
+) -> Result<Plan, Error> {
     let mut skipped = Vec::new();
     let column = match &opts.colour_by {
         Some(c) => c.clone(),
@@ -185,7 +186,7 @@ impl SweepChart {
             .collect()
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let s = &self.sweep;
         let (w, _) = area.dim_in_pixel();

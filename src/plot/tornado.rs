@@ -8,9 +8,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frame::Axis;
+use super::impl_chart;
 use super::labels::{capital, pretty};
 use super::style::{self, draw_err, Fonts};
-use super::{impl_chart, PlotError};
+use crate::error::Error;
 use crate::sensitivity::{analysis, data, Measure, Options};
 
 /// (index, low, high) of one measure.
@@ -26,11 +27,7 @@ pub struct Tornado {
 
 /// The tornado charts of `dir` if it is a complete Saltelli design (else why not).
 pub fn plan(dir: &Path) -> Result<Vec<Tornado>, String> {
-    let d = data::read(dir, None, None).map_err(|e| match e {
-        crate::campaign::collect::CollectError::Refused(s)
-        | crate::campaign::collect::CollectError::Damaged(s)
-        | crate::campaign::collect::CollectError::Io(s) => s,
-    })?;
+    let d = data::read(dir, None, None).map_err(|e| e.report())?;
     if d.saltelli.is_none() {
         return Err(format!(
             "the design is sampler = \"{}\", not saltelli (no Sobol' indices)",
@@ -80,7 +77,7 @@ impl Tornado {
         format!("tornado_{}", super::slug(&self.output))
     }
 
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), Error> {
         let f = Fonts::of(area);
         let k = self.bars.len();
         let lo = self

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::data::Table;
-use super::PlotError;
+use crate::error::Error;
 use crate::error::InputError;
 use crate::scenario::Scenario;
 
@@ -67,15 +67,15 @@ impl TraceData {
 }
 
 impl TraceData {
-    pub fn read(path: &Path) -> Result<TraceData, PlotError> {
+    pub fn read(path: &Path) -> Result<TraceData, Error> {
         let table = Table::read(path)?;
         TraceData::from_table(&table, &path.display().to_string())
     }
 
-    pub fn from_table(table: &Table, origin: &str) -> Result<TraceData, PlotError> {
+    pub fn from_table(table: &Table, origin: &str) -> Result<TraceData, Error> {
         let need = |name: &str| {
             table.f64(name).ok_or_else(|| {
-                PlotError::Input(InputError::new(
+                Error::Input(InputError::new(
                     origin,
                     "",
                     format!("is not a trace file (no numeric column `{name}`)"),
@@ -120,7 +120,7 @@ impl TraceData {
         let scenario = match table.metadata.get("airdrop.scenario") {
             Some(text) => Some(
                 Scenario::from_toml_str(text, &format!("{origin} (metadata airdrop.scenario)"))
-                    .map_err(PlotError::Input)?,
+                    .map_err(Error::Input)?,
             ),
             None => None,
         };

@@ -9,9 +9,10 @@ use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 
-use crate::campaign::collect::{find_parts, CollectError};
+use crate::campaign::collect::find_parts;
 use crate::campaign::events::Event;
 use crate::campaign::stats::MAIN_METRICS;
+use crate::error::{Error, Result};
 use crate::sensitivity::sobol::Layout;
 use crate::summary::{FieldKind, FieldValue, SUMMARY_FIELDS};
 
@@ -45,18 +46,14 @@ pub enum EventSource {
     Expr(Event),
 }
 
-fn refused(msg: String) -> CollectError {
-    CollectError::Refused(msg)
+fn refused(msg: String) -> Error {
+    Error::BadCampaign(msg)
 }
 
 /// Read `dir` (a campaign directory or merged file). `outputs` None: the main metrics (and
 /// `analytic_y`) that the parts hold. `event`: a boolean column name, an `[events]` name, or an
 /// expression.
-pub fn read(
-    dir: &Path,
-    outputs: Option<&[String]>,
-    event: Option<&str>,
-) -> Result<CampaignData, CollectError> {
+pub fn read(dir: &Path, outputs: Option<&[String]>, event: Option<&str>) -> Result<CampaignData> {
     let parts = find_parts(dir)?;
     let md = &parts.metadata;
     let dispersed: Vec<serde_json::Value> = md
@@ -131,7 +128,7 @@ pub fn read(
     };
     let mut order: Vec<usize> = (0..run_ids.len()).collect();
     order.sort_by_key(|&i| run_ids[i]);
-    let numbers = |c: Column, name: &str| -> Result<Vec<Option<f64>>, CollectError> {
+    let numbers = |c: Column, name: &str| -> Result<Vec<Option<f64>>> {
         match c {
             Column::F64(v) => Ok(order
                 .iter()
@@ -244,7 +241,7 @@ fn resolve_event(
     text: &str,
     md: &HashMap<String, String>,
     schema: &[String],
-) -> Result<EventSource, CollectError> {
+) -> Result<EventSource> {
     let text = text.trim();
     for c in [
         text.to_string(),
@@ -268,11 +265,10 @@ enum Column {
     Str(Vec<Option<String>>),
 }
 
-fn column_names(path: &Path) -> Result<Vec<String>, CollectError> {
-    let file =
-        File::open(path).map_err(|e| CollectError::Io(format!("{}: {e}", path.display())))?;
+fn column_names(path: &Path) -> Result<Vec<String>> {
+    let file = File::open(path).map_err(|e| Error::io("reading", path, e))?;
     let b = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| CollectError::Io(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Error::parquet("reading", path, e))?;
     Ok(b.schema()
         .fields()
         .iter()
@@ -280,14 +276,10 @@ fn column_names(path: &Path) -> Result<Vec<String>, CollectError> {
         .collect())
 }
 
-fn read_part(
-    path: &Path,
-    wanted: &[String],
-    cols: &mut HashMap<String, Column>,
-) -> Result<(), CollectError> {
-    let io = |e: &dyn std::fmt::Display| CollectError::Io(format!("{}: {e}", path.display()));
-    let file = File::open(path).map_err(|e| io(&e))?;
-    let b = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| io(&e))?;
+fn read_part(path: &Path, wanted: &[String], cols: &mut HashMap<String, Column>) -> Result<()> {
+    let parquet = |e| Error::parquet("reading", path, e);
+    let file = File::open(path).map_err(|e| Error::io("reading", path, e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet)?;
     let schema = b.schema().clone();
     let idx: Vec<usize> = wanted
         .iter()
@@ -298,9 +290,9 @@ fn read_part(
         .with_batch_size(65_536)
         .with_projection(mask)
         .build()
-        .map_err(|e| io(&e))?;
+        .map_err(parquet)?;
     for batch in reader {
-        let batch = batch.map_err(|e| io(&e))?;
+        let batch = batch.map_err(|e| Error::arrow(format!("reading {}", path.display()), e))?;
         for (field, array) in batch.schema().fields().iter().zip(batch.columns()) {
             let any = array.as_any();
             let n = array.len();

@@ -13,7 +13,7 @@ use std::path::Path;
 
 use super::data::load_campaign;
 use super::model::{evaluate, train_models, Evaluation, SurrogateModel};
-use super::SurrogateError;
+use crate::error::Error;
 use crate::error::InputError;
 
 /// The seed paper's sample size: the smallest traction sweep the check accepts.
@@ -41,10 +41,10 @@ pub fn required_margin(baseline: f64, n_test: usize) -> f64 {
 pub fn check_traction_sweep(
     dir: &Path,
     frechet_bound_deg: Option<f64>,
-) -> Result<AcceptanceReport, SurrogateError> {
+) -> Result<AcceptanceReport, Error> {
     let ds = load_campaign(dir, None)?;
     if ds.len() < MIN_RUNS {
-        return Err(SurrogateError::Input(InputError::new(
+        return Err(Error::Input(InputError::new(
             "DIR",
             dir.display(),
             format!(

@@ -18,7 +18,7 @@ use rand::{Rng, SeedableRng};
 use sha2::{Digest, Sha256};
 
 use super::spec::{column_of_path, SurrogateSpec};
-use super::SurrogateError;
+use crate::error::Error;
 use crate::error::InputError;
 use crate::scenario::{paths, Scenario};
 use crate::summary::SUMMARY_FIELDS;
@@ -62,16 +62,12 @@ struct Raw {
     f64_cols: BTreeMap<String, Vec<Option<f64>>>,
 }
 
-fn bad(
-    path: impl Into<String>,
-    value: impl std::fmt::Display,
-    rule: impl Into<String>,
-) -> SurrogateError {
-    SurrogateError::Input(InputError::new(path, value, rule))
+fn bad(path: impl Into<String>, value: impl std::fmt::Display, rule: impl Into<String>) -> Error {
+    Error::Input(InputError::new(path, value, rule))
 }
 
 /// The Parquet part files of `dir`, sorted by name.
-pub fn part_files(dir: &Path) -> Result<Vec<PathBuf>, SurrogateError> {
+pub fn part_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let shown = dir.display().to_string();
     let entries = std::fs::read_dir(dir).map_err(|e| {
         bad(
@@ -133,22 +129,29 @@ fn lists(a: &ArrayRef) -> Option<Vec<Option<Vec<f64>>>> {
 }
 
 /// Read one part file: its campaign spec text (if any) and its columns.
-fn read_part(path: &Path) -> Result<(Option<String>, Raw), SurrogateError> {
+fn read_part(path: &Path) -> Result<(Option<String>, Raw), Error> {
     let shown = path.display().to_string();
-    let io = |e: &dyn std::fmt::Display| SurrogateError::Io(format!("reading {shown}: {e}"));
-    let file = File::open(path).map_err(|e| io(&e))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| io(&e))?;
+    let parquet = |source| Error::Parquet {
+        action: "reading",
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = File::open(path).map_err(|e| Error::io("reading", path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet)?;
     let spec_text = builder
         .metadata()
         .file_metadata()
         .key_value_metadata()
         .and_then(|kv| kv.iter().find(|k| k.key == SPEC_METADATA_KEY))
         .and_then(|k| k.value.clone());
-    let reader = builder.build().map_err(|e| io(&e))?;
+    let reader = builder.build().map_err(parquet)?;
     let mut raw = Raw::default();
     let mut have_pitch = false;
     for batch in reader {
-        let batch = batch.map_err(|e| io(&e))?;
+        let batch = batch.map_err(|e| Error::Arrow {
+            what: format!("reading {shown}"),
+            source: e,
+        })?;
         let schema = batch.schema();
         let col = |name: &str| schema.index_of(name).ok().map(|i| batch.column(i).clone());
         // The campaign runner writes run_id as Int64 (never negative); UInt64 is accepted too.
@@ -255,10 +258,7 @@ fn is_output_column(name: &str) -> bool {
 }
 
 /// Load `dir`. `spec_override` replaces the `[surrogate]` table found in the metadata.
-pub fn load_campaign(
-    dir: &Path,
-    spec_override: Option<&SurrogateSpec>,
-) -> Result<Dataset, SurrogateError> {
+pub fn load_campaign(dir: &Path, spec_override: Option<&SurrogateSpec>) -> Result<Dataset, Error> {
     let files = part_files(dir)?;
     let mut spec_text = None;
     let mut all = Raw::default();

@@ -10,7 +10,7 @@ use candle_nn::{Optimizer, ParamsAdamW};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use super::SurrogateError;
+use crate::error::Error;
 
 /// One dense layer: `weight` row-major `out_dim x in_dim`. Stored as f64 numbers holding f32
 /// values exactly, so a JSON round trip cannot move a weight.
@@ -39,8 +39,8 @@ pub struct TrainingLog {
     pub stopped_early: bool,
 }
 
-pub(crate) fn ce(e: candle_core::Error) -> SurrogateError {
-    SurrogateError::Io(format!("neural network: {e}"))
+pub(crate) fn ce(e: candle_core::Error) -> Error {
+    Error::Network(e)
 }
 
 /// A network held as candle variables.
@@ -51,7 +51,7 @@ pub struct Mlp {
 impl Mlp {
     /// He-uniform weights U(-sqrt(6 / fan_in), +sqrt(6 / fan_in)) (keeps the ReLU activations'
     /// variance from layer to layer), zero biases, from a Xoshiro256++ stream of `seed`.
-    pub fn init(sizes: &[usize], seed: u64) -> Result<Mlp, SurrogateError> {
+    pub fn init(sizes: &[usize], seed: u64) -> Result<Mlp, Error> {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut layers = Vec::new();
         for w in sizes.windows(2) {
@@ -70,12 +70,12 @@ impl Mlp {
         Mlp::from_weights(&MlpWeights { layers })
     }
 
-    pub fn from_weights(w: &MlpWeights) -> Result<Mlp, SurrogateError> {
+    pub fn from_weights(w: &MlpWeights) -> Result<Mlp, Error> {
         let dev = Device::Cpu;
         let mut vars = Vec::new();
         for l in &w.layers {
             if l.weight.len() != l.in_dim * l.out_dim || l.bias.len() != l.out_dim {
-                return Err(SurrogateError::Io(
+                return Err(Error::Numerical(
                     "model file: a layer's weights do not match its size".into(),
                 ));
             }
@@ -91,7 +91,7 @@ impl Mlp {
         Ok(Mlp { vars })
     }
 
-    pub fn weights(&self) -> Result<MlpWeights, SurrogateError> {
+    pub fn weights(&self) -> Result<MlpWeights, Error> {
         let mut layers = Vec::new();
         for (w, b) in &self.vars {
             let (out_dim, in_dim) = w.as_tensor().dims2().map_err(ce)?;
@@ -143,7 +143,7 @@ impl Mlp {
     }
 
     /// Forward pass on rows of f32 features; returns rows of outputs.
-    pub fn predict(&self, rows: &[Vec<f32>]) -> Result<Vec<Vec<f32>>, SurrogateError> {
+    pub fn predict(&self, rows: &[Vec<f32>]) -> Result<Vec<Vec<f32>>, Error> {
         let x = matrix(rows)?;
         self.forward(&x)
             .and_then(|y| y.to_vec2::<f32>())
@@ -152,14 +152,14 @@ impl Mlp {
 }
 
 /// A `rows x cols` f32 tensor.
-pub fn matrix(rows: &[Vec<f32>]) -> Result<Tensor, SurrogateError> {
+pub fn matrix(rows: &[Vec<f32>]) -> Result<Tensor, Error> {
     let cols = rows.first().map_or(0, Vec::len);
     let flat: Vec<f32> = rows.iter().flat_map(|r| r.iter().copied()).collect();
     Tensor::from_vec(flat, (rows.len(), cols), &Device::Cpu).map_err(ce)
 }
 
 /// Class indices as the u32 tensor candle's cross entropy takes.
-pub fn labels(classes: &[usize]) -> Result<Tensor, SurrogateError> {
+pub fn labels(classes: &[usize]) -> Result<Tensor, Error> {
     let v: Vec<u32> = classes.iter().map(|&c| c as u32).collect();
     Tensor::from_vec(v, classes.len(), &Device::Cpu).map_err(ce)
 }
@@ -185,10 +185,7 @@ pub struct Targets {
 }
 
 impl Targets {
-    pub fn new(
-        regression: Option<&[Vec<f32>]>,
-        classes: &[&[usize]],
-    ) -> Result<Targets, SurrogateError> {
+    pub fn new(regression: Option<&[Vec<f32>]>, classes: &[&[usize]]) -> Result<Targets, Error> {
         Ok(Targets {
             regression: regression.map(matrix).transpose()?,
             classes: classes
@@ -279,7 +276,7 @@ pub fn train(
     (x_train, t_train): (&Tensor, &Targets),
     (x_val, t_val): (&Tensor, &Targets),
     schedule: Schedule,
-) -> Result<(Mlp, TrainingLog), SurrogateError> {
+) -> Result<(Mlp, TrainingLog), Error> {
     let Schedule {
         learning_rate,
         max_epochs,
@@ -306,7 +303,7 @@ pub fn train(
             .and_then(|v| v.to_scalar::<f32>())
             .map_err(ce)? as f64;
         if !val.is_finite() || !last_train.is_finite() {
-            return Err(SurrogateError::Io(format!(
+            return Err(Error::Numerical(format!(
                 "training diverged at epoch {epoch} (loss {last_train}, validation {val}); \
                  lower surrogate.learning_rate"
             )));

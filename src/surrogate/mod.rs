@@ -18,31 +18,3 @@ pub mod mlp;
 pub mod model;
 pub mod spec;
 pub mod synthetic;
-
-use crate::error::InputError;
-
-/// Why a surrogate command failed.
-#[derive(Debug)]
-pub enum SurrogateError {
-    /// Bad input (campaign directory, spec, model file, assignment): exit code 2.
-    Input(InputError),
-    /// I/O or numerical failure: exit code 1.
-    Io(String),
-}
-
-impl From<InputError> for SurrogateError {
-    fn from(e: InputError) -> Self {
-        SurrogateError::Input(e)
-    }
-}
-
-impl std::fmt::Display for SurrogateError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SurrogateError::Input(e) => write!(f, "{e}"),
-            SurrogateError::Io(s) => write!(f, "{s}"),
-        }
-    }
-}
-
-impl std::error::Error for SurrogateError {}

@@ -17,7 +17,7 @@ use super::data::{scenario_path_of_column, Dataset, Split};
 use super::frechet::discrete_frechet_1d;
 use super::mlp::{self, Heads, Mlp, MlpWeights, Schedule, Targets, TrainingLog};
 use super::spec::{column_of_path, SurrogateSpec};
-use super::SurrogateError;
+use crate::error::Error;
 use crate::error::InputError;
 
 pub const MODEL_FORMAT: &str = "airdrop-surrogate";
@@ -95,7 +95,7 @@ pub fn percentile(v: &[f64], q: f64) -> f64 {
 }
 
 /// Class and its softmax probability, per row, of a single-head classifier.
-fn classify(net: &Net, rows: &[Vec<f32>]) -> Result<Vec<(usize, f64)>, SurrogateError> {
+fn classify(net: &Net, rows: &[Vec<f32>]) -> Result<Vec<(usize, f64)>, Error> {
     let out = Mlp::from_weights(&net.weights)?.predict(rows)?;
     let heads = SurrogateModel::class_heads(out.first().map_or(0, Vec::len));
     Ok(mlp::argmax_heads(&out, &heads)
@@ -136,7 +136,7 @@ impl SurrogateModel {
     }
 
     /// Recogniser on pitch histories: (K class, sequence class) per row.
-    pub fn recognise(&self, pitch: &[Vec<f64>]) -> Result<Vec<(usize, usize)>, SurrogateError> {
+    pub fn recognise(&self, pitch: &[Vec<f64>]) -> Result<Vec<(usize, usize)>, Error> {
         let rows: Vec<Vec<f32>> = pitch.iter().map(|p| self.pitch_features(p)).collect();
         let k = classify(&self.recogniser_k, &rows)?;
         let s = classify(&self.recogniser_sequence, &rows)?;
@@ -144,10 +144,7 @@ impl SurrogateModel {
     }
 
     /// Surrogate on input rows: (pitch history in degrees, sequence class, its probability).
-    pub fn emulate(
-        &self,
-        inputs: &[Vec<f64>],
-    ) -> Result<Vec<(Vec<f64>, usize, f64)>, SurrogateError> {
+    pub fn emulate(&self, inputs: &[Vec<f64>]) -> Result<Vec<(Vec<f64>, usize, f64)>, Error> {
         let rows: Vec<Vec<f32>> = inputs.iter().map(|x| self.input_features(x)).collect();
         let pitch = Mlp::from_weights(&self.surrogate_pitch.weights)?.predict(&rows)?;
         let seq = classify(&self.surrogate_sequence, &rows)?;
@@ -163,35 +160,35 @@ impl SurrogateModel {
     }
 
     /// Write the model as JSON, atomically (temporary file, then rename).
-    pub fn save(&self, path: &Path) -> Result<(), SurrogateError> {
+    pub fn save(&self, path: &Path) -> Result<(), Error> {
         let text = serde_json::to_string_pretty(self)
-            .map_err(|e| SurrogateError::Io(format!("serialising the model: {e}")))?;
+            .map_err(|e| Error::json("serialising the model", e))?;
         let tmp = crate::output::table::tmp_path(path);
         let r = std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path));
         if r.is_err() {
             let _ = std::fs::remove_file(&tmp);
         }
-        r.map_err(|e| SurrogateError::Io(format!("writing {}: {e}", path.display())))
+        r.map_err(|e| Error::io("writing", path, e))
     }
 
-    pub fn load(path: &Path) -> Result<SurrogateModel, SurrogateError> {
+    pub fn load(path: &Path) -> Result<SurrogateModel, Error> {
         let shown = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| {
-            SurrogateError::Input(InputError::new(
+            Error::Input(InputError::new(
                 "MODEL",
                 &shown,
                 format!("cannot be read: {e}"),
             ))
         })?;
         let m: SurrogateModel = serde_json::from_str(&text).map_err(|e| {
-            SurrogateError::Input(InputError::new(
+            Error::Input(InputError::new(
                 "MODEL",
                 &shown,
                 format!("is not a surrogate model file: {e}"),
             ))
         })?;
         if m.format != MODEL_FORMAT || m.version != MODEL_VERSION {
-            return Err(SurrogateError::Input(InputError::new(
+            return Err(Error::Input(InputError::new(
                 "MODEL",
                 &shown,
                 format!(
@@ -220,14 +217,14 @@ fn pick<T: Clone>(v: &[T], idx: &[usize]) -> Vec<T> {
 }
 
 /// Train both networks on `ds` with the seed of its spec.
-pub fn train_models(ds: &Dataset) -> Result<SurrogateModel, SurrogateError> {
+pub fn train_models(ds: &Dataset) -> Result<SurrogateModel, Error> {
     let spec = &ds.spec;
     // A recogniser of one class learns nothing: refuse rather than report its accuracy.
     let mut classes: Vec<usize> = ds.traction_ratio.iter().map(|&k| spec.k_class(k)).collect();
     classes.sort_unstable();
     classes.dedup();
     if classes.len() < 2 {
-        return Err(SurrogateError::Input(crate::error::InputError::new(
+        return Err(Error::Input(crate::error::InputError::new(
             "surrogate.traction_ratio_bins",
             format!("{:?}", spec.traction_ratio_bins),
             format!(
@@ -326,9 +323,9 @@ pub fn train_models(ds: &Dataset) -> Result<SurrogateModel, SurrogateError> {
     let n_seq = model.sequence_classes.len();
     let fit = |features: &[Vec<f32>],
                heads: Heads,
-               targets: &dyn Fn(&[usize]) -> Result<Targets, SurrogateError>,
+               targets: &dyn Fn(&[usize]) -> Result<Targets, Error>,
                salt: u64|
-     -> Result<Net, SurrogateError> {
+     -> Result<Net, Error> {
         let mut sizes = vec![features[0].len()];
         sizes.extend(&spec.hidden_layers);
         sizes.push(heads.width());
@@ -482,9 +479,9 @@ pub struct Evaluation {
 }
 
 /// Evaluate `model` on `ds`, split with the model's seed.
-pub fn evaluate(model: &SurrogateModel, ds: &Dataset) -> Result<Evaluation, SurrogateError> {
+pub fn evaluate(model: &SurrogateModel, ds: &Dataset) -> Result<Evaluation, Error> {
     if ds.pitch_points() != model.pitch_points {
-        return Err(SurrogateError::Input(InputError::new(
+        return Err(Error::Input(InputError::new(
             "DIR",
             ds.dir.display(),
             format!(
@@ -498,7 +495,7 @@ pub fn evaluate(model: &SurrogateModel, ds: &Dataset) -> Result<Evaluation, Surr
     let mut cols = Vec::new();
     for n in &model.input_names {
         let j = ds.input_names.iter().position(|c| c == n).ok_or_else(|| {
-            SurrogateError::Input(InputError::new(
+            Error::Input(InputError::new(
                 "DIR",
                 ds.dir.display(),
                 format!("has no input column {n}, which the model needs"),
@@ -730,10 +727,7 @@ pub struct Prediction {
 }
 
 /// Predict from `--set PATH=VALUE` assignments (dotted paths or column names).
-pub fn predict(
-    model: &SurrogateModel,
-    assignments: &[(String, f64)],
-) -> Result<Prediction, SurrogateError> {
+pub fn predict(model: &SurrogateModel, assignments: &[(String, f64)]) -> Result<Prediction, Error> {
     let mut x = model.input_median.clone();
     let mut given = vec![false; x.len()];
     for (path, value) in assignments {
@@ -743,7 +737,7 @@ pub fn predict(
             .iter()
             .position(|n| *n == c || *n == *path)
             .ok_or_else(|| {
-                SurrogateError::Input(InputError::new(
+                Error::Input(InputError::new(
                     path,
                     value,
                     format!(
@@ -753,7 +747,7 @@ pub fn predict(
                 ))
             })?;
         if !value.is_finite() {
-            return Err(SurrogateError::Input(InputError::new(
+            return Err(Error::Input(InputError::new(
                 path,
                 value,
                 "must be a finite number",
