@@ -32,7 +32,7 @@ pub enum Error {
     /// `arg` names the argument (`DIR`, `DIR_A DIR_B`).
     #[error("invalid input in {arg}")]
     Refused {
-        arg: &'static str,
+        arg: String,
         #[source]
         source: Box<Error>,
     },
@@ -62,6 +62,21 @@ pub enum Error {
         path: PathBuf,
         #[source]
         source: io::Error,
+    },
+    /// Writing a campaign's results failed part-way (a full disk, say): exit code 1. `what`
+    /// names what was being written and how to continue; the `io::Error` is the cause.
+    #[error("{what}")]
+    Write {
+        what: String,
+        #[source]
+        source: io::Error,
+    },
+    /// The worker threads could not be started: exit code 1.
+    #[error("cannot start {threads} threads")]
+    Threads {
+        threads: usize,
+        #[source]
+        source: rayon::ThreadPoolBuildError,
     },
     /// The Parquet library failed on `path`: exit code 1.
     #[error("{}", action_on(action, path))]
@@ -118,6 +133,8 @@ impl Error {
             | Error::Unpaired(_) => EXIT_BAD_INPUT,
             Error::Damaged { .. }
             | Error::Io { .. }
+            | Error::Write { .. }
+            | Error::Threads { .. }
             | Error::Parquet { .. }
             | Error::Arrow { .. }
             | Error::Json { .. }
@@ -129,11 +146,11 @@ impl Error {
     }
 
     /// A bad input refused as `arg` of a command (exit code 2), keeping this error as the cause.
-    pub fn refused_as(self, arg: &'static str) -> Error {
+    pub fn refused_as(self, arg: impl Into<String>) -> Error {
         match self {
             e @ (Error::Input(_) | Error::Refused { .. }) => e,
             e => Error::Refused {
-                arg,
+                arg: arg.into(),
                 source: Box::new(e),
             },
         }
@@ -141,7 +158,7 @@ impl Error {
 
     /// [`Error::refused_as`] for what a command refuses as input (a directory that is not a
     /// campaign); any other failure is returned as it is.
-    pub fn refusing_input_as(self, arg: &'static str) -> Error {
+    pub fn refusing_input_as(self, arg: impl Into<String>) -> Error {
         if self.exit_code() == EXIT_BAD_INPUT {
             self.refused_as(arg)
         } else {
@@ -151,7 +168,7 @@ impl Error {
 
     /// [`Error::refusing_input_as`] for commands that compute from a campaign's parts (`merge`,
     /// `compare`): a damaged part is refused input too.
-    pub fn refusing_damage_as(self, arg: &'static str) -> Error {
+    pub fn refusing_damage_as(self, arg: impl Into<String>) -> Error {
         match self {
             e @ Error::Damaged { .. } => e.refused_as(arg),
             e => e.refusing_input_as(arg),
@@ -163,7 +180,9 @@ impl Error {
     pub fn as_input(&self) -> Option<InputError> {
         match self {
             Error::Input(e) => Some(e.clone()),
-            Error::Refused { arg, source } => Some(InputError::new(*arg, "", source.report())),
+            Error::Refused { arg, source } => {
+                Some(InputError::new(arg.clone(), "", source.report()))
+            }
             Error::BadCampaign(_) | Error::Unpaired(_) => {
                 Some(InputError::new("", "", self.to_string()))
             }
@@ -386,15 +405,6 @@ pub mod check {
     }
 }
 
-impl From<crate::campaign::CampaignError> for Error {
-    fn from(e: crate::campaign::CampaignError) -> Self {
-        match e {
-            crate::campaign::CampaignError::Refused(e) => Error::Input(e),
-            crate::campaign::CampaignError::Io(s) => Error::Check(s),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use std::error::Error as _;
@@ -454,7 +464,10 @@ mod tests {
         let e = Error::io("reading", "d", not_found()).refusing_input_as("DIR");
         assert!(matches!(e, Error::Io { .. }), "{e:?}");
         let e = Error::BadCampaign("x".into()).refusing_input_as("DIR");
-        assert!(matches!(e, Error::Refused { arg: "DIR", .. }), "{e:?}");
+        assert!(
+            matches!(&e, Error::Refused { arg, .. } if arg == "DIR"),
+            "{e:?}"
+        );
         // An input error is already a refusal naming its own field.
         let e = Error::from(InputError::new("--out", "x", "must be a directory")).refused_as("DIR");
         assert!(matches!(&e, Error::Input(i) if i.path == "--out"), "{e:?}");
@@ -510,6 +523,13 @@ mod tests {
                 1,
             ),
             (io(), 1),
+            (
+                Error::Write {
+                    what: "writing a part".into(),
+                    source: not_found(),
+                },
+                1,
+            ),
             (
                 Error::parquet(
                     "reading",

@@ -5,7 +5,8 @@ mod campaign_common;
 
 use airdrop_mc::campaign::engine::evaluate_physics;
 use airdrop_mc::campaign::output::Cell;
-use airdrop_mc::campaign::{run_campaign, CampaignError, Engine, Options, Physics, Shard};
+use airdrop_mc::campaign::{run_campaign, Engine, Options, Physics, Shard};
+use airdrop_mc::error::Error;
 use airdrop_mc::error::InputError;
 use airdrop_mc::run::Workspace;
 use airdrop_mc::scenario::{paths, Scenario};
@@ -88,8 +89,14 @@ fn disk_full_stops_cleanly_and_resume_finishes() {
     let mut o = Options::new(&dir);
     o.test_hooks.fail_writing_part = Some(2);
     let e = run_campaign(&s, &o, &Physics).unwrap_err();
-    let msg = e.to_string();
-    assert!(matches!(e, CampaignError::Io(_)), "{msg}");
+    let msg = e.report();
+    assert!(matches!(e, Error::Write { .. }), "{msg}");
+    assert_eq!(e.exit_code(), 1);
+    // The cause is kept, not flattened: the io::Error the write failed with.
+    let cause = std::error::Error::source(&e)
+        .and_then(|c| c.downcast_ref::<std::io::Error>())
+        .expect("the io::Error is the source");
+    assert_eq!(cause.kind(), std::io::ErrorKind::StorageFull, "{msg}");
     assert!(
         msg.contains("No space left") && msg.contains(&dir.display().to_string()),
         "{msg}"
@@ -102,7 +109,7 @@ fn disk_full_stops_cleanly_and_resume_finishes() {
     // Without --resume the directory is refused, naming it.
     let e = run_campaign(&s, &Options::new(&dir), &Physics).unwrap_err();
     match &e {
-        CampaignError::Refused(ie) => {
+        Error::Input(ie) => {
             assert!(ie.path.contains(&dir.display().to_string()), "{e}");
             assert!(ie.rule.contains("--resume"), "{e}");
         }
@@ -139,11 +146,11 @@ fn shards_share_a_directory_but_not_a_shard() {
     o.test_hooks.fail_writing_part = None;
     assert!(matches!(
         run_campaign(&s, &o, &Physics),
-        Err(CampaignError::Refused(_))
+        Err(Error::Input(_))
     ));
     assert!(matches!(
         run_campaign(&s, &Options::new(&dir), &Physics),
-        Err(CampaignError::Refused(_))
+        Err(Error::Input(_))
     ));
     o.resume = true;
     run_campaign(&s, &o, &Physics).unwrap();
@@ -168,7 +175,7 @@ fn another_campaign_or_foreign_files_are_refused() {
         assert!(e.to_string().contains("different campaign"), "{e}");
         assert!(e.to_string().contains(&dir.display().to_string()), "{e}");
         let e = run_campaign(&c, &o, &Physics).unwrap_err();
-        assert!(matches!(e, CampaignError::Refused(_)));
+        assert!(matches!(e, Error::Input(_)), "{e:?}");
         assert!(e.to_string().contains("cannot grow"), "{e}");
     }
     let dir2 = fresh_dir("faults-foreign");
@@ -184,7 +191,11 @@ fn unwritable_directory_is_a_clear_error() {
     let file = base.join("a-file");
     std::fs::write(&file, b"x").unwrap();
     let e = run_campaign(&s, &Options::new(file.join("sub")), &Physics).unwrap_err();
-    assert!(matches!(e, CampaignError::Io(_)));
+    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    let cause = std::error::Error::source(&e)
+        .and_then(|c| c.downcast_ref::<std::io::Error>())
+        .expect("the io::Error is the source");
+    assert_eq!(e.report(), format!("{e}: {cause}"));
     assert!(
         e.to_string().contains("cannot create the output directory"),
         "{e}"

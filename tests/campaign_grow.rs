@@ -9,7 +9,8 @@ use std::process::Command;
 
 use airdrop_mc::campaign::output::read_metadata;
 use airdrop_mc::campaign::spec::Overrides;
-use airdrop_mc::campaign::{run_campaign, CampaignError, CampaignSpec, Options, Physics};
+use airdrop_mc::campaign::{run_campaign, CampaignSpec, Options, Physics};
+use airdrop_mc::error::Error;
 use campaign_common::*;
 
 const BIN: &str = env!("CARGO_BIN_EXE_airdrop");
@@ -27,7 +28,7 @@ fn with_runs(text: &str, runs: u64) -> CampaignSpec {
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(spec: &CampaignSpec, dir: &Path, resume: bool) -> Result<(), CampaignError> {
+fn run(spec: &CampaignSpec, dir: &Path, resume: bool) -> Result<(), Error> {
     let mut o = Options::new(dir);
     o.threads = Some(2);
     o.resume = resume;
@@ -87,7 +88,7 @@ fn lhs_and_grid_refuse_to_grow_saying_why() {
     let dir = fresh_dir("grow-lhs");
     run(&with_runs(&text, 8), &dir, false).unwrap();
     let e = run(&with_runs(&text, 16), &dir, true).unwrap_err();
-    assert!(matches!(e, CampaignError::Refused(_)));
+    assert!(matches!(e, Error::Input(_)), "{e:?}");
     let msg = e.to_string();
     assert!(msg.contains("with 8 runs, not 16"), "{msg}");
     assert!(msg.contains("LHS campaign cannot grow"), "{msg}");

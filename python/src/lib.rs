@@ -150,7 +150,7 @@ fn run(
     let result = py
         .allow_threads(|| worker.join())
         .map_err(|_| PyOSError::new_err("the campaign thread panicked"))?;
-    let report = result.map_err(|e| engine_error(py, e.into()))?;
+    let report = result.map_err(|e| engine_error(py, e))?;
     if let Some(e) = interrupted {
         if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             return Err(PyKeyboardInterrupt::new_err(format!(

@@ -1,7 +1,8 @@
 //! The parallel speedup of the built-in campaign: ABBA quartets of campaigns on one thread and
 //! on all, and the medians over quartets that the figures are.
 
-use crate::campaign::{CampaignError, Engine};
+use crate::campaign::Engine;
+use crate::error::Error;
 
 use super::machine::hardware_threads;
 use super::workloads::campaign_times;
@@ -136,7 +137,7 @@ pub fn measure_parallel(
     runs: u64,
     quartets: usize,
     engine: &dyn Engine,
-) -> Result<ParallelReport, CampaignError> {
+) -> Result<ParallelReport, Error> {
     let threads = hardware_threads();
     Ok(ParallelReport {
         threads,

@@ -1,7 +1,8 @@
 //! Everything `airdrop bench` reports: the measurement as a whole, its text and JSON forms, and
 //! the regression check against a committed baseline.
 
-use crate::campaign::{CampaignError, Physics};
+use crate::campaign::Physics;
+use crate::error::Error;
 use crate::model::line::chain::Kernel;
 use crate::model::Model;
 use crate::run::{self, Workspace};
@@ -186,7 +187,7 @@ impl BenchReport {
 }
 
 /// Measure everything.
-pub fn measure(e: Effort) -> Result<BenchReport, CampaignError> {
+pub fn measure(e: Effort) -> Result<BenchReport, Error> {
     let threads = hardware_threads();
     let reference = reference_s(e);
     let segs: &[u32] = if e.quick { &[50] } else { &[20, 50, 100, 200] };

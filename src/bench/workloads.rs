@@ -5,7 +5,8 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use crate::campaign::{run_campaign, CampaignError, CampaignSpec, Engine, Options};
+use crate::campaign::{run_campaign, CampaignSpec, Engine, Options};
+use crate::error::{Error, Result};
 use crate::model::line::chain::Kernel;
 use crate::model::line::{LineModel, LineWorkspace, Progress};
 use crate::model::wind::WindField;
@@ -149,11 +150,7 @@ impl Drop for TempDir {
     }
 }
 /// (wall, process CPU) seconds of a campaign: see [`campaign_s`].
-pub fn campaign_times(
-    runs: u64,
-    threads: usize,
-    engine: &dyn Engine,
-) -> Result<(f64, f64), CampaignError> {
+pub fn campaign_times(runs: u64, threads: usize, engine: &dyn Engine) -> Result<(f64, f64)> {
     let c0 = process_cpu_s();
     let w = campaign_s(runs, threads, engine)?;
     Ok((w, process_cpu_s() - c0))
@@ -161,8 +158,8 @@ pub fn campaign_times(
 
 /// Wall seconds of the built-in heavy-cargo campaign with `runs` runs on `threads` threads,
 /// end to end (sampling, both phases, Parquet parts and manifest written).
-pub fn campaign_s(runs: u64, threads: usize, engine: &dyn Engine) -> Result<f64, CampaignError> {
-    let mut spec = CampaignSpec::builtin().map_err(CampaignError::Refused)?;
+pub fn campaign_s(runs: u64, threads: usize, engine: &dyn Engine) -> Result<f64> {
+    let mut spec = CampaignSpec::builtin()?;
     spec.runs = runs;
     let dir = TempDir::new(&format!("{runs}x{threads}"));
     let mut opts = Options::new(&dir.0);
@@ -183,12 +180,12 @@ impl Engine for FixedEngine {
 }
 /// Thread CPU seconds per row of writing Parquet parts of the built-in campaign's rows
 /// (`rows_per_part` rows of `row`'s summary per part, best of a few parts): the writer alone.
-pub(super) fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, CampaignError> {
+pub(super) fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64> {
     use crate::campaign::{output, Kind, Row, Shard};
-    let spec = CampaignSpec::builtin().map_err(CampaignError::Refused)?;
+    let spec = CampaignSpec::builtin()?;
     let n = spec.output.rows_per_part;
     let dir = TempDir::new("parquet-writer");
-    std::fs::create_dir_all(&dir.0).map_err(|e| CampaignError::Io(e.to_string()))?;
+    std::fs::create_dir_all(&dir.0).map_err(|e| Error::io("cannot create", &dir.0, e))?;
     let mut rows: Vec<Row> = (0..n)
         .map(|id| Row {
             run_id: id,
@@ -203,7 +200,7 @@ pub(super) fn parquet_s_per_row(row: &Summary, e: Effort) -> Result<f64, Campaig
     for _ in 0..e.repeats(5, 20) {
         let t0 = thread_cpu_time();
         output::write_part(&dir.0, &spec, Kind::Runs, Shard::WHOLE, &mut rows)
-            .map_err(|e| CampaignError::Io(e.to_string()))?;
+            .map_err(|e| Error::io("writing a part in", &dir.0, e))?;
         best = best.min(thread_cpu_time().saturating_sub(t0));
     }
     Ok(best.as_secs_f64() / n as f64)

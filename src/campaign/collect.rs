@@ -204,8 +204,7 @@ pub fn completeness_exact(parts: &Parts) -> Result<(Completeness, CampaignStats,
     let limit = stop.as_ref().and_then(|s| s.stop_at);
     // A finished subset simulation's result is the runs of its levels, not max_levels'.
     let subset_runs = match parts.metadata.get("airdrop.campaign_spec") {
-        Some(text) => crate::rare::campaign::finished_subset_runs(text, &parts.files)
-            .map_err(|e| Error::BadCampaign(e.to_string()))?,
+        Some(text) => crate::rare::campaign::finished_subset_runs(text, &parts.files)?,
         None => None,
     };
     let runs = limit.or(subset_runs).unwrap_or(parts.runs);

@@ -16,11 +16,10 @@
 use std::fs::File;
 use std::path::Path;
 
-use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
 use crate::campaign::naming::{lock_file_name, Kind, Shard};
 use crate::campaign::spec::CampaignSpec;
-use crate::error::InputError;
+use crate::error::{Error, InputError, Result};
 
 /// How to recover a directory that already mixes shard counts (also in docs/campaigns.md).
 pub const MIXED_RECOVERY: &str = "a directory holds one shard count; to recover, move the \
@@ -35,19 +34,10 @@ pub struct DirGuard {
 }
 
 /// Lock `dir` itself (blocking: the holder only scans, then takes its shard lock).
-pub fn lock_dir(dir: &Path) -> Result<DirGuard, CampaignError> {
-    let f = File::open(dir).map_err(|e| {
-        CampaignError::Io(format!(
-            "cannot open the output directory {}: {e}",
-            dir.display()
-        ))
-    })?;
-    f.lock().map_err(|e| {
-        CampaignError::Io(format!(
-            "cannot lock the output directory {}: {e}",
-            dir.display()
-        ))
-    })?;
+pub fn lock_dir(dir: &Path) -> Result<DirGuard> {
+    let f = File::open(dir).map_err(|e| Error::io("cannot open the output directory", dir, e))?;
+    f.lock()
+        .map_err(|e| Error::io("cannot lock the output directory", dir, e))?;
     Ok(DirGuard { _dir: f })
 }
 
@@ -59,22 +49,13 @@ fn held(path: &Path) -> bool {
     }
 }
 
-fn refuse(dir: &Path, rule: String) -> CampaignError {
-    CampaignError::Refused(InputError::new(
-        format!("output directory {}", dir.display()),
-        "",
-        rule,
-    ))
+fn refuse(dir: &Path, rule: String) -> Error {
+    InputError::new(format!("output directory {}", dir.display()), "", rule).into()
 }
 
 /// Under the directory lock: refuse when another process runs this shard, or when the
 /// directory holds (or a live writer is writing) another shard count.
-pub fn check(
-    dir: &Path,
-    spec: &CampaignSpec,
-    kind: Kind,
-    shard: Shard,
-) -> Result<(), CampaignError> {
+pub fn check(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> Result<()> {
     let own = dir.join(lock_file_name(kind, spec.hash8(), shard));
     if held(&own) {
         return Err(refuse(
@@ -82,7 +63,7 @@ pub fn check(
             format!("another airdrop process is running shard {shard} of this campaign here"),
         ));
     }
-    let io = |e: std::io::Error| CampaignError::Io(format!("reading {}: {e}", dir.display()));
+    let io = |e| Error::io("reading", dir, e);
     let other_count = |n: u64, what: &Path| {
         refuse(
             dir,
@@ -126,34 +107,21 @@ pub fn check(
 }
 
 /// Create and lock this shard's lock file (called under the directory lock, after [`check`]).
-pub fn lock_shard(
-    dir: &Path,
-    spec: &CampaignSpec,
-    kind: Kind,
-    shard: Shard,
-) -> Result<File, CampaignError> {
+pub fn lock_shard(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> Result<File> {
     let path = dir.join(lock_file_name(kind, spec.hash8(), shard));
     let lock = File::options()
         .create(true)
         .truncate(false)
         .write(true)
         .open(&path)
-        .map_err(|e| {
-            CampaignError::Io(format!(
-                "cannot write in the output directory {}: {e}",
-                dir.display()
-            ))
-        })?;
+        .map_err(|e| Error::io("cannot write in the output directory", dir, e))?;
     match lock.try_lock() {
         Ok(()) => Ok(lock),
         Err(std::fs::TryLockError::WouldBlock) => Err(refuse(
             dir,
             format!("another airdrop process is running shard {shard} of this campaign here"),
         )),
-        Err(std::fs::TryLockError::Error(e)) => Err(CampaignError::Io(format!(
-            "cannot lock {}: {e}",
-            path.display()
-        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io("cannot lock", path, e)),
     }
 }
 

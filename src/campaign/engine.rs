@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use crate::campaign::naming::{trace_file_name, Kind, TRACES_DIR};
 use crate::campaign::output::{self, Row};
 use crate::campaign::spec::CampaignSpec;
+use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::run::{self, RunRecorder, RunStatus, RunTrace, Workspace};
 use crate::scenario::Scenario;
@@ -180,7 +181,7 @@ pub fn evaluate_row_keeping(
     run_id: u64,
     kind: Kind,
     trace_dir: Option<&Path>,
-) -> Result<Row, String> {
+) -> Result<Row> {
     let seed = sampler.run_seed(run_id);
     let mut inputs = Vec::with_capacity(spec.dims.len());
     sampler.inputs(run_id, &mut inputs);
@@ -199,7 +200,7 @@ pub fn evaluate_inputs_keeping(
     inputs: Vec<f64>,
     kind: Kind,
     trace_dir: Option<&Path>,
-) -> Result<Row, String> {
+) -> Result<Row> {
     let scenario = spec.scenario_for(&inputs);
     let summary = match (kind, scenario) {
         (_, Err(e)) => failed_summary(e.to_string()),
@@ -220,11 +221,14 @@ pub fn evaluate_inputs_keeping(
                 let summary = evaluate_guarded_recorded(engine, &s, seed, &mut rec);
                 if let (Some(dir), true) = (trace_dir, rec.has_trace) {
                     write_run_trace(dir, spec, run_id, seed, &s, &rec).map_err(|e| {
-                        format!(
-                            "writing the trace of run_id {run_id} in {}: {}",
-                            dir.join(TRACES_DIR).display(),
-                            output::describe_io(&e, dir)
-                        )
+                        Error::Write {
+                            what: format!(
+                                "writing the trace of run_id {run_id} in {}{}",
+                                dir.join(TRACES_DIR).display(),
+                                output::write_probe_note(&e, dir)
+                            ),
+                            source: e,
+                        }
                     })?;
                 }
                 // Capacity is kept for the next run; the row owns a copy.

@@ -14,7 +14,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::campaign::engine::{evaluate_row_keeping, Engine};
-use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
 use crate::campaign::naming::{Kind, TRACES_DIR};
 use crate::campaign::options::Options;
@@ -23,6 +22,7 @@ use crate::campaign::resume::{scan, DoneSet};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stop::{self, StopRule, StopState};
 use crate::campaign::stop_reader::DirReader;
+use crate::error::{Error, Result};
 use crate::run::RunStatus;
 
 /// The stop rule on the directory's complete prefix (every shard's result parts of this spec).
@@ -31,13 +31,12 @@ pub fn dir_stop_state(
     spec: &CampaignSpec,
     rule: &StopRule,
     reader: &mut DirReader,
-) -> Result<StopState, CampaignError> {
-    let listing =
-        list_dir(dir).map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+) -> Result<StopState> {
+    let listing = list_dir(dir).map_err(|e| Error::io("reading", dir, e))?;
     let files = listing.runs_of(spec.hash8());
     let data = reader
         .read(rule, &files)
-        .map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+        .map_err(|e| Error::io("reading", dir, e))?;
     Ok(stop::state(rule, &data))
 }
 
@@ -51,7 +50,7 @@ pub(crate) fn execute_blocks(
     engine: &dyn Engine,
     reader: &mut DirReader,
     warnings: &mut Vec<String>,
-) -> Result<u64, CampaignError> {
+) -> Result<u64> {
     let shard = opts.shard;
     // The shard's index j of the first run_id >= id.
     let j_at = |id: u64| (id + shard.n - 1).saturating_sub(shard.k - 1) / shard.n;
@@ -82,7 +81,7 @@ pub(crate) fn execute(
     kind: Kind,
     done: &DoneSet,
     range: std::ops::Range<u64>,
-) -> Result<u64, CampaignError> {
+) -> Result<u64> {
     let shard = opts.shard;
     let shard_total = shard.len(spec.runs);
     let sampler = spec.sampler();
@@ -93,7 +92,7 @@ pub(crate) fn execute(
         .num_threads(threads)
         .thread_name(|i| format!("airdrop-run-{i}"))
         .build()
-        .map_err(|e| CampaignError::Io(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|source| Error::Threads { threads, source })?;
 
     let pb = if opts.progress {
         let pb = ProgressBar::with_draw_target(Some(shard_total), ProgressDrawTarget::stderr());
@@ -121,7 +120,7 @@ pub(crate) fn execute(
     let abort = AtomicBool::new(false);
     let failed = AtomicU64::new(0);
     let ran = AtomicU64::new(0);
-    let write_error: Mutex<Option<String>> = Mutex::new(None);
+    let write_error: Mutex<Option<Error>> = Mutex::new(None);
     let rows_per_part = spec.output.rows_per_part as usize;
     // Bounded: workers block rather than pile rows up when the disk is slow.
     let (tx, rx) = sync_channel::<Row>(4 * threads + rows_per_part.min(1024));
@@ -129,8 +128,7 @@ pub(crate) fn execute(
     let trace_dir = match (kind, spec.output.trace_every_steps) {
         (Kind::Runs, Some(_)) => {
             let t = dir.join(TRACES_DIR);
-            std::fs::create_dir_all(&t)
-                .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
+            std::fs::create_dir_all(&t).map_err(|e| Error::io("cannot create", &t, e))?;
             Some(dir.as_path())
         }
         _ => None,
@@ -141,7 +139,7 @@ pub(crate) fn execute(
             let mut buf: Vec<Row> = Vec::with_capacity(rows_per_part.min(1024));
             let mut parts = 0u64;
             let mut failed_once = false;
-            let flush = |buf: &mut Vec<Row>, parts: &mut u64| -> Result<(), String> {
+            let flush = |buf: &mut Vec<Row>, parts: &mut u64| -> Result<()> {
                 if buf.is_empty() {
                     return Ok(());
                 }
@@ -156,13 +154,17 @@ pub(crate) fn execute(
                         *parts += 1;
                         Ok(())
                     }
-                    Err(e) => Err(format!(
-                        "writing the part starting at run_id {first} in {}: {}. The {} parts written so far \
-                         stay readable; fix the cause and continue with --resume",
-                        dir.display(),
-                        output::describe_io(&e, dir),
-                        parts
-                    )),
+                    Err(e) => Err(Error::Write {
+                        what: format!(
+                            "writing the part starting at run_id {first} in {}{} failed (the {} \
+                             parts written so far stay readable; fix the cause and continue with \
+                             --resume)",
+                            dir.display(),
+                            output::write_probe_note(&e, dir),
+                            parts
+                        ),
+                        source: e,
+                    }),
                 }
             };
             // A part closes at rows_per_part rows or when its first row is part_max_age old,
@@ -185,8 +187,8 @@ pub(crate) fn execute(
                     Err(RecvTimeoutError::Timeout) => {}
                     Err(RecvTimeoutError::Disconnected) => break,
                 }
-                let due = buf.len() >= rows_per_part
-                    || opened.is_some_and(|t| t.elapsed() >= max_age);
+                let due =
+                    buf.len() >= rows_per_part || opened.is_some_and(|t| t.elapsed() >= max_age);
                 if due && !failed_once {
                     opened = None;
                     if let Err(e) = flush(&mut buf, &mut parts) {
@@ -268,7 +270,7 @@ pub(crate) fn execute(
     });
     pb.finish_and_clear();
     if let Some(e) = write_error.into_inner().unwrap() {
-        return Err(CampaignError::Io(e));
+        return Err(e);
     }
     Ok(ran.load(Ordering::Relaxed))
 }

@@ -6,7 +6,6 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 use crate::campaign::checksum;
-use crate::campaign::error::CampaignError;
 use crate::campaign::naming::{manifest_file_name, Kind, Shard};
 use crate::campaign::output::{
     self, codec, columns, file_metadata, read_metadata, ENGINE_VERSION, GIT_REVISION,
@@ -14,6 +13,7 @@ use crate::campaign::output::{
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
 use crate::campaign::stop::StopState;
+use crate::error::Error;
 use crate::output::table;
 
 /// The manifest of one shard: what the campaign is, which parts it wrote, whether it is complete,
@@ -148,20 +148,16 @@ pub(crate) fn shard_manifest(
 }
 
 /// Statistics over this shard's parts.
-pub(crate) fn shard_stats(
-    parts: &[(PathBuf, u64)],
-    kind: Kind,
-) -> Result<CampaignStats, CampaignError> {
+pub(crate) fn shard_stats(parts: &[(PathBuf, u64)], kind: Kind) -> Result<CampaignStats, Error> {
     let mut stats = CampaignStats::default();
     for (p, _) in parts {
         match kind {
             Kind::Runs => {
-                output::accumulate_stats(p, &mut stats)
-                    .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+                output::accumulate_stats(p, &mut stats).map_err(|e| Error::io("reading", p, e))?;
             }
             Kind::Inputs => {
-                let (names, rows) = output::read_cells(p)
-                    .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+                let (names, rows) =
+                    output::read_cells(p).map_err(|e| Error::io("reading", p, e))?;
                 let err = names.iter().position(|n| n == "error").unwrap_or(0);
                 for r in rows {
                     stats.rows += 1;

@@ -10,7 +10,6 @@ pub mod dim;
 pub mod dirlock;
 pub mod dist;
 pub mod engine;
-pub mod error;
 pub mod events;
 pub mod executor;
 pub mod listing;
@@ -32,7 +31,6 @@ pub mod test_hooks;
 pub mod unit_cube;
 
 pub use engine::{Engine, Physics};
-pub use error::CampaignError;
 pub use naming::{Kind, Shard};
 pub use options::Options;
 pub use output::Row;

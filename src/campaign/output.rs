@@ -282,20 +282,11 @@ pub fn sync_dir(dir: &Path) {
     }
 }
 
-/// An I/O error with its causes. The Parquet writer can hide the OS error (disk full comes out
-/// as "transport error"), so on failure a small probe write in the directory names the cause.
-pub fn describe_io(e: &std::io::Error, dir: &Path) -> String {
-    let mut msg = e.to_string();
-    let mut cause: Option<&(dyn std::error::Error + 'static)> =
-        e.get_ref().and_then(|inner| inner.source());
-    while let Some(c) = cause {
-        let text = c.to_string();
-        if !msg.contains(&text) {
-            msg.push_str(": ");
-            msg.push_str(&text);
-        }
-        cause = c.source();
-    }
+/// What a failed write in `dir` did not say itself. The Parquet writer can hide the OS error
+/// (disk full comes out as "transport error"), so when `e` carries no OS error a small probe
+/// write in the directory names the cause: ` (the directory refuses writes: ...)`, or nothing.
+pub fn write_probe_note(e: &std::io::Error, dir: &Path) -> String {
+    let mut msg = String::new();
     if e.raw_os_error().is_none() {
         let probe = dir.join(format!(".probe-{}", std::process::id()));
         let r = (|| {

@@ -6,13 +6,11 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::campaign::checksum;
-use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
 use crate::campaign::naming::{manifest_file_name, Kind, Shard};
 use crate::campaign::output::{self, read_metadata, read_run_ids, ENGINE_VERSION, GIT_REVISION};
 use crate::campaign::spec::CampaignSpec;
-use crate::error::InputError;
+use crate::error::{Error, InputError, Result};
 
 /// One bit per run_id of the shard.
 pub(crate) struct DoneSet {
@@ -43,12 +41,13 @@ impl DoneSet {
     }
 }
 
-pub(crate) fn refuse(dir: &Path, rule: String) -> CampaignError {
-    CampaignError::Refused(InputError::new(
-        format!("output directory {}", dir.display()),
-        "",
-        rule,
-    ))
+pub(crate) fn refuse(dir: &Path, rule: String) -> Error {
+    InputError::new(output_directory(dir), "", rule).into()
+}
+
+/// How a refusal names the directory.
+fn output_directory(dir: &Path) -> String {
+    format!("output directory {}", dir.display())
 }
 
 /// Scan the directory: refuse foreign files and other campaigns, collect this shard's done
@@ -61,8 +60,8 @@ pub(crate) fn scan(
     shard: Shard,
     warnings: &mut Vec<String>,
     verify: bool,
-) -> Result<(DoneSet, Vec<(PathBuf, u64)>), CampaignError> {
-    let io = |e: std::io::Error| CampaignError::Io(format!("reading {}: {e}", dir.display()));
+) -> Result<(DoneSet, Vec<(PathBuf, u64)>)> {
+    let io = |e| Error::io("reading", dir, e);
     let listing = list_dir(dir).map_err(io)?;
     if let Some(f) = listing.foreign.first() {
         return Err(refuse(
@@ -111,8 +110,7 @@ pub(crate) fn scan(
                 ),
             ));
         }
-        let md = read_metadata(path)
-            .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
+        let md = read_metadata(path).map_err(|e| Error::io("reading", path, e))?;
         if md.get("airdrop.spec_hash").map(String::as_str) != Some(spec.hash.as_str()) {
             return Err(refuse(
                 dir,
@@ -151,10 +149,10 @@ pub(crate) fn scan(
         } else {
             read_run_ids(path)
         };
-        let ids = ids.map_err(|e| match checksum::is_damage(&e) {
-            true => refuse(dir, e.to_string()),
-            false => CampaignError::Io(format!("reading {}: {e}", path.display())),
-        })?;
+        // A damaged part is refused (the directory is not resumable as it is), keeping the
+        // checksum's verdict as the cause.
+        let ids = ids
+            .map_err(|e| Error::reading_part(path, e).refusing_damage_as(output_directory(dir)))?;
         for id in &ids {
             if *id >= spec.runs {
                 return Err(refuse(
@@ -169,7 +167,7 @@ pub(crate) fn scan(
                 ));
             }
             if shard.contains(*id) && !done.insert(*id) {
-                return Err(CampaignError::Io(format!(
+                return Err(Error::Check(format!(
                     "run_id {id} appears twice in {} (found again in {})",
                     dir.display(),
                     path.display()

@@ -8,7 +8,6 @@ use std::time::Instant;
 
 use crate::campaign::dirlock;
 use crate::campaign::engine::Engine;
-use crate::campaign::error::CampaignError;
 use crate::campaign::executor::{dir_stop_state, execute, execute_blocks};
 use crate::campaign::listing::list_dir;
 use crate::campaign::manifest::{manifest_path, shard_manifest, shard_stats, write_manifest};
@@ -20,13 +19,10 @@ use crate::campaign::resume::{refuse, scan};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::stats::CampaignStats;
 use crate::campaign::stop_reader::DirReader;
+use crate::error::{Error, Result};
 
 /// Run (or resume) one shard of a campaign into `opts.out_dir`.
-pub fn run_campaign(
-    spec: &CampaignSpec,
-    opts: &Options,
-    engine: &dyn Engine,
-) -> Result<Report, CampaignError> {
+pub fn run_campaign(spec: &CampaignSpec, opts: &Options, engine: &dyn Engine) -> Result<Report> {
     let start = Instant::now();
     let dir = &opts.out_dir;
     let kind = if opts.dry_run {
@@ -37,12 +33,8 @@ pub fn run_campaign(
     let shard = opts.shard;
     crate::rare::campaign::check_options(spec, shard, opts.dry_run)?;
     let subset = matches!(spec.rare, Some(crate::rare::spec::RareSpec::Subset { .. }));
-    std::fs::create_dir_all(dir).map_err(|e| {
-        CampaignError::Io(format!(
-            "cannot create the output directory {}: {e}",
-            dir.display()
-        ))
-    })?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io("cannot create the output directory", dir, e))?;
     // One writer per shard, one shard count per directory (see `dirlock`): decided under the
     // directory's lock; the shard's lock file is made only once this run will write.
     let dir_guard = dirlock::lock_dir(dir)?;
@@ -90,7 +82,7 @@ pub fn run_campaign(
     drop(dir_guard);
 
     let mpath = manifest_path(dir, spec, kind, shard);
-    let io_err = |what: String| move |e: std::io::Error| CampaignError::Io(format!("{what}: {e}"));
+    let cannot_write = |e| Error::io("cannot write", &mpath, e);
     let mut ran = 0;
     if !was_complete && already_done < shard_total {
         write_manifest(
@@ -108,7 +100,7 @@ pub fn run_campaign(
                 None,
             ),
         )
-        .map_err(io_err(format!("cannot write {}", mpath.display())))?;
+        .map_err(cannot_write)?;
         ran = match rule {
             None if subset => {
                 let r = crate::rare::campaign::execute_subset(spec, opts, engine, false)?;
@@ -130,11 +122,10 @@ pub fn run_campaign(
     let stats = match stop_state.as_ref().and_then(|s| s.stop_at) {
         Some(n) => {
             let mut st = CampaignStats::default();
-            let listing = list_dir(dir)
-                .map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+            let listing = list_dir(dir).map_err(|e| Error::io("reading", dir, e))?;
             for p in listing.runs_of(spec.hash8()) {
                 output::accumulate_stats_below(&p, &mut st, Some(n))
-                    .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+                    .map_err(|e| Error::io("reading", &p, e))?;
             }
             st
         }
@@ -158,8 +149,7 @@ pub fn run_campaign(
     }
     m.rare = rare.clone();
     if !was_complete {
-        write_manifest(&mpath, spec, kind, shard, &m)
-            .map_err(io_err(format!("cannot write {}", mpath.display())))?;
+        write_manifest(&mpath, spec, kind, shard, &m).map_err(cannot_write)?;
     }
     drop(lock);
     Ok(Report {

@@ -16,12 +16,12 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use crate::campaign::engine::{evaluate_inputs_keeping, Engine};
-use crate::campaign::error::CampaignError;
 use crate::campaign::listing::list_dir;
 use crate::campaign::naming::{Kind, Shard, TRACES_DIR};
 use crate::campaign::options::Options;
 use crate::campaign::output::{self, Cell, Row};
 use crate::campaign::spec::CampaignSpec;
+use crate::error::{Error, Result};
 use crate::rare::columns::{Method, RareCells, STD_NORMAL_PREFIX};
 use crate::rare::importance::{IsAccumulator, IsEstimate};
 use crate::rare::normal_space::{map_point, to_physical};
@@ -112,9 +112,8 @@ impl RareResult {
 }
 
 /// The parts of this campaign's runs in `dir`.
-fn own_parts(dir: &Path, spec: &CampaignSpec) -> Result<Vec<std::path::PathBuf>, CampaignError> {
-    let listing =
-        list_dir(dir).map_err(|e| CampaignError::Io(format!("reading {}: {e}", dir.display())))?;
+fn own_parts(dir: &Path, spec: &CampaignSpec) -> Result<Vec<std::path::PathBuf>> {
+    let listing = list_dir(dir).map_err(|e| Error::io("reading", dir, e))?;
     Ok(listing.runs_of(spec.hash8()))
 }
 
@@ -122,18 +121,17 @@ fn own_parts(dir: &Path, spec: &CampaignSpec) -> Result<Vec<std::path::PathBuf>,
 fn read_columns(
     parts: &[std::path::PathBuf],
     columns: &[String],
-    mut each: impl FnMut(&[&Cell]) -> Result<(), CampaignError>,
-) -> Result<(), CampaignError> {
+    mut each: impl FnMut(&[&Cell]) -> Result<()>,
+) -> Result<()> {
     for p in parts {
-        let (names, rows) = output::read_cells(p)
-            .map_err(|e| CampaignError::Io(format!("reading {}: {e}", p.display())))?;
+        let (names, rows) = output::read_cells(p).map_err(|e| Error::reading_part(p, e))?;
         let idx: Vec<usize> = columns
             .iter()
             .map(|c| {
                 names
                     .iter()
                     .position(|n| n == c)
-                    .ok_or_else(|| CampaignError::Io(format!("{}: no column {c}", p.display())))
+                    .ok_or_else(|| Error::Check(format!("{}: no column {c}", p.display())))
             })
             .collect::<Result<_, _>>()?;
         for r in &rows {
@@ -148,7 +146,7 @@ fn read_columns(
 pub fn importance_result(
     spec: &CampaignSpec,
     parts: &[std::path::PathBuf],
-) -> Result<Option<RareResult>, CampaignError> {
+) -> Result<Option<RareResult>> {
     let Some(RareSpec::Importance { limit, .. }) = &spec.rare else {
         return Ok(None);
     };
@@ -173,18 +171,12 @@ pub fn importance_result(
 }
 
 /// A subset campaign refuses shards and dry runs (its inputs depend on its outputs).
-pub fn check_options(
-    spec: &CampaignSpec,
-    shard: Shard,
-    dry_run: bool,
-) -> Result<(), CampaignError> {
+pub fn check_options(spec: &CampaignSpec, shard: Shard, dry_run: bool) -> Result<()> {
     if !matches!(spec.rare, Some(RareSpec::Subset { .. })) {
         return Ok(());
     }
     let refuse = |what: &str, value: String, rule: &str| {
-        Err(CampaignError::Refused(crate::error::InputError::new(
-            what, value, rule,
-        )))
+        Err(crate::error::InputError::new(what, value, rule).into())
     };
     if shard != Shard::WHOLE {
         return refuse(
@@ -206,17 +198,14 @@ pub fn check_options(
 /// The rows on disk: run_id -> (g, the bits of the point's `std_normal_columns`).
 type Done = HashMap<u64, (Option<f64>, Vec<u64>)>;
 
-fn read_done(
-    parts: &[std::path::PathBuf],
-    std_normal_columns: &[String],
-) -> Result<Done, CampaignError> {
+fn read_done(parts: &[std::path::PathBuf], std_normal_columns: &[String]) -> Result<Done> {
     let mut done = Done::new();
     let mut cols = vec!["run_id".to_string(), "limit_g".to_string()];
     cols.extend(std_normal_columns.iter().cloned());
     read_columns(parts, &cols, |c| {
         let id = match c[0] {
             Cell::I64(i) => *i as u64,
-            _ => return Err(CampaignError::Io("a row without run_id".into())),
+            _ => return Err(Error::Check("a row without run_id".into())),
         };
         let bits = c[2..]
             .iter()
@@ -231,10 +220,7 @@ fn read_done(
 /// The runs of a finished subset simulation from its parts alone (`status`, `merge`): the
 /// recorded spec's `[subset]` and seed, the rows replayed. `None`: not a subset campaign, or
 /// not finished (its result is then every run up to `max_levels`).
-pub fn finished_subset_runs(
-    spec_text: &str,
-    files: &[std::path::PathBuf],
-) -> Result<Option<u64>, CampaignError> {
+pub fn finished_subset_runs(spec_text: &str, files: &[std::path::PathBuf]) -> Result<Option<u64>> {
     let Ok(t) = toml::from_str::<toml::Table>(spec_text) else {
         return Ok(None);
     };
@@ -252,8 +238,7 @@ pub fn finished_subset_runs(
     let Some(first) = files.first() else {
         return Ok(None);
     };
-    let (names, _) = output::read_cells(first)
-        .map_err(|e| CampaignError::Io(format!("reading {}: {e}", first.display())))?;
+    let (names, _) = output::read_cells(first).map_err(|e| Error::reading_part(first, e))?;
     let columns: Vec<String> = names
         .into_iter()
         .filter(|n| n.starts_with(STD_NORMAL_PREFIX))
@@ -284,7 +269,7 @@ pub fn execute_subset(
     opts: &Options,
     engine: &dyn Engine,
     replay_only: bool,
-) -> Result<SubsetRun, CampaignError> {
+) -> Result<SubsetRun> {
     let Some(RareSpec::Subset { limit, config }) = &spec.rare else {
         return Ok(SubsetRun {
             result: None,
@@ -302,16 +287,15 @@ pub fn execute_subset(
     let dists: Vec<_> = spec.dims.iter().map(|d| d.dist.clone()).collect();
     let rows_per_part = spec.output.rows_per_part as usize;
     let buf: Mutex<(Vec<Row>, u64)> = Mutex::new((Vec::new(), 0));
-    let write_error: Mutex<Option<String>> = Mutex::new(None);
+    let write_error: Mutex<Option<Error>> = Mutex::new(None);
     let abort = AtomicBool::new(false);
     let ran = AtomicU64::new(0);
     let trace_dir = spec.output.trace_every_steps.map(|_| dir.as_path());
     if trace_dir.is_some() {
         let t = dir.join(TRACES_DIR);
-        std::fs::create_dir_all(&t)
-            .map_err(|e| CampaignError::Io(format!("cannot create {}: {e}", t.display())))?;
+        std::fs::create_dir_all(&t).map_err(|e| Error::io("cannot create", &t, e))?;
     }
-    let flush = |b: &mut (Vec<Row>, u64)| -> Result<(), String> {
+    let flush = |b: &mut (Vec<Row>, u64)| -> Result<()> {
         if b.0.is_empty() {
             return Ok(());
         }
@@ -321,29 +305,34 @@ pub fn execute_subset(
         };
         b.0.clear();
         b.1 += 1;
-        res.map(|_| ()).map_err(|e| {
-            format!(
-                "writing a part in {}: {e}. The parts written so far stay readable; fix the cause and continue with --resume",
-                dir.display()
-            )
+        res.map(|_| ()).map_err(|e| Error::Write {
+            what: format!(
+                "writing a part in {}{} failed (the parts written so far stay readable; fix the \
+                 cause and continue with --resume)",
+                dir.display(),
+                output::write_probe_note(&e, dir)
+            ),
+            source: e,
         })
     };
-    let fail = |e: String| {
+    // The first failure is kept (and returned); the chains see its message and stop.
+    let fail = |e: Error| {
+        let msg = e.report();
         let mut w = write_error.lock().unwrap();
         if w.is_none() {
-            *w = Some(e.clone());
+            *w = Some(e);
         }
         abort.store(true, Ordering::SeqCst);
-        e
+        msg
     };
     let eval = |p: &Place<'_>| -> Result<Option<f64>, String> {
         if let Some((g, bits)) = done.get(&p.run_id) {
             if bits.len() != dim || bits.iter().zip(p.u).any(|(b, u)| *b != u.to_bits()) {
-                return Err(fail(format!(
+                return Err(fail(Error::Check(format!(
                     "run_id {} in {} has another point than this campaign computes for it: the rows were not written by this spec and engine (choose another --out)",
                     p.run_id,
                     dir.display()
-                )));
+                ))));
             }
             return Ok(*g);
         }
@@ -401,14 +390,14 @@ pub fn execute_subset(
         .num_threads(threads)
         .thread_name(|i| format!("airdrop-chain-{i}"))
         .build()
-        .map_err(|e| CampaignError::Io(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|source| Error::Threads { threads, source })?;
     let outcome = pool.install(|| subset::run(config, dim, spec.seed, &eval));
     // The rows evaluated before a stop are kept: --resume replays them.
     let last = flush(&mut buf.lock().unwrap());
     if let Some(e) = write_error.into_inner().unwrap() {
-        return Err(CampaignError::Io(e));
+        return Err(e);
     }
-    last.map_err(CampaignError::Io)?;
+    last?;
     let ran = ran.into_inner();
     match outcome {
         Ok(o) => {
@@ -433,6 +422,6 @@ pub fn execute_subset(
             })
         }
         Err(e) if e == NOT_ON_DISK || e == CANCELLED => Ok(SubsetRun { result: None, ran }),
-        Err(e) => Err(CampaignError::Io(e)),
+        Err(e) => Err(Error::Numerical(e)),
     }
 }
