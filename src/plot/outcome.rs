@@ -5,8 +5,7 @@ use plotters::prelude::*;
 
 use super::data::Table;
 use super::style;
-use super::PlotError;
-use crate::error::InputError;
+use crate::error::{Error, InputError, Result};
 use crate::outcome::RunStatus;
 
 /// What colours a campaign's point: the run's status, and for `ok` runs whether the line
@@ -73,7 +72,7 @@ impl std::fmt::Display for Outcome {
 }
 
 /// The outcome of every row (see [`Outcome`]); a status the engine does not write is refused.
-pub fn outcomes(t: &Table) -> Result<Vec<Outcome>, PlotError> {
+pub fn outcomes(t: &Table) -> Result<Vec<Outcome>> {
     let status = t.str("status");
     let sail = t.bool("line_sail");
     (0..t.rows)
@@ -81,7 +80,7 @@ pub fn outcomes(t: &Table) -> Result<Vec<Outcome>, PlotError> {
             let status = match &status {
                 Some(s) => Some(
                     RunStatus::parse_cell(s[i].as_deref())
-                        .map_err(|e| PlotError::Input(InputError::new("status", "", e)))?,
+                        .map_err(|e| Error::Input(InputError::new("status", "", e)))?,
                 ),
                 None => None,
             };
