@@ -14,6 +14,7 @@ pub mod bench;
 pub mod campaign;
 pub mod cli;
 pub mod error;
+pub mod file_metadata;
 pub mod model;
 pub mod outcome;
 pub mod output;

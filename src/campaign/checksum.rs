@@ -8,6 +8,7 @@
 //! decoded values instead, which also makes it independent of the codec and of how the reader
 //! splits the rows into batches.
 
+use crate::file_metadata as keys;
 use std::collections::HashMap;
 use std::io;
 use std::path::Path;
@@ -18,9 +19,6 @@ use arrow_array::{
 };
 use arrow_schema::{DataType, Field, Schema};
 use sha2::{Digest, Sha256};
-
-/// The footer key holding the hex SHA-256 of the rows.
-pub const KEY: &str = "airdrop.rows_sha256";
 
 /// A column's type as the checksum names it: a list's item field is named `item` whatever the
 /// file calls it, so the rows of a file that pyarrow or Spark rewrote (their lists' items are
@@ -150,16 +148,17 @@ pub fn check(path: &Path, footer: &HashMap<String, String>, got: String) -> io::
             ),
         )
     };
-    match footer.get(KEY) {
+    match footer.get(keys::ROWS_SHA256) {
         Some(want) if *want == got => Ok(()),
         Some(want) => Err(damaged(format!(
-            "its rows do not match the checksum written with them ({KEY} {}..., the rows hash \
+            "its rows do not match the checksum written with them ({} {}..., the rows hash \
              to {}...)",
+            keys::ROWS_SHA256,
             &want[..want.len().min(12)],
             &got[..12]
         ))),
-        None if footer.contains_key("airdrop.schema_version") => {
-            Err(damaged(format!("its footer has no {KEY}")))
+        None if footer.contains_key(keys::SCHEMA_VERSION) => {
+            Err(damaged(format!("its footer has no {}", keys::ROWS_SHA256)))
         }
         None => Ok(()),
     }

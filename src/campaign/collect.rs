@@ -3,6 +3,7 @@
 //! `airdrop status` (completeness: every run_id exactly once) and `airdrop merge` (one file
 //! sorted by run_id, metadata kept).
 
+use crate::file_metadata as keys;
 use std::collections::HashMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -98,12 +99,12 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
             ))
         })
     };
-    let spec_hash = get(&metadata, "airdrop.spec_hash", &files[0])?;
-    let campaign_name = get(&metadata, "airdrop.campaign_name", &files[0])?;
-    let runs: u64 = get(&metadata, "airdrop.runs", &files[0])?
+    let spec_hash = get(&metadata, keys::SPEC_HASH, &files[0])?;
+    let campaign_name = get(&metadata, keys::CAMPAIGN_NAME, &files[0])?;
+    let runs: u64 = get(&metadata, keys::RUNS, &files[0])?
         .parse()
         .map_err(|_| CollectError::Refused(format!("{}: bad airdrop.runs", files[0].display())))?;
-    if get(&metadata, "airdrop.kind", &files[0])? != Kind::Runs.as_str() {
+    if get(&metadata, keys::KIND, &files[0])? != Kind::Runs.as_str() {
         return Err(CollectError::Refused(format!(
             "{}: holds sampled inputs of a dry run, not results",
             files[0].display()
@@ -113,10 +114,10 @@ pub fn find_parts(input: &Path) -> Result<Parts, CollectError> {
     let mut runs = runs;
     for f in &files[1..] {
         let md = read_metadata(f).map_err(|e| io_err(f, e))?;
-        if let Some(r) = md.get("airdrop.runs").and_then(|r| r.parse::<u64>().ok()) {
+        if let Some(r) = md.get(keys::RUNS).and_then(|r| r.parse::<u64>().ok()) {
             runs = runs.max(r);
         }
-        let h = get(&md, "airdrop.spec_hash", f)?;
+        let h = get(&md, keys::SPEC_HASH, f)?;
         if h != spec_hash {
             return Err(CollectError::Refused(format!(
                 "{}: parts of different campaigns: {} has spec hash {} but {} has {}",
@@ -229,7 +230,7 @@ pub fn completeness_exact(
     let stop = stop_state(parts)?;
     let limit = stop.as_ref().and_then(|s| s.stop_at);
     // A finished subset simulation's result is the runs of its levels, not max_levels'.
-    let subset_runs = match parts.metadata.get("airdrop.campaign_spec") {
+    let subset_runs = match parts.metadata.get(keys::CAMPAIGN_SPEC) {
         Some(text) => crate::rare::campaign::finished_subset_runs(text, &parts.files)
             .map_err(|e| CollectError::Refused(e.to_string()))?,
         None => None,
@@ -355,15 +356,15 @@ pub fn completeness_exact(
 
 /// The `[stop]` rule of the campaign (from the recorded spec and overrides) on these parts.
 pub fn stop_state(parts: &Parts) -> Result<Option<StopState>, CollectError> {
-    let Some(text) = parts.metadata.get("airdrop.campaign_spec") else {
+    let Some(text) = parts.metadata.get(keys::CAMPAIGN_SPEC) else {
         return Ok(None);
     };
     let runs_override = parts
         .metadata
-        .get("airdrop.overrides")
+        .get(keys::OVERRIDES)
         .and_then(|o| serde_json::from_str::<Overrides>(o).ok())
         .and_then(|o| o.runs);
-    let rule = stop::from_campaign_toml(text, "airdrop.campaign_spec", runs_override)
+    let rule = stop::from_campaign_toml(text, keys::CAMPAIGN_SPEC, runs_override)
         .map_err(|e| CollectError::Refused(format!("the recorded campaign spec: {e}")))?;
     let Some(rule) = rule else {
         return Ok(None);
@@ -457,14 +458,14 @@ pub fn merge(parts: &Parts, out: &Path) -> Result<u64, CollectError> {
         .collect();
     md.sort();
     for (k, v) in md.iter_mut() {
-        if k == "airdrop.shard" {
+        if k == keys::SHARD {
             *v = "merged".into();
         }
     }
-    md.push(("airdrop.merged_parts".into(), parts.files.len().to_string()));
-    md.retain(|(k, _)| k != checksum::KEY);
+    md.push((keys::MERGED_PARTS.into(), parts.files.len().to_string()));
+    md.retain(|(k, _)| k != keys::ROWS_SHA256);
     md.push((
-        checksum::KEY.into(),
+        keys::ROWS_SHA256.into(),
         checksum::of_batch(&sorted).map_err(|e| CollectError::Io(e.to_string()))?,
     ));
     // Atomically: a merged file inside a directory that a reader opens whole is never seen

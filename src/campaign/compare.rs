@@ -14,6 +14,7 @@
 //! of runs. Booleans (line_sail, events) enter as 0/1, which makes the difference that of two
 //! paired proportions. The share of runs whose `status_sequence` changed has a Wilson interval.
 
+use crate::file_metadata as keys;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -91,7 +92,7 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
             c.unexpected_run_ids.len()
         )));
     }
-    let dispersed_json = meta(&parts, "airdrop.dispersed", dir)?;
+    let dispersed_json = meta(&parts, keys::DISPERSED, dir)?;
     let dispersed: Vec<Dispersed> = serde_json::from_str::<Vec<Value>>(&dispersed_json)
         .map_err(|e| {
             CompareError::Refused(format!("{}: bad airdrop.dispersed: {e}", dir.display()))
@@ -148,8 +149,8 @@ fn load(dir: &Path) -> Result<Side, CompareError> {
     Ok(Side {
         name: parts.campaign_name.clone(),
         spec_hash: parts.spec_hash.clone(),
-        sampler: meta(&parts, "airdrop.sampler", dir)?,
-        seed: meta(&parts, "airdrop.seed", dir)?,
+        sampler: meta(&parts, keys::SAMPLER, dir)?,
+        seed: meta(&parts, keys::SEED, dir)?,
         runs: c.runs,
         dispersed,
         columns: columns.unwrap_or_default(),

@@ -3,6 +3,7 @@
 //! the row of a run from its run_id (the sampler's inputs) or from given inputs (the subset
 //! chains), and its kept trace.
 
+use crate::file_metadata as keys;
 use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -143,10 +144,10 @@ fn write_run_trace(
     rec: &RunRecorder,
 ) -> std::io::Result<()> {
     let extra = [
-        ("airdrop.run_id".to_string(), run_id.to_string()),
-        ("airdrop.spec_hash".to_string(), spec.hash.clone()),
+        (keys::RUN_ID.to_string(), run_id.to_string()),
+        (keys::SPEC_HASH.to_string(), spec.hash.clone()),
         (
-            "airdrop.trace_every_steps".to_string(),
+            keys::TRACE_EVERY_STEPS.to_string(),
             rec.trace.line.every_steps.to_string(),
         ),
     ];

@@ -2,6 +2,7 @@
 //! engine's own counts, stored as a zero-row Parquet file with the parts' schema whose footer
 //! holds the manifest's JSON (see [`crate::campaign::naming::MANIFEST_PREFIX`]).
 
+use crate::file_metadata as keys;
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -59,7 +60,6 @@ pub struct ManifestPart {
 }
 
 /// The footer key of a manifest's JSON.
-pub const MANIFEST_KEY: &str = "airdrop.manifest";
 
 /// The manifest of `spec`'s shard in `dir`.
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
@@ -87,9 +87,9 @@ pub fn write_manifest(
     }
     let mut md = file_metadata(spec, kind, shard);
     let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
-    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    md.push((keys::ROWS_SHA256.into(), checksum::of_batch(&batch)?));
     md.push((
-        MANIFEST_KEY.into(),
+        keys::MANIFEST.into(),
         serde_json::to_string_pretty(m).map_err(io::Error::other)?,
     ));
     table::write_batch(path, &batch, &md, codec(spec))
@@ -99,8 +99,8 @@ pub fn write_manifest(
 pub fn read_manifest(path: &Path) -> io::Result<serde_json::Value> {
     let md = read_metadata(path)?;
     let text = md
-        .get(MANIFEST_KEY)
-        .ok_or_else(|| io::Error::other(format!("{} has no {MANIFEST_KEY}", path.display())))?;
+        .get(keys::MANIFEST)
+        .ok_or_else(|| io::Error::other(format!("{} has no {}", path.display(), keys::MANIFEST)))?;
     serde_json::from_str(text).map_err(io::Error::other)
 }
 

@@ -6,6 +6,7 @@
 //! atomically (`output::atomic`: unnamed until complete), so a name ending in `.parquet` is
 //! always a complete file; every dataset reader opens DIR whole.
 
+use crate::file_metadata as keys;
 use std::collections::HashMap;
 use std::fs::File;
 use std::io;
@@ -216,34 +217,31 @@ pub fn file_metadata(spec: &CampaignSpec, kind: Kind, shard: Shard) -> Vec<(Stri
         })
         .collect();
     let mut md: Vec<(String, String)> = vec![
-        ("airdrop.schema_version".into(), SCHEMA_VERSION.to_string()),
-        ("airdrop.kind".into(), kind.as_str().into()),
-        ("airdrop.campaign_name".into(), spec.name.clone()),
-        ("airdrop.campaign_origin".into(), spec.origin.clone()),
-        ("airdrop.campaign_spec".into(), spec.text.clone()),
-        ("airdrop.spec_hash".into(), spec.hash.clone()),
-        ("airdrop.base_scenario".into(), spec.base.to_toml_string()),
+        (keys::SCHEMA_VERSION.into(), SCHEMA_VERSION.to_string()),
+        (keys::KIND.into(), kind.as_str().into()),
+        (keys::CAMPAIGN_NAME.into(), spec.name.clone()),
+        (keys::CAMPAIGN_ORIGIN.into(), spec.origin.clone()),
+        (keys::CAMPAIGN_SPEC.into(), spec.text.clone()),
+        (keys::SPEC_HASH.into(), spec.hash.clone()),
+        (keys::BASE_SCENARIO.into(), spec.base.to_toml_string()),
         (
-            "airdrop.dispersed".into(),
+            keys::DISPERSED.into(),
             serde_json::Value::Array(dispersed).to_string(),
         ),
-        ("airdrop.sampler".into(), spec.sampler.as_str().into()),
-        ("airdrop.runs".into(), spec.runs.to_string()),
+        (keys::SAMPLER.into(), spec.sampler.as_str().into()),
+        (keys::RUNS.into(), spec.runs.to_string()),
         (
-            "airdrop.overrides".into(),
+            keys::OVERRIDES.into(),
             serde_json::to_string(&spec.overrides).expect("plain data serializes"),
         ),
-        ("airdrop.seed".into(), spec.seed.to_string()),
-        ("airdrop.shard".into(), shard.to_string()),
-        ("airdrop.engine_version".into(), ENGINE_VERSION.into()),
-        ("airdrop.git_revision".into(), GIT_REVISION.into()),
+        (keys::SEED.into(), spec.seed.to_string()),
+        (keys::SHARD.into(), shard.to_string()),
+        (keys::ENGINE_VERSION.into(), ENGINE_VERSION.into()),
+        (keys::GIT_REVISION.into(), GIT_REVISION.into()),
     ];
     // The Saltelli design's structure: the analysis refuses anything but the complete design.
     if let Some(design) = spec.sampler().saltelli() {
-        md.push((
-            "airdrop.saltelli".into(),
-            design.metadata_json().to_string(),
-        ));
+        md.push((keys::SALTELLI.into(), design.metadata_json().to_string()));
     }
     md
 }
@@ -268,7 +266,7 @@ pub fn write_part(
     let cols = columns(&spec.dims, &spec.events, rows, kind, pitch);
     let mut md = file_metadata(spec, kind, shard);
     let batch = table::record_batch(&cols, table::schema(&cols, &md))?;
-    md.push((checksum::KEY.into(), checksum::of_batch(&batch)?));
+    md.push((keys::ROWS_SHA256.into(), checksum::of_batch(&batch)?));
     table::write_batch(&path, &batch, &md, codec(spec))?;
     sync_dir(dir);
     Ok(path)

@@ -4,6 +4,7 @@
 //! files. Resume runs the missing run_ids; since a run's row depends only on (spec, run_id), the
 //! result is the same as an uninterrupted run whatever the thread count, shard split or order.
 
+use crate::file_metadata as keys;
 use std::path::{Path, PathBuf};
 
 use crate::campaign::checksum;
@@ -79,8 +80,8 @@ pub(crate) fn scan(
         if pn.hash8 != spec.hash8() {
             // The same campaign at another run count: say why it cannot grow.
             let recorded = read_metadata(path).ok().and_then(|md| {
-                let runs: u64 = md.get("airdrop.runs")?.parse().ok()?;
-                (md.get("airdrop.spec_hash")? == &spec.hash_with_runs(runs)).then_some(runs)
+                let runs: u64 = md.get(keys::RUNS)?.parse().ok()?;
+                (md.get(keys::SPEC_HASH)? == &spec.hash_with_runs(runs)).then_some(runs)
             });
             if let (Some(runs), Some(why)) = (recorded, spec.why_not_grow()) {
                 return Err(refuse(
@@ -113,7 +114,7 @@ pub(crate) fn scan(
         }
         let md = read_metadata(path)
             .map_err(|e| CampaignError::Io(format!("reading {}: {e}", path.display())))?;
-        if md.get("airdrop.spec_hash").map(String::as_str) != Some(spec.hash.as_str()) {
+        if md.get(keys::SPEC_HASH).map(String::as_str) != Some(spec.hash.as_str()) {
             return Err(refuse(
                 dir,
                 format!(
@@ -123,10 +124,7 @@ pub(crate) fn scan(
                 ),
             ));
         }
-        let version = md
-            .get("airdrop.engine_version")
-            .cloned()
-            .unwrap_or_default();
+        let version = md.get(keys::ENGINE_VERSION).cloned().unwrap_or_default();
         if version != ENGINE_VERSION {
             return Err(refuse(
                 dir,
@@ -136,7 +134,7 @@ pub(crate) fn scan(
                 ),
             ));
         }
-        let rev = md.get("airdrop.git_revision").cloned().unwrap_or_default();
+        let rev = md.get(keys::GIT_REVISION).cloned().unwrap_or_default();
         if rev != GIT_REVISION {
             let w = format!(
                 "warning: {} was written by git revision {rev}, this binary is {GIT_REVISION}",

@@ -2,6 +2,7 @@
 //! scenario and dispersed paths from the file metadata, values and seed from its row) and check
 //! that it reproduces the recorded row.
 
+use crate::file_metadata as keys;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -15,7 +16,6 @@ use crate::campaign::{Engine, Physics};
 use crate::error::InputError;
 use crate::run::{RunRecorder, RunTrace, Workspace};
 use crate::scenario::Scenario;
-use crate::surrogate::data::SPEC_METADATA_KEY;
 use crate::surrogate::spec::SurrogateSpec;
 
 #[derive(Args, Debug)]
@@ -67,11 +67,11 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
     let (path, names, cells, md) = find_row(&a.dir, a.run_id)?;
     let bad = |what: &str| CliError::Io(format!("{}: {what}", path.display()));
     let base_text = md
-        .get("airdrop.base_scenario")
+        .get(keys::BASE_SCENARIO)
         .ok_or_else(|| bad("no airdrop.base_scenario metadata"))?;
     let base = Scenario::from_toml_str(base_text, "recorded base scenario")?;
     let dispersed: Vec<serde_json::Value> = serde_json::from_str(
-        md.get("airdrop.dispersed")
+        md.get(keys::DISPERSED)
             .ok_or_else(|| bad("no airdrop.dispersed metadata"))?,
     )
     .map_err(|e| bad(&format!("airdrop.dispersed: {e}")))?;
@@ -99,9 +99,9 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         inputs.push(v);
     }
     // The campaign's pitch-history option, so the rerun row has the same columns.
-    let pitch_points = match md.get(SPEC_METADATA_KEY) {
+    let pitch_points = match md.get(keys::CAMPAIGN_SPEC) {
         Some(text) => {
-            SurrogateSpec::from_campaign_toml(text, SPEC_METADATA_KEY)?.pitch_history_points
+            SurrogateSpec::from_campaign_toml(text, keys::CAMPAIGN_SPEC)?.pitch_history_points
         }
         None => None,
     };
@@ -127,7 +127,7 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
     };
     if let (Some(tp), Some(trace), Ok(s)) = (&a.trace, &trace, &scenario) {
         let extra = [
-            ("airdrop.run_id".to_string(), a.run_id.to_string()),
+            (keys::RUN_ID.to_string(), a.run_id.to_string()),
             crate::output::trace::summary_metadata(&summary),
         ];
         crate::output::trace::write_run_trace(tp, trace, s, seed, &extra)
@@ -141,8 +141,8 @@ pub fn rerun(a: &RerunArgs) -> Result<(), CliError> {
         pitch_history_deg,
         rare: None,
     };
-    let events = match md.get(SPEC_METADATA_KEY) {
-        Some(text) => crate::campaign::events::from_campaign_toml(text, SPEC_METADATA_KEY)?,
+    let events = match md.get(keys::CAMPAIGN_SPEC) {
+        Some(text) => crate::campaign::events::from_campaign_toml(text, keys::CAMPAIGN_SPEC)?,
         None => Vec::new(),
     };
     let fresh = output::row_cells(&dims, &events, &row, Kind::Runs, pitch_points.is_some());

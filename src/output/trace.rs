@@ -5,6 +5,7 @@
 //! rows with `phase` = 2 are line nodes in the ground frame (x forward, y up), one per node per
 //! traced instant. Columns that do not apply to a row are null.
 
+use crate::file_metadata as keys;
 use std::path::Path;
 
 use arrow_array::RecordBatch;
@@ -128,7 +129,7 @@ fn trace_columns(trace: &RunTrace, danger_names: &[String]) -> Vec<Column> {
 /// The run's summary as file metadata `airdrop.summary` (its `simulate --json` object), so
 /// the charts of a trace can quote the summary's own figures.
 pub fn summary_metadata(summary: &crate::summary::Summary) -> (String, String) {
-    ("airdrop.summary".to_string(), summary.to_json().to_string())
+    (keys::SUMMARY.to_string(), summary.to_json().to_string())
 }
 
 pub fn write_run_trace(
@@ -155,10 +156,10 @@ fn run_trace_metadata(
         .map(|d| d.name.clone())
         .collect();
     let mut md = vec![
-        ("airdrop.scenario".to_string(), scenario.to_toml_string()),
-        ("airdrop.seed".to_string(), seed.to_string()),
+        (keys::SCENARIO.to_string(), scenario.to_toml_string()),
+        (keys::SEED.to_string(), seed.to_string()),
         (
-            "airdrop.engine_version".to_string(),
+            keys::ENGINE_VERSION.to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         ),
     ];

@@ -1,6 +1,7 @@
 //! Charts of a campaign: distributions of the key outputs, outputs against inputs, and the
 //! line-sail probability against binned inputs.
 
+use crate::file_metadata as keys;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
@@ -109,7 +110,7 @@ fn thresholds(t: &Table, field: &str) -> Vec<(f64, String)> {
         "danger_clearance_m" => vec![(0.0, "danger strike below 0 m".into())],
         "line_sail_index" => t
             .metadata
-            .get("airdrop.base_scenario")
+            .get(keys::BASE_SCENARIO)
             .and_then(|text| crate::scenario::Scenario::from_toml_str(text, "base").ok())
             .map(|s| {
                 let v = s.deployment.line_sail_threshold;
@@ -293,7 +294,7 @@ pub fn plan(dir: &Path, opts: &PlotOptions) -> Result<Plan, PlotError> {
 
     // Tornado charts of the Sobol' indices: a Saltelli design only (its metadata says so).
     if !parts.is_empty() {
-        if table.metadata.contains_key("airdrop.saltelli") {
+        if table.metadata.contains_key(keys::SALTELLI) {
             match super::tornado::plan(dir) {
                 Ok(t) => charts.extend(t.into_iter().map(|c| Box::new(c) as Box<dyn Chart>)),
                 Err(why) => skipped.push(format!("tornado_*: {why}")),

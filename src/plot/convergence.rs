@@ -3,6 +3,7 @@
 //! distribution-free 95 % interval likewise; the stop point of a `[stop]` campaign is marked.
 //! They answer "was the campaign large enough?" at a glance.
 
+use crate::file_metadata as keys;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -247,10 +248,10 @@ pub fn plan(dir: &Path) -> Result<Plan, PlotError> {
         Some(_) => {
             let text = parts
                 .metadata
-                .get("airdrop.campaign_spec")
+                .get(keys::CAMPAIGN_SPEC)
                 .cloned()
                 .unwrap_or_default();
-            crate::campaign::stop::from_campaign_toml(&text, "airdrop.campaign_spec", None)
+            crate::campaign::stop::from_campaign_toml(&text, keys::CAMPAIGN_SPEC, None)
                 .ok()
                 .flatten()
                 .map(|r| r.quantiles.iter().map(|q| (q.field.clone(), q.q)).collect())

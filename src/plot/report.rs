@@ -3,6 +3,7 @@
 //! every chart), that opens with no network access: CSS inline, each chart an SVG embedded as a
 //! `data:` URI, no script needed to read it.
 
+use crate::file_metadata as keys;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -63,7 +64,7 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
     style::ensure_fonts();
     let mut html = String::new();
     let md = |k: &str| table.metadata.get(k).cloned().unwrap_or_else(|| "-".into());
-    let name = md("airdrop.campaign_name");
+    let name = md(keys::CAMPAIGN_NAME);
     let _ = write!(
         html,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Campaign report: {}</title><style>{CSS}</style></head><body>",
@@ -129,14 +130,14 @@ pub fn report(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Written, Plo
 fn identity(t: &Table, md: &dyn Fn(&str) -> String) -> Result<String, PlotError> {
     let mut s = String::from("<h2>Campaign</h2><table>");
     for (label, key) in [
-        ("campaign", "airdrop.campaign_name"),
-        ("spec file", "airdrop.campaign_origin"),
-        ("spec hash", "airdrop.spec_hash"),
-        ("seed", "airdrop.seed"),
-        ("sampler", "airdrop.sampler"),
-        ("runs in the spec", "airdrop.runs"),
-        ("engine version", "airdrop.engine_version"),
-        ("git revision", "airdrop.git_revision"),
+        ("campaign", keys::CAMPAIGN_NAME),
+        ("spec file", keys::CAMPAIGN_ORIGIN),
+        ("spec hash", keys::SPEC_HASH),
+        ("seed", keys::SEED),
+        ("sampler", keys::SAMPLER),
+        ("runs in the spec", keys::RUNS),
+        ("engine version", keys::ENGINE_VERSION),
+        ("git revision", keys::GIT_REVISION),
     ] {
         let _ = write!(
             s,

@@ -1,5 +1,6 @@
 //! A trace file (`simulate --trace`) read back into phase-1 rows and phase-2 frames.
 
+use crate::file_metadata as keys;
 use std::path::Path;
 
 use super::data::Table;
@@ -117,7 +118,7 @@ impl TraceData {
                 )
             })
             .collect();
-        let scenario = match table.metadata.get("airdrop.scenario") {
+        let scenario = match table.metadata.get(keys::SCENARIO) {
             Some(text) => Some(
                 Scenario::from_toml_str(text, &format!("{origin} (metadata airdrop.scenario)"))
                     .map_err(PlotError::Input)?,
@@ -191,7 +192,7 @@ impl TraceData {
             scenario,
             summary: table
                 .metadata
-                .get("airdrop.summary")
+                .get(keys::SUMMARY)
                 .and_then(|t| serde_json::from_str(t).ok()),
         })
     }

@@ -1,6 +1,7 @@
 //! A campaign's inputs, outputs and event read for the analysis: only the needed columns of
 //! each part (a projection), part after part, rows put in run_id order.
 
+use crate::file_metadata as keys;
 use std::collections::HashMap;
 use std::fs::File;
 use std::path::Path;
@@ -61,7 +62,7 @@ pub fn read(
     let parts = find_parts(dir)?;
     let md = &parts.metadata;
     let dispersed: Vec<serde_json::Value> = md
-        .get("airdrop.dispersed")
+        .get(keys::DISPERSED)
         .and_then(|t| serde_json::from_str(t).ok())
         .ok_or_else(|| refused(format!("{}: no airdrop.dispersed metadata", dir.display())))?;
     let input_names: Vec<String> = dispersed
@@ -219,7 +220,7 @@ pub fn read(
         }
     };
     let run_ids: Vec<u64> = order.iter().map(|&i| run_ids[i]).collect();
-    let saltelli = md.get("airdrop.saltelli").and_then(|t| {
+    let saltelli = md.get(keys::SALTELLI).and_then(|t| {
         let v: serde_json::Value = serde_json::from_str(t).ok()?;
         Some((
             Layout {
@@ -235,7 +236,7 @@ pub fn read(
         outputs,
         all_null,
         event,
-        sampler: md.get("airdrop.sampler").cloned().unwrap_or_default(),
+        sampler: md.get(keys::SAMPLER).cloned().unwrap_or_default(),
         runs: parts.runs,
         saltelli,
     })

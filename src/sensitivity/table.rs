@@ -1,6 +1,7 @@
 //! The analysis as a terminal table, JSON, or a Parquet table (input, output, measure, value,
 //! low, high, n, excluded, note).
 
+use crate::file_metadata as keys;
 use std::path::Path;
 
 use crate::output::table::{write_parquet, Column, ColumnData};
@@ -39,14 +40,14 @@ pub fn columns(rows: &[Row]) -> Vec<Column> {
 /// Write the table (atomically: a temporary file renamed into place).
 pub fn write(path: &Path, a: &Analysis) -> std::io::Result<()> {
     let md = vec![
-        ("airdrop.kind".to_string(), "sensitivity".to_string()),
-        ("airdrop.sampler".to_string(), a.sampler.clone()),
+        (keys::KIND.to_string(), "sensitivity".to_string()),
+        (keys::SAMPLER.to_string(), a.sampler.clone()),
         (
-            "airdrop.bootstrap_replicates".to_string(),
+            keys::BOOTSTRAP_REPLICATES.to_string(),
             a.bootstrap_replicates.to_string(),
         ),
         (
-            "airdrop.bootstrap_seed".to_string(),
+            keys::BOOTSTRAP_SEED.to_string(),
             a.bootstrap_seed.to_string(),
         ),
     ];

@@ -4,6 +4,7 @@
 //! Only rows with status `ok` are used. Rows are ordered by `run_id`, so the result does not
 //! depend on how the runs were spread over part files.
 
+use crate::file_metadata as keys;
 use crate::pitch_history::PITCH_COLUMN;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -23,9 +24,6 @@ use crate::error::InputError;
 use crate::outcome::RunStatus;
 use crate::scenario::{paths, Scenario};
 use crate::summary::SUMMARY_FIELDS;
-
-/// The file key-value metadata key holding the campaign spec TOML.
-pub const SPEC_METADATA_KEY: &str = "airdrop.campaign_spec";
 
 /// The usable rows of a campaign, ordered by run id.
 #[derive(Clone, Debug)]
@@ -143,7 +141,7 @@ fn read_part(path: &Path) -> Result<(Option<String>, Raw), SurrogateError> {
         .metadata()
         .file_metadata()
         .key_value_metadata()
-        .and_then(|kv| kv.iter().find(|k| k.key == SPEC_METADATA_KEY))
+        .and_then(|kv| kv.iter().find(|k| k.key == keys::CAMPAIGN_SPEC))
         .and_then(|k| k.value.clone());
     let reader = builder.build().map_err(|e| io(&e))?;
     let mut raw = Raw::default();
@@ -290,7 +288,7 @@ pub fn load_campaign(
             s.validate()?;
             s.clone()
         }
-        (None, Some(text)) => SurrogateSpec::from_campaign_toml(text, SPEC_METADATA_KEY)?,
+        (None, Some(text)) => SurrogateSpec::from_campaign_toml(text, keys::CAMPAIGN_SPEC)?,
         (None, None) => SurrogateSpec::default(),
     };
 

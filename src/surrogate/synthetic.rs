@@ -12,6 +12,7 @@
 //! follow K thresholds (0.3, 1, 2.5) that are not the class edges, so the two recogniser heads
 //! are different problems.
 
+use crate::file_metadata as keys;
 use std::path::Path;
 
 use rand::{Rng, SeedableRng};
@@ -112,7 +113,7 @@ pub fn write_synthetic_campaign(dir: &Path, o: &SyntheticOptions) -> std::io::Re
         rows.push((run_id, run_seed, k, mu, cg, u, ok));
     }
     let spec = campaign_spec_toml(o);
-    let md = vec![("airdrop.campaign_spec".to_string(), spec)];
+    let md = vec![(keys::CAMPAIGN_SPEC.to_string(), spec)];
     // Interleave the runs over two parts, as parallel workers would.
     for part in 0..2u64 {
         let mine: Vec<_> = rows.iter().filter(|r| r.0 % 2 == part).collect();
