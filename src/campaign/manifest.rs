@@ -59,8 +59,6 @@ pub struct ManifestPart {
     pub rows: u64,
 }
 
-/// The footer key of a manifest's JSON.
-
 /// The manifest of `spec`'s shard in `dir`.
 pub fn manifest_path(dir: &Path, spec: &CampaignSpec, kind: Kind, shard: Shard) -> PathBuf {
     dir.join(manifest_file_name(kind, spec.hash8(), shard))
