@@ -89,6 +89,82 @@ impl serde::Serialize for RunStatus {
     }
 }
 
+/// Phase-1 contact status: which contact set holds the payload (docs/model.md, the status
+/// table). Written by name in `status_sequence` and in a trace's `status` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Phase1Status {
+    /// Flat on a horizontal floor segment.
+    FlatFloor,
+    /// Flat on the inclined ramp.
+    FlatRamp,
+    /// On one bottom corner over a floor vertex that is not the sill (a break of the floor).
+    TipBreak,
+    /// On one bottom corner over the sill (the floor's last vertex).
+    TipSill,
+    /// On the trailing bottom corner alone.
+    Heel,
+    /// On the leading bottom corner alone.
+    Toe,
+    /// Two contacts that are neither one flat face nor one corner.
+    Bridge,
+    /// No contact, a bottom corner still over the floor.
+    Airborne,
+    /// No contact and both bottom corners aft of the sill: the payload has left.
+    Clear,
+}
+
+impl Phase1Status {
+    /// Every status, in declaration order.
+    pub const ALL: &'static [Phase1Status] = &[
+        Phase1Status::FlatFloor,
+        Phase1Status::FlatRamp,
+        Phase1Status::TipBreak,
+        Phase1Status::TipSill,
+        Phase1Status::Heel,
+        Phase1Status::Toe,
+        Phase1Status::Bridge,
+        Phase1Status::Airborne,
+        Phase1Status::Clear,
+    ];
+
+    /// The name written in `status_sequence` and in a trace.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase1Status::FlatFloor => "FLAT_FLOOR",
+            Phase1Status::FlatRamp => "FLAT_RAMP",
+            Phase1Status::TipBreak => "TIP_BREAK",
+            Phase1Status::TipSill => "TIP_SILL",
+            Phase1Status::Heel => "HEEL",
+            Phase1Status::Toe => "TOE",
+            Phase1Status::Bridge => "BRIDGE",
+            Phase1Status::Airborne => "AIRBORNE",
+            Phase1Status::Clear => "CLEAR",
+        }
+    }
+
+    /// A sequence as written in `status_sequence`: the names joined by '>'.
+    pub fn sequence_name(seq: &[Phase1Status]) -> String {
+        seq.iter()
+            .map(|st| st.as_str())
+            .collect::<Vec<_>>()
+            .join(">")
+    }
+
+    /// The status named `name`.
+    pub fn from_name(name: &str) -> Option<Phase1Status> {
+        Phase1Status::ALL
+            .iter()
+            .copied()
+            .find(|s| s.as_str() == name)
+    }
+}
+
+impl std::fmt::Display for Phase1Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A time-history recorder: keeps every `every_steps`-th step (and every event).
 #[derive(Clone, Debug)]
 pub struct Trace<R> {
@@ -107,7 +183,15 @@ impl<R> Trace<R> {
 
 #[cfg(test)]
 mod tests {
-    use super::RunStatus;
+    use super::{Phase1Status, RunStatus};
+
+    #[test]
+    fn every_phase1_status_name_parses_back() {
+        for &s in Phase1Status::ALL {
+            assert_eq!(Phase1Status::from_name(s.as_str()), Some(s));
+        }
+        assert_eq!(Phase1Status::from_name("flat_floor"), None);
+    }
 
     #[test]
     fn all_statuses_are_listed() {

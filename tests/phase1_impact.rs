@@ -81,7 +81,7 @@ fn single_corner_impact_matches_impact_theory() {
         assert_eq!(
             out.status_sequence[1..]
                 .first()
-                .copied()
+                .map(|s| s.as_str())
                 .unwrap_or("AIRBORNE"),
             expect_status
         );

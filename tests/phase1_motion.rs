@@ -40,7 +40,7 @@ fn sliding_under_constant_pull_is_the_exact_parabola() {
         assert!((r.vx_mps - a * r.t_s).abs() <= 4.0 * n * EPS * (a * r.t_s).abs().max(1.0));
         checked += 1;
         // The leading corner reaches B at x_cg = 9 - 0.467 * 5.4: an event row inside FLAT_FLOOR.
-        transfer_seen |= r.event && r.status == "FLAT_FLOOR";
+        transfer_seen |= r.event && r.status == airdrop_mc::outcome::Phase1Status::FlatFloor;
     }
     assert!(checked > 2000, "only {checked} rows before the tip");
     assert!(
@@ -63,7 +63,7 @@ fn first_tip_time_is_analytic_at_every_step() {
         let out = run_plain(&m);
         let x0 = m.initial_q[0];
         let t_exact = (2.0 * (9.0 + a * 2.2 / (2.0 * G) - x0) / a).sqrt();
-        assert_eq!(out.status_sequence[1], "TIP_BREAK");
+        assert_eq!(out.status_sequence[1].as_str(), "TIP_BREAK");
         let err = (out.status_change_times_s[1] - t_exact).abs();
         assert!(
             err < 1e-11,
@@ -92,7 +92,13 @@ fn pull_below_static_friction_does_not_move_the_payload() {
             "{:?}",
             out.error
         );
-        assert_eq!(out.status_sequence, vec!["FLAT_FLOOR"]);
+        assert_eq!(
+            out.status_sequence
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>(),
+            vec!["FLAT_FLOOR"]
+        );
         for r in &rows {
             assert_eq!(r.x_m, m.initial_q[0], "moved at t = {}", r.t_s);
             assert_eq!(r.vx_mps, 0.0);
@@ -115,7 +121,13 @@ fn free_flight_is_a_parabola_with_constant_pitch_rate() {
     m.initial_q = [3.0, 2.0, 0.1];
     m.initial_u = [4.0, 3.0, 0.7];
     let (out, rows) = run(&m, 1);
-    assert_eq!(out.status_sequence, vec!["AIRBORNE"]);
+    assert_eq!(
+        out.status_sequence
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>(),
+        vec!["AIRBORNE"]
+    );
     let g = m.gravity_bay_mps2;
     let n = rows.len() as f64;
     for r in &rows {
@@ -145,7 +157,13 @@ fn rk4_error_falls_sixteenfold_per_halving_on_a_smooth_stretch() {
     let state_at = |dt: f64| {
         let (m, _) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 2.9)]);
         let out = run_plain(&m);
-        assert_eq!(out.status_sequence, vec!["FLAT_FLOOR", "TIP_BREAK"]);
+        assert_eq!(
+            out.status_sequence
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>(),
+            vec!["FLAT_FLOOR", "TIP_BREAK"]
+        );
         assert!((out.end_time_s - 2.9).abs() < 1e-12);
         out.final_state
     };
@@ -174,7 +192,7 @@ fn ramp_impact_time_converges_faster_than_first_order() {
     let impact_at = |dt: f64| {
         let (m, _) = build(&[("solver.dt_s", dt), ("solver.time_limit_s", 3.1)]);
         let out = run_plain(&m);
-        assert_eq!(out.status_sequence[2], "FLAT_RAMP");
+        assert_eq!(out.status_sequence[2].as_str(), "FLAT_RAMP");
         out.status_change_times_s[2]
     };
     let t: Vec<f64> = [8e-3, 4e-3, 2e-3, 1e-3]
@@ -244,5 +262,8 @@ fn energy_is_conserved_without_friction_and_only_falls_at_impacts() {
     println!("sequence {:?}; largest smooth change per step {max_smooth:.3e} J; largest loss at an event {largest_loss:.1} J", out.status_sequence);
     // The face landing on the ramp is a plastic impact: it must cost energy.
     assert!(largest_loss < -1.0, "no impact loss seen");
-    assert!(out.status_sequence.contains(&"FLAT_RAMP"));
+    assert!(out
+        .status_sequence
+        .iter()
+        .any(|s| s.as_str() == "FLAT_RAMP"));
 }

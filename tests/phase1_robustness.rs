@@ -2,6 +2,7 @@
 
 mod phase1_common;
 
+use airdrop_mc::outcome::Phase1Status;
 use phase1_common::{build, run_plain, G};
 
 use airdrop_mc::model::extraction::{self, ExtractionWorkspace};
@@ -24,7 +25,7 @@ fn a_headwind_raises_the_pull_by_the_square_of_the_airspeed_ratio() {
         let v = env.airspeed_mps;
         let a = (k * ((v + dv) / v).powi(2) - 0.1) * G;
         let t_tip = (2.0 * (9.0 + a * 2.2 / (2.0 * G) - m.initial_q[0]) / a).sqrt();
-        assert_eq!(out.status_sequence[1], "TIP_BREAK");
+        assert_eq!(out.status_sequence[1], Phase1Status::TipBreak);
         let err = (out.status_change_times_s[1] - t_tip).abs();
         assert!(
             err < 1e-11,
@@ -247,7 +248,10 @@ fn other_floor_polylines_run_through() {
             m.chute_drag_area_m2 = k * m.body.mass_kg * G / q;
             let out = run_plain(&m);
             assert_eq!(out.status, RunStatus::Ok, "y2 {y2}, K {k}: {:?}", out.error);
-            println!("y2 = {y2}, K = {k}: {}", out.status_sequence.join(">"));
+            println!(
+                "y2 = {y2}, K = {k}: {}",
+                Phase1Status::sequence_name(&out.status_sequence)
+            );
         }
     }
 }
@@ -282,7 +286,7 @@ fn zeno_at_k_0_597_slow_opening_of_the_heel_on_the_sill() {
     let out = extraction::simulate(&m, &wind, &mut ws, None);
     assert_eq!(out.status, RunStatus::Ok, "{:?}", out.error);
     assert_eq!(
-        out.status_sequence.join(">"),
+        Phase1Status::sequence_name(&out.status_sequence),
         "FLAT_FLOOR>TIP_BREAK>AIRBORNE>HEEL>FLAT_RAMP>TIP_SILL>CLEAR"
     );
     // No cascade left: a handful of events per step at most (a transfer and an opening).

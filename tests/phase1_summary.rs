@@ -6,6 +6,7 @@
 
 mod phase1_common;
 
+use airdrop_mc::outcome::Phase1Status;
 use phase1_common::{build, run};
 
 use airdrop_mc::run::RunStatus;
@@ -33,7 +34,7 @@ fn summary_fields_match_their_definitions_on_the_trace() {
         // bay frame there.
         let clear = rows
             .iter()
-            .find(|r| r.status == "CLEAR")
+            .find(|r| r.status == Phase1Status::Clear)
             .expect("CLEAR row");
         assert!(clear.event);
         assert_eq!(out.clear_time_s, Some(clear.t_s));
@@ -44,7 +45,7 @@ fn summary_fields_match_their_definitions_on_the_trace() {
             out.exit_velocity_mps
         );
         // Departure: the last change from a contact status to no contact.
-        let free = |s: &str| s == "AIRBORNE" || s == "CLEAR";
+        let free = |s: Phase1Status| matches!(s, Phase1Status::Airborne | Phase1Status::Clear);
         let dep = rows
             .windows(2)
             .rfind(|w| !free(w[0].status) && free(w[1].status))

@@ -16,7 +16,7 @@ fn table_row(k: f64, o: &ExtractionOutcome) -> String {
     format!(
         "| {k} | {} | {} | {} | {} | {} | {:.1} | {} |",
         o.status.as_str(),
-        o.status_sequence.join(">"),
+        airdrop_mc::outcome::Phase1Status::sequence_name(&o.status_sequence),
         o.status_change_times_s
             .iter()
             .map(|t| format!("{t:.3}"))
@@ -47,7 +47,11 @@ fn traction_ratio_sweep_never_diverges() {
         }
         match o.status {
             RunStatus::Ok => {
-                assert_eq!(o.status_sequence.last(), Some(&"CLEAR"), "K = {k}");
+                assert_eq!(
+                    o.status_sequence.last().map(|s| s.as_str()),
+                    Some("CLEAR"),
+                    "K = {k}"
+                );
                 let tc = o.clear_time_s.expect("clear time");
                 assert!(
                     (o.end_time_s - tc - 0.2).abs() < 1e-9,
@@ -174,7 +178,7 @@ fn heel_from_the_start_above_the_analytic_traction_ratio() {
             ("solver.time_limit_s", 0.01),
         ]);
         let o = run_plain(&m);
-        assert_eq!(o.status_sequence[0], first, "K = {k}");
+        assert_eq!(o.status_sequence[0].as_str(), first, "K = {k}");
     }
 }
 
@@ -203,7 +207,11 @@ fn step_study_over_the_dispersion() {
                     a.status, b.status, a.exit_velocity_mps, b.exit_velocity_mps, a.danger_clearance_m, b.danger_clearance_m,
                     a.max_pitch_deg, b.max_pitch_deg, a.departure_time_s, b.departure_time_s, a.status_change_times_s, b.status_change_times_s
                 );
-                differ.push((id, a.status_sequence.join(">"), b.status_sequence.join(">")));
+                differ.push((
+                    id,
+                    airdrop_mc::outcome::Phase1Status::sequence_name(&a.status_sequence),
+                    airdrop_mc::outcome::Phase1Status::sequence_name(&b.status_sequence),
+                ));
                 continue;
             }
             if a.status != RunStatus::Ok {
@@ -257,7 +265,7 @@ fn shipped_step_is_within_one_percent_of_half_the_step_over_the_dispersion() {
             // Only a grazing HEEL just before CLEAR may differ.
             let mut without = long.status_sequence.clone();
             let at = without.len() - 2;
-            assert_eq!(without.remove(at), "HEEL", "draw {id}");
+            assert_eq!(without.remove(at).as_str(), "HEEL", "draw {id}");
             assert_eq!(without, short.status_sequence, "draw {id}");
             let times = &long.status_change_times_s;
             assert!(times[at + 1] - times[at] < 1e-6, "draw {id}: {times:?}");
@@ -354,7 +362,7 @@ fn corner_lands_on_the_ramp_and_passes_the_sill_within_one_step() {
             let tag = format!("K = {}, dt {dt}", values[2]);
             assert_eq!(o.status, RunStatus::Ok, "{tag}: {:?}", o.error);
             assert!(
-                o.status_sequence.contains(&"FLAT_RAMP"),
+                o.status_sequence.iter().any(|s| s.as_str() == "FLAT_RAMP"),
                 "{tag}: {:?}",
                 o.status_sequence
             );

@@ -73,7 +73,7 @@ fn synthetic_trace(k: f64) -> (RunTrace, Vec<String>, Scenario) {
             pitch_accel_dps2: accel,
             vx_mps: 0.0,
             vy_mps: 0.0,
-            status,
+            status: airdrop_mc::outcome::Phase1Status::from_name(status).unwrap(),
             event: false,
             danger_points_m,
         });
@@ -271,7 +271,7 @@ fn trace_round_trip() {
             (a.pitch_rate_dps, a.pitch_accel_dps2),
             (b.pitch_rate_dps, b.pitch_accel_dps2)
         );
-        assert_eq!(a.status, b.status);
+        assert_eq!(a.status, b.status.as_str());
         let d: Vec<[f64; 2]> = a.danger_m.iter().map(|p| p.unwrap()).collect();
         assert_eq!(d, b.danger_points_m);
     }

@@ -6,6 +6,7 @@ use super::geometry::{body_axes, clearance, clearance_with_gradient, perp, rotat
 use super::kane::ActiveSet;
 use super::ExtractionModel;
 use crate::model::handover::HandOver;
+use crate::outcome::Phase1Status;
 use crate::outcome::{RunStatus, Trace};
 use crate::summary::Summary;
 
@@ -20,7 +21,7 @@ pub struct ExtractionTraceRow {
     pub vy_mps: f64,
     pub pitch_rate_dps: f64,
     pub pitch_accel_dps2: f64,
-    pub status: &'static str,
+    pub status: Phase1Status,
     /// The row is an event (a status change or an impact), not a grid step.
     pub event: bool,
     /// Danger points' bay-frame positions, in scenario order.
@@ -34,7 +35,7 @@ pub struct ExtractionOutcome {
     pub error: Option<String>,
     /// The end state for phase 2 (`None` unless the payload departed).
     pub handover: Option<HandOver>,
-    pub status_sequence: Vec<&'static str>,
+    pub status_sequence: Vec<Phase1Status>,
     pub status_change_times_s: Vec<f64>,
     pub departure_time_s: Option<f64>,
     pub pitch_at_departure_deg: Option<f64>,
@@ -61,7 +62,7 @@ impl ExtractionOutcome {
     /// than a maximum over a truncated run (a stuck payload's pitch of 0 is no pitch of an
     /// extraction).
     pub fn fill_summary(&self, s: &mut Summary) {
-        s.status_sequence = Some(self.status_sequence.join(">"));
+        s.status_sequence = Some(Phase1Status::sequence_name(&self.status_sequence));
         s.status_change_times_s = self.status_change_times_s.clone();
         if self.status != RunStatus::Ok {
             return;
@@ -222,7 +223,7 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    pub(super) fn push_status(&mut self, name: &'static str, t: f64) {
+    pub(super) fn push_status(&mut self, name: Phase1Status, t: f64) {
         if self.out.status_sequence.last() != Some(&name) {
             self.out.status_sequence.push(name);
             self.out.status_change_times_s.push(t);
@@ -278,7 +279,7 @@ pub(super) fn trace_row(
     set: &ActiveSet,
     t: f64,
     y: &State,
-    status: &'static str,
+    status: Phase1Status,
     event: bool,
     trace: &mut Option<&mut Trace<ExtractionTraceRow>>,
 ) {

@@ -12,6 +12,7 @@ use super::{ExtractionModel, ExtractionWorkspace, MAX_PITCH_DEG};
 use crate::model::handover::HandOver;
 use crate::model::steps;
 use crate::model::wind::WindField;
+use crate::outcome::Phase1Status;
 use crate::outcome::{RunStatus, Trace};
 
 /// What a step leaves the phase in.
@@ -43,7 +44,7 @@ pub struct ExtractionStepper<'a> {
     k: u64,
     set: ActiveSet,
     cleared: bool,
-    status: &'static str,
+    status: Phase1Status,
     in_contact: bool,
     slid_forward: bool,
     /// The event functions and the first RK4 stage at (t, y) under `set` are known (in
@@ -87,7 +88,7 @@ impl<'a> ExtractionStepper<'a> {
             k: 0,
             set: ActiveSet::free(),
             cleared: false,
-            status: "",
+            status: Phase1Status::Airborne, // the status of `ActiveSet::free()` before contact selection
             in_contact: false,
             slid_forward: false,
             start_known: false,
@@ -120,8 +121,8 @@ impl<'a> ExtractionStepper<'a> {
         st
     }
 
-    /// The status name of the active set.
-    fn name_of_status(&self) -> &'static str {
+    /// The status of the active set.
+    fn name_of_status(&self) -> Phase1Status {
         let m = self.m;
         transitions::status_name(
             &self.set,

@@ -5,6 +5,7 @@
 //! `bay.friction`, and [`Dyn::stick_margin_n`] is the one stick test against
 //! `bay.static_friction`.
 
+use crate::outcome::Phase1Status;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::contact::{ContactKin, Kind};
@@ -409,35 +410,35 @@ fn correction(rows: &[Vector3<f64>], res: &[f64], minv: &Vector3<f64>) -> Option
     dx.iter().all(|v| v.is_finite()).then_some(dx)
 }
 
-/// Status name of an active set (docs/model.md table). `clear`: no contact and both bottom corners
+/// Status of an active set (docs/model.md table). `clear`: no contact and both bottom corners
 /// aft of the sill.
 pub fn status_name(
     set: &ActiveSet,
     floor_last_vertex: usize,
     horizontal: impl Fn(usize) -> bool,
     clear: bool,
-) -> &'static str {
+) -> Phase1Status {
     match set.shape {
         Shape::Free => {
             if clear {
-                "CLEAR"
+                Phase1Status::Clear
             } else {
-                "AIRBORNE"
+                Phase1Status::Airborne
             }
         }
         Shape::Single => match set.kinds[0] {
-            Kind::Vertex { vertex } if vertex == floor_last_vertex => "TIP_SILL",
-            Kind::Vertex { .. } => "TIP_BREAK",
-            Kind::Corner { corner, .. } if corner == TRAILING => "HEEL",
-            Kind::Corner { .. } => "TOE",
+            Kind::Vertex { vertex } if vertex == floor_last_vertex => Phase1Status::TipSill,
+            Kind::Vertex { .. } => Phase1Status::TipBreak,
+            Kind::Corner { corner, .. } if corner == TRAILING => Phase1Status::Heel,
+            Kind::Corner { .. } => Phase1Status::Toe,
         },
         Shape::Flat { seg } => {
             if horizontal(seg) {
-                "FLAT_FLOOR"
+                Phase1Status::FlatFloor
             } else {
-                "FLAT_RAMP"
+                Phase1Status::FlatRamp
             }
         }
-        Shape::General => "BRIDGE",
+        Shape::General => Phase1Status::Bridge,
     }
 }
