@@ -14,6 +14,53 @@ use crate::output::table::{record_batch, schema, write_parquet, Column, ColumnDa
 use crate::run::RunTrace;
 use crate::scenario::Scenario;
 
+/// The trace's fixed columns, in file order (the danger-point columns
+/// `danger_<name>_x_m` / `_y_m` follow them): one table for the writer, the readers
+/// (`plot::trace_data`) and the docs.
+macro_rules! trace_columns {
+    ($($name:ident = $col:literal, $unit:literal, $meaning:literal;)*) => {
+        /// The names of the trace's fixed columns.
+        pub mod col {
+            $(
+                #[doc = $meaning]
+                pub const $name: &str = $col;
+            )*
+        }
+        /// Every fixed column: (name, unit, meaning), in file order.
+        pub const TRACE_COLUMNS: &[(&str, &str, &str)] = &[$(($col, $unit, $meaning)),*];
+    };
+}
+
+trace_columns! {
+    T_S = "t_s", "s", "Time from the start of the row's phase.";
+    PHASE = "phase", "", "1 (extraction: the payload's CG) or 2 (line straightening: one line node).";
+    NODE = "node", "", "Phase 2: the node's index from the payload (0). Null in phase 1.";
+    X_M = "x_m", "m", "Phase 1: CG x in the bay frame (aft); phase 2: node x in the ground frame (forward).";
+    Y_M = "y_m", "m", "Phase 1: CG y in the bay frame (up); phase 2: node y in the ground frame (up).";
+    VX_MPS = "vx_mps", "m/s", "Phase 1: CG velocity x in the bay frame.";
+    VY_MPS = "vy_mps", "m/s", "Phase 1: CG velocity y in the bay frame.";
+    EVENT = "event", "-", "Phase 1: the row is an event (a status change or an impact), not a grid step.";
+    THETA_DEG = "theta_deg", "deg", "Phase 1: pitch.";
+    PITCH_RATE_DPS = "pitch_rate_dps", "deg/s", "Phase 1: pitch rate.";
+    PITCH_ACCEL_DPS2 = "pitch_accel_dps2", "deg/s^2", "Phase 1: pitch acceleration.";
+    STATUS = "status", "-", "Phase 1: the contact status (FLAT_FLOOR, TIP_BREAK, ..., CLEAR).";
+    TENSION_N = "tension_n", "N", "Phase 2: tension of the segment from the node towards the pilot (0 for the pilot).";
+    OVERLOAD_X_G = "overload_x_g", "g", "Phase 2: the node's specific force x over g.";
+    OVERLOAD_Y_G = "overload_y_g", "g", "Phase 2: the node's specific force y over g.";
+}
+
+/// The docs table of the trace's columns (docs/plots.md contains it verbatim).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| column | unit | value |\n|---|---|---|\n");
+    for (name, unit, meaning) in TRACE_COLUMNS {
+        s.push_str(&format!("| `{name}` | {unit} | {meaning} |\n"));
+    }
+    s.push_str(
+        "| `danger_<name>_x_m`, `danger_<name>_y_m` | m | Phase 1: each danger point in the bay frame. |\n",
+    );
+    s
+}
+
 pub fn write_trace(
     path: &Path,
     trace: &RunTrace,
@@ -90,23 +137,30 @@ fn trace_columns(trace: &RunTrace, danger_names: &[String]) -> Vec<Column> {
             d.1.push(None);
         }
     }
-    let mut cols = vec![
-        Column::new("t_s", "s", ColumnData::F64(t)),
-        Column::new("phase", "", ColumnData::I64(phase)),
-        Column::new("node", "", ColumnData::I64(node)),
-        Column::new("x_m", "m", ColumnData::F64(x)),
-        Column::new("y_m", "m", ColumnData::F64(y)),
-        Column::new("vx_mps", "m/s", ColumnData::F64(vx)),
-        Column::new("vy_mps", "m/s", ColumnData::F64(vy)),
-        Column::new("event", "-", ColumnData::Bool(event)),
-        Column::new("theta_deg", "deg", ColumnData::F64(theta)),
-        Column::new("pitch_rate_dps", "deg/s", ColumnData::F64(rate)),
-        Column::new("pitch_accel_dps2", "deg/s^2", ColumnData::F64(accel)),
-        Column::new("status", "-", ColumnData::Str(status)),
-        Column::new("tension_n", "N", ColumnData::F64(tension)),
-        Column::new("overload_x_g", "g", ColumnData::F64(ox)),
-        Column::new("overload_y_g", "g", ColumnData::F64(oy)),
+    // In the order of TRACE_COLUMNS.
+    let data = [
+        ColumnData::F64(t),
+        ColumnData::I64(phase),
+        ColumnData::I64(node),
+        ColumnData::F64(x),
+        ColumnData::F64(y),
+        ColumnData::F64(vx),
+        ColumnData::F64(vy),
+        ColumnData::Bool(event),
+        ColumnData::F64(theta),
+        ColumnData::F64(rate),
+        ColumnData::F64(accel),
+        ColumnData::Str(status),
+        ColumnData::F64(tension),
+        ColumnData::F64(ox),
+        ColumnData::F64(oy),
     ];
+    const _: () = assert!(TRACE_COLUMNS.len() == 15);
+    let mut cols: Vec<Column> = TRACE_COLUMNS
+        .iter()
+        .zip(data)
+        .map(|(&(name, unit, _), d)| Column::new(name, unit, d))
+        .collect();
     for (name, (dx, dy)) in danger_names.iter().zip(danger) {
         cols.push(Column::new(
             format!("danger_{name}_x_m"),

@@ -1,6 +1,7 @@
 //! A trace file (`simulate --trace`) read back into phase-1 rows and phase-2 frames.
 
 use crate::file_metadata as keys;
+use crate::output::trace::col;
 use std::path::Path;
 
 use super::data::Table;
@@ -83,20 +84,20 @@ impl TraceData {
                 ))
             })
         };
-        let t = need("t_s")?;
-        let phase = need("phase")?;
-        let x = need("x_m")?;
-        let y = need("y_m")?;
+        let t = need(col::T_S)?;
+        let phase = need(col::PHASE)?;
+        let x = need(col::X_M)?;
+        let y = need(col::Y_M)?;
         let n = table.rows;
         let opt = |name: &str| table.f64(name).unwrap_or_else(|| vec![None; n]);
-        let node = opt("node");
-        let theta = opt("theta_deg");
-        let rate = opt("pitch_rate_dps");
-        let accel = opt("pitch_accel_dps2");
-        let tension = opt("tension_n");
-        let ox = opt("overload_x_g");
-        let oy = opt("overload_y_g");
-        let status = table.str("status").unwrap_or_else(|| vec![None; n]);
+        let node = opt(col::NODE);
+        let theta = opt(col::THETA_DEG);
+        let rate = opt(col::PITCH_RATE_DPS);
+        let accel = opt(col::PITCH_ACCEL_DPS2);
+        let tension = opt(col::TENSION_N);
+        let ox = opt(col::OVERLOAD_X_G);
+        let oy = opt(col::OVERLOAD_Y_G);
+        let status = table.str(col::STATUS).unwrap_or_else(|| vec![None; n]);
         let danger_names: Vec<String> = table
             .columns
             .iter()
