@@ -24,8 +24,7 @@ fn docs_carry_the_generated_key_table() {
     );
 }
 
-/// Every `airdrop.<key>` the docs mention (outside code that names a crate path) is a key of
-/// the table, so the docs cannot describe a key the program does not write.
+/// Every `airdrop.<key>` the docs and the README mention is a key of the table, so the docs cannot describe a key the program does not write.
 #[test]
 fn docs_name_no_key_outside_the_table() {
     let known = known();
@@ -47,11 +46,9 @@ fn docs_name_no_key_outside_the_table() {
                 })
                 .collect();
             let key = key.trim_end_matches('.');
-            // A key is `airdrop.` and one snake_case word; file names (`airdrop.toml`) and
-            // hosts are not keys.
+            // A key is `airdrop.` and one snake_case word (`airdrop.x.y` would be a file name).
             let word = &key["airdrop.".len()..];
-            if word.is_empty() || word.contains('.') || !word.contains('_') && !known.contains(key)
-            {
+            if word.is_empty() || word.contains('.') {
                 continue;
             }
             if !known.contains(key) {
